@@ -1,0 +1,90 @@
+"""Actuator dynamics and limits, shared by the planner, the simulator and the mock ship.
+
+Physical actuator (simulator, mock ship): the actual position y follows the command c
+through a smooth rate-limited first-order lag (ship_model.md §8, after
+AmaneSakanashi/test_SI_MMG ``response_models.py``):
+
+    dy/dt = K tanh((c - y) / (K T))
+
+which behaves as (c - y)/T for small errors and saturates at the slew rate +-K.
+
+Planner (NLP): the actual positions at the knots are decision variables, linear in time
+inside each segment (a ramp whose slope is bounded by ``PLAN_RATE_FRACTION * K``). The
+command that realises a planned ramp on the physical actuator is the planned position a
+lag time ahead, c(t) = a_plan(t + T): :func:`plan_command`. This is documented in
+``docs/decisions.md`` (actuator model).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from .ships.params import ActuatorSpec
+
+#: Fraction of the physical slew rate the planner may use, so that the lagged physical
+#: actuator can follow a planned ramp (tanh headroom).
+PLAN_RATE_FRACTION = 0.9
+#: Smallest lag used in the tanh model [s] (a zero lag would divide by zero).
+MIN_LAG = 1e-3
+
+
+@dataclass(frozen=True)
+class ActuatorLimits:
+    """Vectors over a ship's actuators (model order): planner bounds, slew rates, lags."""
+
+    names: tuple[str, ...]
+    lo: np.ndarray
+    hi: np.ndarray
+    phys_lo: np.ndarray
+    phys_hi: np.ndarray
+    rate: np.ndarray
+    lag: np.ndarray
+    fixed: tuple[float | None, ...]
+
+    @classmethod
+    def from_specs(cls, specs: tuple[ActuatorSpec, ...]) -> ActuatorLimits:
+        return cls(
+            names=tuple(s.name for s in specs),
+            lo=np.array([s.lo for s in specs]), hi=np.array([s.hi for s in specs]),
+            phys_lo=np.array([s.phys_lo for s in specs]),
+            phys_hi=np.array([s.phys_hi for s in specs]),
+            rate=np.array([s.rate for s in specs]),
+            lag=np.array([max(s.lag, MIN_LAG) for s in specs]),
+            fixed=tuple(s.fixed for s in specs),
+        )
+
+    @property
+    def plan_rate(self) -> np.ndarray:
+        return PLAN_RATE_FRACTION * self.rate
+
+    def neutral(self) -> np.ndarray:
+        """Neutral positions: fixed values where given, else 0 clipped into the bounds."""
+        out = np.clip(np.zeros(len(self.names)), self.lo, self.hi)
+        for i, f in enumerate(self.fixed):
+            if f is not None:
+                out[i] = f
+        return out
+
+
+def lag_rate(y, c, rate, lag):
+    """dy/dt of the physical actuators: K tanh((c - y)/(K T)); works on CasADi or numpy."""
+    if isinstance(y, (ca.SX, ca.MX, ca.DM)):
+        return rate * ca.tanh((c - y) / (rate * lag))
+    return rate * np.tanh((c - y) / (rate * lag))
+
+
+def plan_command(t_knots: np.ndarray, a_knots: np.ndarray, lag: np.ndarray,
+                 t: np.ndarray) -> np.ndarray:
+    """Commands (len(t), n_act) that make lagged actuators follow a planned ramp profile.
+
+    ``a_knots`` (N+1, n_act) are planned actual positions at ``t_knots``; between knots they
+    are linear. The command is the plan a lag ahead, held at the last value after the end.
+    """
+    t = np.atleast_1d(np.asarray(t, dtype=float))
+    out = np.empty((t.size, a_knots.shape[1]))
+    for j in range(a_knots.shape[1]):
+        out[:, j] = np.interp(t + lag[j], t_knots, a_knots[:, j])
+    return out

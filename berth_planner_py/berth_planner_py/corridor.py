@@ -1,0 +1,506 @@
+"""Collision formulation helper for the NLP: a corridor of convex free-water regions.
+
+planner_notes.md §5 and §9: half-plane constraints over convex regions along a route
+chosen by a cheap graph search ("solved 18/20", against 11-12/20 for a smooth-min
+distance and 1-2/20 for the literal winding number). Pipeline:
+
+  shortest_route(port, start, goal, margin)   visibility graph + Dijkstra in shrunk water
+  corridor(port, route, spacing)              seeds along the route -> ConvexRegion list
+  assign_regions(regions, points)             monotone region index per knot
+  stacked_halfplanes(regions, idx, m)         padded (A, b) per knot, as NLP parameters
+
+In the NLP, every ship-domain vertex z of knot k must satisfy A_k z <= b_k (rows are unit
+normals, so A z - b is the signed distance to each face, in metres).
+
+Frame: MMG earth (x0, y0) [m], as in port.py. numpy + shapely only.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
+import shapely
+from shapely.geometry import LineString, Point, Polygon
+from shapely.geometry.polygon import orient
+from shapely.ops import nearest_points
+
+from .port import Port
+
+__all__ = [
+    "ConvexRegion",
+    "assign_regions",
+    "corridor",
+    "free_region",
+    "region_polygon",
+    "shortest_route",
+    "stacked_halfplanes",
+]
+
+_BOX_PAD = 1.0  # [m] bounding box around the port's water
+_ON_LINE = 1e-9  # [m] tolerance for "on the face" / "touching"
+
+
+# --- convex regions -----------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class ConvexRegion:
+    """Convex polygon {z : A z <= b} in (x0, y0) [m]; rows of A have unit norm.
+
+    seed: the point it was grown from (or None).
+    """
+
+    A: np.ndarray
+    b: np.ndarray
+    seed: np.ndarray | None = field(default=None)
+
+    @property
+    def n_faces(self) -> int:
+        return int(self.A.shape[0])
+
+    def signed_distance(self, points: np.ndarray | Sequence[Sequence[float]]) -> np.ndarray:
+        """max_i (A_i z - b_i) per point [m]: > 0 outside (largest face violation), <= 0 inside."""
+        p = np.asarray(points, dtype=float).reshape(-1, 2)
+        return np.max(p @ self.A.T - self.b, axis=1)
+
+    def contains(
+        self, points: np.ndarray | Sequence[Sequence[float]], tol: float = _ON_LINE
+    ) -> np.ndarray:
+        """Per point: inside or on the boundary (within tol [m])."""
+        return self.signed_distance(points) <= tol
+
+    def padded(self, m: int, slack: float = 1e3) -> ConvexRegion:
+        """Same region with exactly m rows: extra rows repeat row 0 shifted out by ``slack`` m.
+
+        For NLPs whose parameters have a fixed number of rows; the extra rows never bind.
+        """
+        k = self.n_faces
+        if m < k:
+            raise ValueError(f"region has {k} faces, cannot pad to {m}")
+        A = np.vstack([self.A, np.repeat(self.A[:1], m - k, axis=0)])
+        b = np.concatenate([self.b, np.full(m - k, self.b[0] + slack)])
+        return ConvexRegion(A, b, self.seed)
+
+
+def _clip_convex(V: np.ndarray, a: np.ndarray, c: float) -> np.ndarray:
+    """Clip a convex polygon (k, 2) by the half-plane a.z <= c (Sutherland-Hodgman)."""
+    if len(V) == 0:
+        return V
+    d = V @ a - c
+    out = []
+    k = len(V)
+    for i in range(k):
+        j = (i + 1) % k
+        if d[i] <= 0.0:
+            out.append(V[i])
+        if (d[i] < 0.0 < d[j]) or (d[j] < 0.0 < d[i]):
+            t = d[i] / (d[i] - d[j])
+            out.append(V[i] + t * (V[j] - V[i]))
+    return np.asarray(out, dtype=float).reshape(-1, 2)
+
+
+def _polygon_vertices(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Vertices (counter-clockwise in (x0, y0)) of {A z <= b}, assumed bounded by its rows."""
+    big = 1e6
+    V = np.array([[-big, -big], [big, -big], [big, big], [-big, big]], dtype=float)
+    for a, c in zip(A, b, strict=True):
+        V = _clip_convex(V, a, float(c))
+        if len(V) == 0:
+            break
+    return V
+
+
+def region_polygon(region: ConvexRegion) -> Polygon:
+    """The region as a shapely Polygon (empty if the region is empty)."""
+    V = _polygon_vertices(region.A, region.b)
+    return Polygon(V) if len(V) >= 3 else Polygon()
+
+
+def _prune(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Keep only the rows that support an edge of positive length (facets)."""
+    V = _polygon_vertices(A, b)
+    keep: set[int] = set()
+    for i in range(len(V)):
+        p, q = V[i], V[(i + 1) % len(V)]
+        if np.hypot(*(q - p)) <= 1e3 * _ON_LINE:
+            continue
+        res = np.abs(A @ p - b) + np.abs(A @ q - b)
+        keep.add(int(np.argmin(res)))
+    idx = sorted(keep)
+    return A[idx], b[idx]
+
+
+def _box_rows(box: tuple[float, float, float, float]) -> tuple[np.ndarray, np.ndarray]:
+    x_min, y_min, x_max, y_max = box
+    A = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+    b = np.array([x_max, -x_min, y_max, -y_min])
+    return A, b
+
+
+def _nearest_on_segments(P0: np.ndarray, P1: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Nearest points q (M, 2) on segments P0-P1 to s, and distances (M,)."""
+    d = P1 - P0
+    dd = np.einsum("ij,ij->i", d, d)
+    t = np.where(dd > 0.0, np.einsum("ij,ij->i", s - P0, d) / np.where(dd > 0.0, dd, 1.0), 0.0)
+    q = P0 + np.clip(t, 0.0, 1.0)[:, None] * d
+    return q, np.hypot(*(q - s).T)
+
+
+def _greedy_halfplanes(
+    segs: np.ndarray, seed: np.ndarray, box: tuple[float, float, float, float]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Separating half-planes between the seed and every obstacle segment within the box."""
+    P0, P1 = segs[:, 0], segs[:, 1]
+    x_min, y_min, x_max, y_max = box
+    active = ~(
+        (np.maximum(P0[:, 0], P1[:, 0]) < x_min)
+        | (np.minimum(P0[:, 0], P1[:, 0]) > x_max)
+        | (np.maximum(P0[:, 1], P1[:, 1]) < y_min)
+        | (np.minimum(P0[:, 1], P1[:, 1]) > y_max)
+    )
+    rows: list[np.ndarray] = []
+    rhs: list[float] = []
+    while active.any():
+        idx = np.flatnonzero(active)
+        q, dist = _nearest_on_segments(P0[idx], P1[idx], seed)
+        j = int(np.argmin(dist))
+        if dist[j] > _ON_LINE:
+            n = (q[j] - seed) / dist[j]
+        else:  # seed on the boundary: use the edge's outward normal (water lies to the left)
+            e = P1[idx[j]] - P0[idx[j]]
+            n = np.array([e[1], -e[0]]) / max(np.hypot(*e), 1e-300)
+        c = float(n @ q[j])
+        rows.append(n)
+        rhs.append(c)
+        e0 = P0[idx] @ n - c
+        e1 = P1[idx] @ n - c
+        drop = (e0 >= -_ON_LINE) & (e1 >= -_ON_LINE)
+        drop[j] = True
+        active[idx[drop]] = False
+    A_box, b_box = _box_rows(box)
+    A = np.vstack([np.asarray(rows).reshape(-1, 2), A_box])
+    b = np.concatenate([np.asarray(rhs, dtype=float), b_box])
+    return A, b
+
+
+@lru_cache(maxsize=16)
+def _port_segments(port: Port) -> np.ndarray:
+    return port.segments()
+
+
+def free_region(
+    port: Port, seed_xy: Sequence[float] | np.ndarray, max_halfplanes: int = 16
+) -> ConvexRegion:
+    """Convex free-water region around a seed point (IRIS-like greedy separation).
+
+    Every boundary edge (exterior and holes) is an obstacle segment. Repeatedly the nearest
+    remaining segment to the seed gives the half-plane n.z <= n.q (q its nearest point,
+    n = (q - seed)/|q - seed|), and every segment wholly on the far side is dropped. With a
+    bounding box of the port, the result contains the disk around the seed of radius equal
+    to the seed's clearance, and no boundary edge meets its interior, so it lies in the
+    water. Redundant rows are removed. If more than ``max_halfplanes`` faces remain, the box
+    is shrunk around the seed until they fit (the region then gets smaller, never unsafe).
+    Raises ValueError if the seed is not in the water.
+    """
+    seed = np.asarray(seed_xy, dtype=float).reshape(2)
+    if not np.all(np.isfinite(seed)) or not port.water.covers(Point(seed)):
+        raise ValueError(f"free_region: seed {seed.tolist()} is not in the water")
+    if max_halfplanes < 4:
+        raise ValueError("free_region: max_halfplanes must be >= 4")
+    segs = _port_segments(port)
+    x_min, y_min, x_max, y_max = port.bounds
+    box = (x_min - _BOX_PAD, y_min - _BOX_PAD, x_max + _BOX_PAD, y_max + _BOX_PAD)
+    half = max(abs(box[0] - seed[0]), abs(box[2] - seed[0]), abs(box[1] - seed[1]), abs(box[3] - seed[1]))
+    while True:
+        A, b = _prune(*_greedy_halfplanes(segs, seed, box))
+        if len(A) <= max_halfplanes or half < 1e-3:
+            return ConvexRegion(A, b, seed.copy())
+        half *= 0.7
+        box = (seed[0] - half, seed[1] - half, seed[0] + half, seed[1] + half)
+
+
+# --- shortest route -----------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class _VisGraph:
+    shrunk: shapely.geometry.base.BaseGeometry  # water eroded by the margin
+    test: shapely.geometry.base.BaseGeometry  # the same, a hair larger (robust covers)
+    nodes: np.ndarray  # (V, 2) reflex vertices of the shrunk water
+    weights: np.ndarray  # (V, V) edge lengths, inf where not visible
+
+
+def _reflex_vertices(geom: shapely.geometry.base.BaseGeometry) -> np.ndarray:
+    out = []
+    for poly in shapely.get_parts(geom):
+        if not isinstance(poly, Polygon) or poly.is_empty:
+            continue
+        poly = orient(poly, sign=1.0)  # water to the left of every ring
+        for ring in [poly.exterior, *poly.interiors]:
+            c = np.asarray(ring.coords, dtype=float)[:-1, :2]
+            prev, nxt = np.roll(c, 1, axis=0), np.roll(c, -1, axis=0)
+            e1, e2 = c - prev, nxt - c
+            cross = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+            out.append(c[cross < 0.0])  # right turn = reflex corner of the water
+    return np.concatenate(out, axis=0) if out else np.zeros((0, 2))
+
+
+def _visible(test: shapely.geometry.base.BaseGeometry, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Segment a[i]-b[i] lies in the (shrunk) water, vectorised."""
+    if len(a) == 0:
+        return np.zeros(0, dtype=bool)
+    lines = shapely.linestrings(np.stack([a, b], axis=1))
+    return np.asarray(shapely.covers(test, lines), dtype=bool)
+
+
+_QUAD_SEGS = 8
+# Round joins are polygonised with chords inside the true arc; eroding by margin/cos(half
+# chord angle) keeps every chord at least ``margin`` from land (conservative by < 0.5 %).
+_ARC_INFLATE = 1.0 / math.cos(math.pi / (4 * _QUAD_SEGS))
+
+
+@lru_cache(maxsize=16)
+def _visibility_graph(port: Port, margin: float) -> _VisGraph:
+    m = margin * _ARC_INFLATE
+    shrunk = port.water.buffer(-m, quad_segs=_QUAD_SEGS) if margin > 0 else port.water
+    test = port.water.buffer(-m + 1e-6, quad_segs=_QUAD_SEGS)
+    shapely.prepare(test)
+    nodes = _reflex_vertices(shrunk)
+    V = len(nodes)
+    W = np.full((V, V), np.inf)
+    if V > 1:
+        i, j = np.triu_indices(V, k=1)
+        vis = _visible(test, nodes[i], nodes[j])
+        d = np.hypot(*(nodes[i] - nodes[j]).T)
+        W[i[vis], j[vis]] = d[vis]
+        W[j[vis], i[vis]] = d[vis]
+    return _VisGraph(shrunk, test, nodes, W)
+
+
+def _into(graph: _VisGraph, p: np.ndarray) -> np.ndarray:
+    """p itself if it lies in the shrunk water, else the nearest point of the shrunk water."""
+    if graph.test.covers(Point(p)):
+        return p
+    q = nearest_points(graph.shrunk, Point(p))[0]
+    return np.array([q.x, q.y])
+
+
+def _dijkstra(W: np.ndarray, src: int, dst: int) -> list[int]:
+    N = len(W)
+    dist = np.full(N, np.inf)
+    prev = np.full(N, -1)
+    done = np.zeros(N, dtype=bool)
+    dist[src] = 0.0
+    for _ in range(N):
+        u = int(np.argmin(np.where(done, np.inf, dist)))
+        if not np.isfinite(dist[u]) or u == dst:
+            break
+        done[u] = True
+        nd = dist[u] + W[u]
+        better = (nd < dist) & ~done
+        dist[better] = nd[better]
+        prev[better] = u
+    if not np.isfinite(dist[dst]):
+        return []
+    path = [dst]
+    while path[-1] != src:
+        path.append(int(prev[path[-1]]))
+    return path[::-1]
+
+
+def shortest_route(
+    port: Port,
+    start_xy: Sequence[float] | np.ndarray,
+    goal_xy: Sequence[float] | np.ndarray,
+    margin: float,
+) -> np.ndarray:
+    """Shortest polyline (k, 2) [m] from start to goal in the water shrunk by ``margin`` m.
+
+    Visibility graph over the reflex corners of port.water.buffer(-margin) plus start and
+    goal, searched with Dijkstra. The corner graph is built once per (port, margin) and
+    cached. A start/goal outside the shrunk water is projected to its nearest point there
+    for the search; the true endpoints stay at the ends (that first/last leg is the caller's
+    responsibility). Raises ValueError if no route exists (shrunk water empty or split).
+    """
+    if not (margin >= 0.0 and math.isfinite(margin)):
+        raise ValueError("shortest_route: margin must be finite and >= 0")
+    graph = _visibility_graph(port, float(margin))
+    if graph.shrunk.is_empty:
+        raise ValueError(f"shortest_route: no water left after shrinking by {margin} m")
+    start = np.asarray(start_xy, dtype=float).reshape(2)
+    goal = np.asarray(goal_xy, dtype=float).reshape(2)
+    s, g = _into(graph, start), _into(graph, goal)
+
+    V = len(graph.nodes)
+    N = V + 2
+    W = np.full((N, N), np.inf)
+    W[:V, :V] = graph.weights
+    for k, p in ((V, s), (V + 1, g)):
+        vis = _visible(graph.test, np.repeat(p[None], V, axis=0), graph.nodes)
+        d = np.where(vis, np.hypot(*(graph.nodes - p).T), np.inf)
+        W[k, :V] = d
+        W[:V, k] = d
+    if _visible(graph.test, s[None], g[None])[0]:
+        W[V, V + 1] = W[V + 1, V] = float(np.hypot(*(g - s)))
+    path = _dijkstra(W, V, V + 1)
+    if not path:
+        raise ValueError(
+            f"shortest_route: goal {goal.tolist()} not reachable from {start.tolist()} "
+            f"with margin {margin} m"
+        )
+    pts = np.vstack([start, *(np.vstack([graph.nodes, s, g])[path]), goal])
+    keep = np.concatenate([[True], np.hypot(*np.diff(pts, axis=0).T) > 1e-9])
+    return pts[keep]
+
+
+# --- corridor -----------------------------------------------------------------------------
+
+
+def _arc(route: np.ndarray) -> np.ndarray:
+    return np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(route, axis=0).T))])
+
+
+def _point_at(route: np.ndarray, arc: np.ndarray, s: float) -> np.ndarray:
+    return np.array([np.interp(s, arc, route[:, 0]), np.interp(s, arc, route[:, 1])])
+
+
+def _piece(route: np.ndarray, arc: np.ndarray, s0: float, s1: float) -> LineString:
+    inner = route[(arc > s0) & (arc < s1)]
+    pts = np.vstack([_point_at(route, arc, s0), inner, _point_at(route, arc, s1)])
+    return LineString(pts)
+
+
+def _inside(inner: ConvexRegion, outer: ConvexRegion) -> bool:
+    V = _polygon_vertices(inner.A, inner.b)
+    return bool(len(V) > 0 and np.all(outer.contains(V, tol=1e-7)))
+
+
+def _linked(
+    r0: ConvexRegion, r1: ConvexRegion, piece: LineString, min_overlap: float
+) -> bool:
+    """Consecutive regions overlap by >= min_overlap m^2 and cover the route between them."""
+    both = ConvexRegion(np.vstack([r0.A, r1.A]), np.concatenate([r0.b, r1.b]))
+    if region_polygon(both).area < min_overlap:
+        return False
+    union = region_polygon(r0).union(region_polygon(r1)).buffer(1e-7)
+    return bool(union.covers(piece))
+
+
+def corridor(
+    port: Port,
+    route_xy: np.ndarray | Sequence[Sequence[float]],
+    spacing: float,
+    max_halfplanes: int = 16,
+    min_overlap: float = 0.01,
+) -> list[ConvexRegion]:
+    """Convex regions along a route polyline (k, 2) [m], in route order.
+
+    Seeds at the route vertices and every ``spacing`` m of arc length (seeds outside the
+    water are skipped). A region contained in its predecessor is dropped (and a
+    predecessor contained in its successor is replaced by it). Consecutive regions are made
+    to overlap by at least ``min_overlap`` m^2 and to cover the route between their seeds,
+    by inserting seeds halfway along the route where they do not.
+    """
+    route = np.asarray(route_xy, dtype=float).reshape(-1, 2)
+    if not spacing > 0.0:
+        raise ValueError("corridor: spacing must be > 0")
+    arc = _arc(route)
+    s_all = np.unique(np.concatenate([arc, np.arange(0.0, arc[-1], spacing)]))
+    s_all = s_all[np.concatenate([[True], np.diff(s_all) > 1e-9])]
+    pts = np.column_stack([np.interp(s_all, arc, route[:, 0]), np.interp(s_all, arc, route[:, 1])])
+    ok = np.asarray(shapely.covers(port.water, shapely.points(pts)), dtype=bool)
+    if not ok.any():
+        raise ValueError("corridor: no route point lies in the water")
+
+    def grow(s: float) -> tuple[float, ConvexRegion]:
+        return s, free_region(port, _point_at(route, arc, s), max_halfplanes)
+
+    chain: list[tuple[float, ConvexRegion]] = []
+    for s in s_all[ok]:
+        item = grow(float(s))
+        if chain and _inside(item[1], chain[-1][1]):
+            continue
+        while chain and _inside(chain[-1][1], item[1]):
+            chain.pop()
+        chain.append(item)
+
+    k = 0
+    while k + 1 < len(chain):
+        (s0, r0), (s1, r1) = chain[k], chain[k + 1]
+        if _linked(r0, r1, _piece(route, arc, s0, s1), min_overlap):
+            k += 1
+            continue
+        sm = 0.5 * (s0 + s1)
+        pm = _point_at(route, arc, sm)
+        if s1 - s0 < 1e-3 or not port.water.covers(Point(pm)):
+            warnings.warn(
+                f"corridor: regions at arc {s0:.3f} m and {s1:.3f} m could not be linked",
+                stacklevel=2,
+            )
+            k += 1
+            continue
+        chain.insert(k + 1, grow(sm))
+    return [r for _, r in chain]
+
+
+def assign_regions(
+    regions: Sequence[ConvexRegion],
+    points_xy: np.ndarray | Sequence[Sequence[float]],
+    pin_ends: bool = False,
+) -> list[int]:
+    """Non-decreasing region index per point (e.g. the knots of an initial guess).
+
+    Minimises, over monotone assignments, first the total violation sum max(0, d_ij) with
+    d_ij = regions[i].signed_distance(point j), then prefers the deepest fit (sum d_ij).
+    So each point gets a region containing it whenever a monotone choice allows, else the
+    one it violates least. pin_ends forces the first point into region 0 and the last into
+    the last region.
+    """
+    P = np.asarray(points_xy, dtype=float).reshape(-1, 2)
+    R = len(regions)
+    if R == 0:
+        raise ValueError("assign_regions: no regions")
+    if len(P) == 0:
+        return []
+    D = np.column_stack([r.signed_distance(P) for r in regions])  # (n, R)
+    C = 1e6 * np.maximum(D, 0.0) + D
+    n = len(P)
+    cost = np.empty((n, R))
+    back = np.zeros((n, R), dtype=int)
+    cost[0] = C[0]
+    if pin_ends:
+        cost[0, 1:] = np.inf
+    for j in range(1, n):
+        prev = cost[j - 1]
+        # running argmin over i' <= i
+        arg = np.zeros(R, dtype=int)
+        best = prev[0]
+        for i in range(1, R):
+            if prev[i] < best:
+                best = prev[i]
+                arg[i] = i
+            else:
+                arg[i] = arg[i - 1]
+        back[j] = arg
+        cost[j] = C[j] + prev[arg]
+    last = R - 1 if pin_ends else int(np.argmin(cost[-1]))
+    idx = [last]
+    for j in range(n - 1, 0, -1):
+        idx.append(int(back[j, idx[-1]]))
+    return idx[::-1]
+
+
+def stacked_halfplanes(
+    regions: Sequence[ConvexRegion], assignment: Sequence[int], m: int | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per-point padded half-planes: A (n, m, 2), b (n, m), m = max faces if not given."""
+    m = max(r.n_faces for r in regions) if m is None else m
+    padded = [regions[i].padded(m) for i in assignment]
+    A = np.stack([r.A for r in padded]) if padded else np.zeros((0, m, 2))
+    b = np.stack([r.b for r in padded]) if padded else np.zeros((0, m))
+    return A, b
