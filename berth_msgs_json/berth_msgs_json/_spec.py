@@ -207,9 +207,10 @@ class Nullable(Spec):
 class Array(Spec):
     """A JSON array (list or tuple in Python); normalised to a ``tuple``."""
 
-    def __init__(self, item: Spec, *, min_items: int = 0) -> None:
+    def __init__(self, item: Spec, *, min_items: int = 0, why: str = "") -> None:
         self.item = item
         self.min_items = min_items
+        self.why = f" ({why})" if why else ""
         self.hashable = item.hashable
 
     def check(self, value: Any, path: str) -> tuple[Any, ...]:
@@ -217,7 +218,7 @@ class Array(Spec):
             raise MessageError(where(path), f"expected an array, got {json_type(value)}")
         if len(value) < self.min_items:
             raise MessageError(
-                where(path), f"length {len(value)}, expected at least {self.min_items}"
+                where(path), f"length {len(value)}, expected at least {self.min_items}{self.why}"
             )
         check = self.item.check
         return tuple(check(v, f"{path}[{i}]") for i, v in enumerate(value))
@@ -246,7 +247,7 @@ class Map(Spec):
             raise MessageError(where(path), f"expected an object, got {json_type(value)}")
         if len(value) < self.min_properties:
             raise MessageError(
-                where(path), f"needs at least {self.min_properties} entry, got {len(value)}"
+                where(path), f"must have at least {self.min_properties} entry, got {len(value)}"
             )
         out: dict[str, Any] = {}
         for key, item in value.items():

@@ -1,3 +1,4 @@
+# ruff: noqa: RUF009  (`_field` returns a dataclasses.Field, which ruff cannot see)
 """Message definitions.
 
 Every message is a frozen, keyword-only dataclass. Each field carries its ``Spec`` and a short
@@ -165,7 +166,7 @@ class Record:
             values[f.name] = f.metadata["spec"].check(value, f.name)
             if f.metadata["extras"]:
                 for key in values[f.name]:
-                    if key in names or key == "schema":
+                    if key in names:
                         raise MessageError(join(f.name, key), "collides with a named field")
         type(self)._cross_check(values, "")
         for name, value in values.items():
@@ -259,13 +260,15 @@ class Record:
             description += "\n\nAlso checked by the decoder (not expressible here):\n" + "\n".join(
                 f"- {rule}" for rule in cls.RULES
             )
-        return {
+        out: dict[str, Any] = {
             "description": description,
             "type": "object",
             "properties": properties,
-            "required": required,
-            "additionalProperties": additional,
         }
+        if required:
+            out["required"] = required
+        out["additionalProperties"] = additional
+        return out
 
 
 class Message(Record):
@@ -383,7 +386,7 @@ class PlanOptions(Record):
 
 @dataclass(frozen=True, kw_only=True)
 class PlanRequest(Message):
-    """A request to plan from ``start`` to ``goal`` under ``wind`` (frozen at ``stamp``).
+    """A request to plan from start to goal under wind (frozen at the request stamp).
 
     All poses and velocities in the MMG earth frame (see KinematicState).
     """
@@ -401,7 +404,9 @@ class PlanRequest(Message):
     )
     wind: Wind = _field(Struct(Wind), "true wind, held constant over the plan")
     options: PlanOptions = _field(
-        Struct(PlanOptions), "overrides of planner settings (may be {})", default_factory=PlanOptions
+        Struct(PlanOptions),
+        "overrides of planner settings (may be {})",
+        default_factory=PlanOptions,
     )
 
 
@@ -503,13 +508,17 @@ class Plan(Message):
 
     plan_id: str = _field(_NAME, "unique id of this plan")
     stamp: float = _field(_NUM, "time the plan starts (t = 0), s")
-    frame: str = _field(_FRAME, "frame of positions and wind; always 'mmg_earth'",
-                        default=FRAME_MMG_EARTH)
+    frame: str = _field(
+        _FRAME, "frame of positions and wind; always 'mmg_earth'", default=FRAME_MMG_EARTH
+    )
     ship: str = _field(_NAME, "ship model name, e.g. 'A'")
     status: str = _field(String(enum=PLAN_STATUSES), f"outcome: {_plan_statuses_doc()}")
     message: str = _field(String(), "human-readable solver/verification message", default="")
     wind: Wind = _field(Struct(Wind), "true wind used for planning")
-    t: tuple[float, ...] = _field(Array(_NUM, min_items=2), "knot times, s after stamp")
+    t: tuple[float, ...] = _field(
+        Array(_NUM, min_items=2, why="N >= 1"),
+        "knot times, s after stamp; t[0] = 0, non-decreasing",
+    )
     states: States = _field(Struct(States), "state at each knot")
     commands: dict[str, tuple[float, ...]] = _field(
         Map(_NUMS, min_properties=1), "commands per segment by actuator name (rad, rps)"

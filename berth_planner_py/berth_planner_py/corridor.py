@@ -106,12 +106,14 @@ def _clip_convex(V: np.ndarray, a: np.ndarray, c: float) -> np.ndarray:
 
 def _polygon_vertices(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Vertices (counter-clockwise in (x0, y0)) of {A z <= b}, assumed bounded by its rows."""
-    big = 1e6
-    V = np.array([[-big, -big], [big, -big], [big, big], [-big, big]], dtype=float)
-    for a, c in zip(A, b, strict=True):
-        V = _clip_convex(V, a, float(c))
-        if len(V) == 0:
-            break
+    lo, hi = np.full(2, -1e6), np.full(2, 1e6)
+    for _ in range(2):  # second pass from a tight box: intersections to full precision
+        V = np.array([lo, [hi[0], lo[1]], hi, [lo[0], hi[1]]], dtype=float)
+        for a, c in zip(A, b, strict=True):
+            V = _clip_convex(V, a, float(c))
+            if len(V) == 0:
+                return V
+        lo, hi = V.min(axis=0) - 1.0, V.max(axis=0) + 1.0
     return V
 
 
@@ -142,7 +144,9 @@ def _box_rows(box: tuple[float, float, float, float]) -> tuple[np.ndarray, np.nd
     return A, b
 
 
-def _nearest_on_segments(P0: np.ndarray, P1: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _nearest_on_segments(
+    P0: np.ndarray, P1: np.ndarray, s: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Nearest points q (M, 2) on segments P0-P1 to s, and distances (M,)."""
     d = P1 - P0
     dd = np.einsum("ij,ij->i", d, d)
@@ -202,20 +206,24 @@ def free_region(
     remaining segment to the seed gives the half-plane n.z <= n.q (q its nearest point,
     n = (q - seed)/|q - seed|), and every segment wholly on the far side is dropped. With a
     bounding box of the port, the result contains the disk around the seed of radius equal
-    to the seed's clearance, and no boundary edge meets its interior, so it lies in the
-    water. Redundant rows are removed. If more than ``max_halfplanes`` faces remain, the box
-    is shrunk around the seed until they fit (the region then gets smaller, never unsafe).
-    Raises ValueError if the seed is not in the water.
+    to the seed's clearance (unless the face cap below applies), and no boundary edge meets
+    its interior, so it lies in the water. Redundant rows are removed. If more than
+    ``max_halfplanes`` (>= 6) faces remain, the box is shrunk around the seed until they
+    fit (the region gets smaller, never unsafe; a box small enough to meet at most one
+    shoreline corner needs at most 6 faces).
+    Raises ValueError if the seed is not in the water (or within 1e-9 m of it).
     """
     seed = np.asarray(seed_xy, dtype=float).reshape(2)
-    if not np.all(np.isfinite(seed)) or not port.water.covers(Point(seed)):
+    if not np.all(np.isfinite(seed)) or port.water.distance(Point(seed)) > _ON_LINE:
         raise ValueError(f"free_region: seed {seed.tolist()} is not in the water")
-    if max_halfplanes < 4:
-        raise ValueError("free_region: max_halfplanes must be >= 4")
+    if max_halfplanes < 6:  # a box around a boundary vertex can need 2 + 4 faces
+        raise ValueError("free_region: max_halfplanes must be >= 6")
     segs = _port_segments(port)
     x_min, y_min, x_max, y_max = port.bounds
     box = (x_min - _BOX_PAD, y_min - _BOX_PAD, x_max + _BOX_PAD, y_max + _BOX_PAD)
-    half = max(abs(box[0] - seed[0]), abs(box[2] - seed[0]), abs(box[1] - seed[1]), abs(box[3] - seed[1]))
+    half = max(
+        abs(box[0] - seed[0]), abs(box[2] - seed[0]), abs(box[1] - seed[1]), abs(box[3] - seed[1])
+    )
     while True:
         A, b = _prune(*_greedy_halfplanes(segs, seed, box))
         if len(A) <= max_halfplanes or half < 1e-3:
@@ -264,11 +272,42 @@ _QUAD_SEGS = 8
 _ARC_INFLATE = 1.0 / math.cos(math.pi / (4 * _QUAD_SEGS))
 
 
+def _min_edge_distance(geom: shapely.geometry.base.BaseGeometry, boundary) -> float:
+    """Smallest distance from any edge of geom's rings to the given boundary [m]."""
+    edges = []
+    for poly in shapely.get_parts(geom):
+        for ring in [poly.exterior, *poly.interiors]:
+            c = np.asarray(ring.coords, dtype=float)[:, :2]
+            edges.append(np.stack([c[:-1], c[1:]], axis=1))
+    if not edges:
+        return math.inf
+    return float(np.min(shapely.distance(shapely.linestrings(np.concatenate(edges)), boundary)))
+
+
+def _erode(port: Port, margin: float) -> shapely.geometry.base.BaseGeometry:
+    """port.water eroded so that every point is at least ``margin`` m from the boundary.
+
+    The chords of polygonised round joins (and GEOS's own fillet spacing) come slightly
+    closer than the buffer distance; the distance is inflated until the check passes.
+    """
+    if margin <= 0.0:
+        return port.water
+    m = margin * _ARC_INFLATE
+    for _ in range(8):
+        shrunk = port.water.buffer(-m, quad_segs=_QUAD_SEGS)
+        if shrunk.is_empty:
+            return shrunk
+        actual = _min_edge_distance(shrunk, port.water.boundary)
+        if actual >= margin * (1.0 - 1e-9):
+            return shrunk
+        m *= margin / max(actual, 0.5 * margin) * (1.0 + 1e-6)
+    return shrunk
+
+
 @lru_cache(maxsize=16)
 def _visibility_graph(port: Port, margin: float) -> _VisGraph:
-    m = margin * _ARC_INFLATE
-    shrunk = port.water.buffer(-m, quad_segs=_QUAD_SEGS) if margin > 0 else port.water
-    test = port.water.buffer(-m + 1e-6, quad_segs=_QUAD_SEGS)
+    shrunk = _erode(port, margin)
+    test = shrunk.buffer(1e-6, quad_segs=_QUAD_SEGS)
     shapely.prepare(test)
     nodes = _reflex_vertices(shrunk)
     V = len(nodes)
@@ -380,9 +419,7 @@ def _inside(inner: ConvexRegion, outer: ConvexRegion) -> bool:
     return bool(len(V) > 0 and np.all(outer.contains(V, tol=1e-7)))
 
 
-def _linked(
-    r0: ConvexRegion, r1: ConvexRegion, piece: LineString, min_overlap: float
-) -> bool:
+def _linked(r0: ConvexRegion, r1: ConvexRegion, piece: LineString, min_overlap: float) -> bool:
     """Consecutive regions overlap by >= min_overlap m^2 and cover the route between them."""
     both = ConvexRegion(np.vstack([r0.A, r1.A]), np.concatenate([r0.b, r1.b]))
     if region_polygon(both).area < min_overlap:
@@ -401,12 +438,16 @@ def corridor(
     """Convex regions along a route polyline (k, 2) [m], in route order.
 
     Seeds at the route vertices and every ``spacing`` m of arc length (seeds outside the
-    water are skipped). A region contained in its predecessor is dropped (and a
-    predecessor contained in its successor is replaced by it). Consecutive regions are made
-    to overlap by at least ``min_overlap`` m^2 and to cover the route between their seeds,
-    by inserting seeds halfway along the route where they do not.
+    water are skipped; an interior seed less than spacing/2 after the previous one and
+    inside its region is skipped too, which thins the vertices of rounded corners). A
+    region contained in its predecessor is dropped (and a predecessor contained in its
+    successor is replaced by it). Consecutive regions are made to overlap by at least
+    ``min_overlap`` m^2 and to cover the route between their seeds, by inserting seeds
+    halfway along the route where they do not (a warning if a gap cannot be closed).
     """
     route = np.asarray(route_xy, dtype=float).reshape(-1, 2)
+    if len(route) == 0 or not np.all(np.isfinite(route)):
+        raise ValueError("corridor: route must be a non-empty (k, 2) array of finite numbers")
     if not spacing > 0.0:
         raise ValueError("corridor: spacing must be > 0")
     arc = _arc(route)
@@ -420,8 +461,17 @@ def corridor(
     def grow(s: float) -> tuple[float, ConvexRegion]:
         return s, free_region(port, _point_at(route, arc, s), max_halfplanes)
 
+    seeds = s_all[ok]
     chain: list[tuple[float, ConvexRegion]] = []
-    for s in s_all[ok]:
+    for n, s in enumerate(seeds):
+        inner = 0 < n < len(seeds) - 1
+        if (
+            inner
+            and chain
+            and s - chain[-1][0] < 0.5 * spacing
+            and chain[-1][1].contains(_point_at(route, arc, float(s)))[0]
+        ):
+            continue  # e.g. the many vertices of a rounded corner; linking below fills gaps
         item = grow(float(s))
         if chain and _inside(item[1], chain[-1][1]):
             continue

@@ -99,9 +99,7 @@ def semi_axes(params: DomainParams, U: Any) -> tuple[Any, Any, Any]:
     return a_f, a_a, b
 
 
-def domain_vertices(
-    params: DomainParams, x0: Any, y0: Any, psi: Any, u: Any, v: Any
-) -> Any:
+def domain_vertices(params: DomainParams, x0: Any, y0: Any, psi: Any, u: Any, v: Any) -> Any:
     """Domain polygon vertices in the earth frame [m].
 
     Midship (x0, y0) [m], heading psi [rad], body velocities u, v [m/s]. Vertex k is
@@ -121,7 +119,9 @@ def domain_vertices(
         yb = ca.DM(sa) * b
         c, s = ca.cos(psi), ca.sin(psi)
         return ca.horzcat(x0 + xb * c - yb * s, y0 + xb * s + yb * c)
-    x0, y0, psi, u, v = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (x0, y0, psi, u, v)))
+    x0, y0, psi, u, v = np.broadcast_arrays(
+        *(np.asarray(a, dtype=float) for a in (x0, y0, psi, u, v))
+    )
     a_f, a_a, b = semi_axes(params, np.hypot(u, v))
     a = a_f[..., None] * fore + a_a[..., None] * (1.0 - fore)
     xb = a * ca_

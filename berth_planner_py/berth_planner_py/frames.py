@@ -78,9 +78,7 @@ def enu_point_to_mmg(x: ArrayLike, y: ArrayLike) -> tuple[float | np.ndarray, ..
     return _out(np.asarray(y, dtype=float)), _out(np.asarray(x, dtype=float))
 
 
-def mmg_pose_to_enu(
-    x0: ArrayLike, y0: ArrayLike, psi: ArrayLike
-) -> tuple[float | np.ndarray, ...]:
+def mmg_pose_to_enu(x0: ArrayLike, y0: ArrayLike, psi: ArrayLike) -> tuple[float | np.ndarray, ...]:
     """MMG pose (x0, y0 [m], psi [rad, cw from x0]) -> ENU (x, y [m], yaw [rad, ccw from x])."""
     x, y = mmg_point_to_enu(x0, y0)
     return x, y, wrap_angle(math.pi / 2 - np.asarray(psi, dtype=float))
@@ -147,7 +145,9 @@ def wind_enu_vector_to_mmg(vx: ArrayLike, vy: ArrayLike) -> tuple[float | np.nda
     return _out(speed), _out(direction)
 
 
-def wind_mmg_to_enu_vector(speed: ArrayLike, direction: ArrayLike) -> tuple[float | np.ndarray, ...]:
+def wind_mmg_to_enu_vector(
+    speed: ArrayLike, direction: ArrayLike
+) -> tuple[float | np.ndarray, ...]:
     """(U_T [m/s], gamma_T [rad] FROM, cw from x0) -> ENU true-wind velocity (vx, vy) [m/s]."""
     speed = np.asarray(speed, dtype=float)
     direction = np.asarray(direction, dtype=float)

@@ -14,6 +14,7 @@ import numbers
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -168,19 +169,24 @@ def _largest_polygon(geom: BaseGeometry) -> Polygon:
     return max(polys, key=lambda g: g.area)
 
 
+@lru_cache(maxsize=1)
 def default_port() -> Port:
     """The Inukai pond (Osaka Univ.): shoreline 0..19 closed across the pier root, minus the pier.
 
     The pier touches the closing edge, so it becomes a notch of the exterior, not a hole.
     The 1 m slot inside the pier (y0 2.0..3.0, open at the tip) remains water; it is too
-    narrow for either model ship and disappears from any shrunk water with margin >= 0.5 m.
-    Area about 3582 m^2.
+    narrow for either model ship (minimum domain 0.97 m wide) and leaves the water shrunk
+    by 0.51 m or more (routes with such a margin never enter it). Area ~3582 m^2. Cached.
     """
     water = Polygon(_INUKAI_SHORE).difference(Polygon(_INUKAI_BERTH))
     water = _largest_polygon(shapely.make_valid(water) if not water.is_valid else water)
     water = orient(water, sign=1.0)
-    west_face = BerthFace("west", (0.100, -0.100), _face_end(water, (0.100, -0.100), (-34.877, -0.110)))
-    east_face = BerthFace("east", (0.139, 6.101), _face_end(water, (0.139, 6.101), (-34.921, 5.960)))
+    west_face = BerthFace(
+        "west", (0.100, -0.100), _face_end(water, (0.100, -0.100), (-34.877, -0.110))
+    )
+    east_face = BerthFace(
+        "east", (0.139, 6.101), _face_end(water, (0.139, 6.101), (-34.921, 5.960))
+    )
     return Port(
         name="inukai",
         source=INUKAI_SOURCE,
@@ -311,7 +317,8 @@ def port_to_geojson(port: Port) -> dict[str, Any]:
             "properties": {"role": "water", **props},
             "geometry": {
                 "type": "Polygon",
-                "coordinates": [ring(port.water.exterior)] + [ring(h) for h in port.water.interiors],
+                "coordinates": [ring(port.water.exterior)]
+                + [ring(h) for h in port.water.interiors],
             },
         }
     ]
@@ -361,7 +368,7 @@ def port_from_geojson(obj: Any, name: str | None = None, source: str | None = No
     props: dict[str, Any] = {}
     faces: list[BerthFace] = []
     if kind == "FeatureCollection":
-        props.update(_props(obj, "properties"))
+        props.update(_props(obj, "properties", check=True))
         feats = obj.get("features")
         if not isinstance(feats, list):
             raise PortError("features: expected a list of Features")
@@ -381,19 +388,20 @@ def port_from_geojson(obj: Any, name: str | None = None, source: str | None = No
                     "optional LineString berth faces)"
                 )
         if len(water_at) != 1:
-            raise PortError(f"features: expected exactly one Polygon feature, found {len(water_at)}")
+            raise PortError(
+                f"features: expected exactly one Polygon feature, found {len(water_at)}"
+            )
         i = water_at[0]
-        props.update(_props(feats[i], f"features[{i}].properties"))
+        props.update(_props(feats[i], f"features[{i}].properties", check=True))
         geom, gpath = feats[i]["geometry"], f"features[{i}].geometry"
     elif kind == "Feature":
         geom, gpath = _feature_geometry(obj, "(root)"), "geometry"
-        props.update(_props(obj, "properties"))
+        props.update(_props(obj, "properties", check=True))
     elif kind == "Polygon":
         geom, gpath = obj, ""
     else:
         raise PortError(f"type: expected FeatureCollection, Feature or Polygon, got {kind!r}")
 
-    _check_frame(props, "properties")
     if geom.get("type") != "Polygon":
         raise PortError(f"{_join(gpath, 'type')}: expected 'Polygon', got {geom.get('type')!r}")
     water = _parse_polygon(geom.get("coordinates"), _join(gpath, "coordinates"))
@@ -409,12 +417,14 @@ def _join(prefix: str, key: str) -> str:
     return f"{prefix}.{key}" if prefix else key
 
 
-def _props(obj: dict[str, Any], path: str) -> dict[str, Any]:
+def _props(obj: dict[str, Any], path: str, check: bool = False) -> dict[str, Any]:
     p = obj.get("properties")
     if p is None:
         return {}
     if not isinstance(p, dict):
         raise PortError(f"{path}: expected an object or null")
+    if check:
+        _check_frame(p, path)
     return p
 
 
@@ -431,8 +441,7 @@ def _check_frame(props: dict[str, Any], path: str) -> None:
     frame = props.get("frame")
     if frame is not None and frame != FRAME:
         raise PortError(
-            f"{path}.frame: {frame!r} not supported; give [x0, y0] in metres in the "
-            f"{FRAME!r} frame"
+            f"{path}.frame: {frame!r} not supported; give [x0, y0] in metres in the {FRAME!r} frame"
         )
     units = props.get("units")
     if units is not None and units not in ("m", "metre", "meter", "metres", "meters"):

@@ -76,3 +76,45 @@ def simulate(model: ShipModel, x0, a0, commands: np.ndarray, dt: float,
         k += m
     t = dt * np.arange(n + 1)
     return SimResult(t, out[:, :6], out[:, 6:], commands)
+
+
+@lru_cache(maxsize=32)
+def _replay_function(model: ShipModel, n_steps: int) -> ca.Function:
+    """x_{k+1} = RK4 step with actuator positions ramping linearly from a0 to a1."""
+    na = model.n_act
+    x = ca.SX.sym("x", 6)
+    a0 = ca.SX.sym("a0", na)
+    a1 = ca.SX.sym("a1", na)
+    w = ca.SX.sym("w", 2)
+    dt = ca.SX.sym("dt")
+    am = 0.5 * (a0 + a1)
+    k1 = model.f(x, a0, w)
+    k2 = model.f(x + dt / 2 * k1, am, w)
+    k3 = model.f(x + dt / 2 * k2, am, w)
+    k4 = model.f(x + dt * k3, a1, w)
+    step = ca.Function("replay_step", [x, a0, a1, w, dt],
+                       [x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)]).expand()
+    return step.mapaccum("replay", n_steps)
+
+
+def replay(model: ShipModel, x0, t_knots: np.ndarray, a_knots: np.ndarray, dt: float,
+           wind=(0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
+    """Integrate the planned actuator positions (linear between knots, (N+1, n_act)) exactly
+    as planned, with a fine fixed step close to ``dt``. Returns (t (n+1,), states (n+1, 6))."""
+    T = float(t_knots[-1])
+    n = max(1, int(np.ceil(T / dt)))
+    t = np.linspace(0.0, T, n + 1)
+    A = np.stack([np.interp(t, t_knots, a_knots[:, j]) for j in range(a_knots.shape[1])], 1)
+    out = np.empty((n + 1, 6))
+    out[0] = x = np.asarray(x0, float)
+    w = np.asarray(wind, float)
+    h = T / n
+    k = 0
+    while k < n:
+        m = min(CHUNK, n - k)
+        F = _replay_function(model, m)
+        Z = np.asarray(F(x, A[k:k + m].T, A[k + 1:k + m + 1].T, w, h))
+        out[k + 1:k + m + 1] = Z.T
+        x = Z[:, -1]
+        k += m
+    return t, out

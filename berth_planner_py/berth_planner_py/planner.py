@@ -1,0 +1,375 @@
+"""The planner: problem + transcription + solver + verification behind one call.
+
+``Planner`` builds the NLP once per (ship, port, options); each :meth:`Planner.plan` call
+only computes the route/corridor, the initial guess (linear, or the previous plan shifted
+to the request time) and the parameters, solves with a time bound, verifies the result and
+returns a Plan dictionary (``berth_msgs_json`` Plan layout). Bad requests never raise: they
+come back with status ``rejected`` and the reason.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import uuid
+from dataclasses import dataclass, field, replace
+
+import casadi as ca
+import numpy as np
+import shapely
+
+from .actuators import ActuatorLimits
+from .corridor import assign_regions, corridor, shortest_route, stacked_halfplanes
+from .domain import DomainParams, domain_vertices
+from .errors import InputError
+from .guess import Guess, linear_guess, shifted_guess
+from .port import DockingPose, Port, default_goal, default_port, ship_outline
+from .problem import PlannerOptions, PlanRequest, check_request
+from .ships.model import IPSI, IU, IV, IX, IY, STATE_NAMES, build_model
+from .transcription import Transcription
+from .verify import Checks, verify
+
+CORRIDOR_SPACING = 4.0  # m between corridor seeds along the route
+
+
+@dataclass
+class PlanResult:
+    """What :meth:`Planner.plan` returns. ``plan`` is the Plan dict (None when rejected)."""
+
+    status: str
+    reason: str
+    plan: dict | None = None
+    checks: Checks | None = None
+    solve_time: float = 0.0
+    iterations: int = 0
+    tf: float | None = None
+    stats: dict = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.status in ("optimal", "feasible")
+
+
+@dataclass
+class _Solution:
+    t: np.ndarray
+    X: np.ndarray
+    A: np.ndarray
+    stamp: float
+    lam_x: np.ndarray
+    lam_g: np.ndarray
+
+
+def domain_params(model) -> DomainParams:
+    p = model.params
+    return DomainParams(L=p["principal"]["L"], B=p["principal"]["B"],
+                        lam=p["domain"]["lambda"], W=p["domain"]["W"])
+
+
+class Planner:
+    """Online berthing planner for one ship in one port with fixed options."""
+
+    def __init__(self, ship: str = "A", port: Port | None = None,
+                 options: PlannerOptions | None = None, goal: DockingPose | None = None,
+                 mismatch: dict | None = None) -> None:
+        self.options = (options or PlannerOptions()).validated()
+        self.model = build_model(ship, self.options.saturation_profile, mismatch)
+        self.limits = ActuatorLimits.from_specs(self.model.params.actuators)
+        self.port = port or default_port()
+        self.goal = goal or default_goal()
+        self.dom = domain_params(self.model)
+        self.L = self.model.params["principal"]["L"]
+        self.B = self.model.params["principal"]["B"]
+        self._tr: Transcription | None = None
+        self.last: _Solution | None = None
+        self.last_valid_plan: dict | None = None
+        self.build_time = 0.0
+
+    # -- set-up -------------------------------------------------------------------------
+    @property
+    def transcription(self) -> Transcription:
+        if self._tr is None:
+            t0 = time.perf_counter()
+            self._tr = Transcription(self.model, self.limits, self.dom, self.options)
+            self._tr.solver(warm=False)
+            self.build_time = time.perf_counter() - t0
+        return self._tr
+
+    def prepare(self) -> float:
+        """Build the NLP and both solvers now (the slow part); returns seconds taken."""
+        t0 = time.perf_counter()
+        self.transcription.solver(warm=True)
+        return time.perf_counter() - t0
+
+    def request(self, start, wind_speed: float = 0.0, wind_direction: float = 0.0,
+                stamp: float = 0.0, goal: DockingPose | None = None,
+                start_actuators=None) -> PlanRequest:
+        return PlanRequest(tuple(float(s) for s in start), goal or self.goal, wind_speed,
+                           wind_direction, stamp,
+                           None if start_actuators is None else tuple(start_actuators))
+
+    # -- checks of the request ------------------------------------------------------------
+    def _check(self, req: PlanRequest) -> None:
+        check_request(req, self.model.n_act)
+        s = req.start
+        hull = shapely.Polygon(ship_outline(s[IX], s[IY], s[IPSI], self.L, self.B))
+        if not self.port.water.contains(hull):
+            raise InputError("start", f"the ship at x={s[IX]:.2f}, y={s[IY]:.2f} m is not "
+                             "inside the port's water")
+        g = req.goal
+        dom = shapely.Polygon(domain_vertices(self.dom, g.x, g.y, g.psi, 0.0, 0.0))
+        if not self.port.water.contains(dom):
+            raise InputError("goal", f"the ship domain at the docking pose x={g.x:.2f}, "
+                             f"y={g.y:.2f} m is not inside the port's water")
+        if abs(s[IU]) > 1.5 or abs(s[IV]) > 1.0 or abs(s[5]) > 0.5:
+            raise InputError("start", "speed outside the low-speed model's range "
+                             "(|u| <= 1.5 m/s, |v| <= 1 m/s, |r| <= 0.5 rad/s)")
+
+    # -- the call ---------------------------------------------------------------------
+    def plan(self, req: PlanRequest, warm: bool | None = None,
+             previous: dict | None = None) -> PlanResult:
+        """Plan from ``req``. ``warm``: None = warm-start when a previous solution exists;
+        ``previous``: a Plan dict to warm-start from (e.g. read from a file)."""
+        try:
+            self._check(req)
+        except InputError as exc:
+            return PlanResult("rejected", str(exc))
+        t_start = time.perf_counter()
+        tr = self.transcription
+        o = self.options
+        N = o.n_segments
+        a0 = self._start_actuators(req)
+        tf_hi = min(o.tf_max, o.max_rk4_step * N * o.rk4_substeps)
+        tf_bounds = (o.tf_min, tf_hi)
+        route = shortest_route(self.port, req.start[IX::2][:2] if False else
+                               np.array([req.start[IX], req.start[IY]]),
+                               np.array([req.goal.x, req.goal.y]), margin=self.B)
+        guess = None
+        prev = self._previous(previous)
+        if (warm is None or warm) and prev is not None:
+            guess = shifted_guess(prev.t, prev.X, prev.A, req.stamp - prev.stamp, req, a0,
+                                  tf_bounds, prev.lam_x, prev.lam_g)
+        if guess is None:
+            guess = linear_guess(req, route, N, self._neutral(a0), o.speed_band, self.L,
+                                 tf_bounds, 0.5 * o.goal_tolerance.position)
+            guess.A[:, 0] = a0
+        regions = corridor(self.port, route, CORRIDOR_SPACING, max_halfplanes=o.halfplanes) \
+            if o.collision_avoidance else None
+        result = None
+        for attempt in range(2):
+            P = self._parameters(req, guess, regions)
+            V, lam_x, lam_g, stats = self._solve(req, guess, P, a0, tf_bounds)
+            X, A, tf = tr.layout.unpack(V, tr.a_scale)
+            result = self._finish(req, X, A, tf, V, P, lam_x, lam_g, stats, guess.init,
+                                  t_start)
+            if result.ok or regions is None or attempt == 1:
+                break
+            # re-assign the corridor regions along the failed iterate and try once more
+            guess = Guess(X, A, tf, guess.init + "+reassign", lam_x, lam_g)
+        return result
+
+    # -- helpers --------------------------------------------------------------------------
+    def _neutral(self, a0: np.ndarray) -> np.ndarray:
+        n = self.limits.neutral()
+        if "n_prop" in self.limits.names and self.limits.fixed[
+                self.limits.names.index("n_prop")] is None:
+            n[self.limits.names.index("n_prop")] = 0.5 * self.limits.hi[
+                self.limits.names.index("n_prop")]
+        return n
+
+    def _start_actuators(self, req: PlanRequest) -> np.ndarray:
+        if req.start_actuators is None:
+            a0 = self._neutral(self.limits.neutral())
+        else:
+            a0 = np.array(req.start_actuators, dtype=float)
+        a0 = np.clip(a0, self.limits.lo, self.limits.hi)
+        for i, f in enumerate(self.limits.fixed):
+            if f is not None:
+                a0[i] = f
+        return a0
+
+    def _previous(self, plan: dict | None) -> _Solution | None:
+        if plan is None:
+            return self.last
+        try:
+            t = np.asarray(plan["t"], float)
+            X = np.stack([np.asarray(plan["states"][n], float) for n in STATE_NAMES])
+            A = np.stack([np.asarray(plan["actuators"][n], float) for n in self.limits.names])
+            if X.shape[1] != self.options.n_segments + 1 or A.shape[1] != X.shape[1]:
+                return None
+            return _Solution(t, X, A, float(plan.get("stamp", 0.0)), None, None)
+        except (KeyError, TypeError, ValueError):
+            return None
+
+    def _parameters(self, req: PlanRequest, guess: Guess, regions) -> np.ndarray:
+        tr = self.transcription
+        m, S = tr.m, tr.S
+        if regions is not None:
+            ts = np.linspace(0.0, guess.tf, S)
+            tk = np.linspace(0.0, guess.tf, tr.N + 1)
+            pts = np.column_stack([np.interp(ts, tk, guess.X[IX]),
+                                   np.interp(ts, tk, guess.X[IY])])
+            idx = assign_regions(regions, pts, pin_ends=False)
+            Ahp, bhp = stacked_halfplanes(regions, idx, m)  # (S, m, 2), (S, m)
+            Ahp, bhp = Ahp.copy(), bhp.copy()
+            Ahp[0] = [1.0, 0.0]  # the start is data: no constraint on it
+            bhp[0] = 1e5
+        else:
+            Ahp = np.tile(np.array([1.0, 0.0]), (S, m, 1))
+            bhp = np.full((S, m), 1e5)
+        Amat = np.concatenate([Ahp[s] for s in range(S)], axis=1)  # (m, 2S)
+        g = req.goal
+        head = [g.x, g.y, g.psi, req.wind_speed, req.wind_direction]
+        return np.concatenate([head, Amat.ravel(order="F"), bhp.ravel()])
+
+    def _bounds(self, req: PlanRequest, a0: np.ndarray, tf_bounds) -> tuple:
+        tr = self.transcription
+        N = tr.N
+        x0 = np.array(req.start)
+        xmin, ymin, xmax, ymax = self.port.water.bounds
+        lo = np.array([xmin - 5, -0.3, ymin - 5, -0.5, x0[IPSI] - 4 * np.pi, -0.3])
+        hi = np.array([xmax + 5, 1.5, ymax + 5, 0.5, x0[IPSI] + 4 * np.pi, 0.3])
+        Xlo = np.tile(lo[:, None], (1, N + 1))
+        Xhi = np.tile(hi[:, None], (1, N + 1))
+        Xlo[:, 0] = Xhi[:, 0] = x0
+        tol = self.options.goal_tolerance
+        for i, v in ((IU, tol.speed), (IV, tol.speed), (5, tol.yaw_rate)):
+            Xlo[i, N], Xhi[i, N] = -v, v
+        Alo = np.tile(self.limits.lo[:, None], (1, N + 1))
+        Ahi = np.tile(self.limits.hi[:, None], (1, N + 1))
+        for i, f in enumerate(self.limits.fixed):
+            if f is not None:
+                Alo[i], Ahi[i] = f, f
+        Alo[:, 0] = Ahi[:, 0] = a0
+        lbx = tr.layout.pack(Xlo, Alo, tf_bounds[0], tr.a_scale)
+        ubx = tr.layout.pack(Xhi, Ahi, tf_bounds[1], tr.a_scale)
+        return lbx, ubx
+
+    def _solve(self, req, guess: Guess, P, a0, tf_bounds):
+        tr = self.transcription
+        lbx, ubx = self._bounds(req, a0, tf_bounds)
+        x0 = tr.layout.pack(guess.X, guess.A, float(np.clip(guess.tf, *tf_bounds)), tr.a_scale)
+        x0 = np.clip(x0, lbx, ubx)
+        warm = guess.lam_g is not None and guess.lam_g.size == tr.lbg.size
+        solver = tr.solver(warm=warm)
+        args = {"x0": x0, "p": P, "lbx": lbx, "ubx": ubx, "lbg": tr.lbg, "ubg": tr.ubg}
+        if warm:
+            args |= {"lam_x0": guess.lam_x, "lam_g0": guess.lam_g}
+        t0 = time.perf_counter()
+        sol = solver(**args)
+        stats = dict(solver.stats())
+        stats["wall"] = time.perf_counter() - t0
+        stats["warm"] = warm
+        return (np.asarray(sol["x"]).ravel(), np.asarray(sol["lam_x"]).ravel(),
+                np.asarray(sol["lam_g"]).ravel(), stats)
+
+    def _violations(self, V, P) -> dict[str, float]:
+        tr = self.transcription
+        g = np.asarray(tr.g_fn(V, P)).ravel()
+        out = {}
+        for name, (a, b) in tr.g_index.items():
+            v = np.maximum(g[a:b] - tr.ubg[a:b], tr.lbg[a:b] - g[a:b])
+            out[name] = float(np.max(v)) if v.size else 0.0
+        return out
+
+    def _finish(self, req, X, A, tf, V, P, lam_x, lam_g, stats, init, t_start) -> PlanResult:
+        o = self.options
+        N = o.n_segments
+        t = np.linspace(0.0, tf, N + 1)
+        ret = stats.get("return_status", "unknown")
+        iters = int(stats.get("iter_count", 0))
+        checks = verify(self.model, self.limits, self.port, self.dom, o.speed_band,
+                        o.goal_tolerance, req, t, X, A, o.collision_avoidance)
+        viol = self._violations(V, P)
+        worst = max(viol, key=viol.get)
+        if ret == "Solve_Succeeded" and checks.passed:
+            status, reason = "optimal", "converged; verification passed"
+        elif checks.passed and ret in ("Solved_To_Acceptable_Level",
+                                       "Maximum_Wall_Time_Exceeded",
+                                       "Maximum_Iterations_Exceeded",
+                                       "Search_Direction_Becomes_Too_Small"):
+            status, reason = "feasible", f"{ret}; the iterate passed verification"
+        elif ret in ("Infeasible_Problem_Detected", "Restoration_Failed",
+                     "Local_Infeasibility"):
+            status = "infeasible"
+            reason = f"{ret}; most violated constraint: {worst} ({viol[worst]:.3g})"
+        else:
+            status = "infeasible" if ret.startswith("Solve") else "failed"
+            why = "; ".join(checks.failures()) or ret
+            reason = f"{ret}; {why}; most violated constraint: {worst} ({viol[worst]:.3g})"
+        solve_time = time.perf_counter() - t_start
+        plan = self._plan_dict(req, t, X, A, tf, status, reason, checks, iters, solve_time,
+                               viol[worst], init)
+        res = PlanResult(status, reason, plan, checks, solve_time, iters, tf,
+                         {"return_status": ret, "violations": viol, "init": init,
+                          "nlp_time": stats.get("wall", 0.0), "warm": stats.get("warm")})
+        if res.ok:
+            self.last = _Solution(t, X, A, req.stamp, lam_x, lam_g)
+            self.last_valid_plan = plan
+        return res
+
+    def _plan_dict(self, req, t, X, A, tf, status, reason, checks, iters, solve_time,
+                   max_violation, init) -> dict:
+        o = self.options
+        names = self.limits.names
+        g = req.goal
+        band = o.speed_band
+        problem = {
+            "ship": {"name": self.model.name, "L": self.L, "B": self.B,
+                     "source": self.model.params.source},
+            "port": {"name": self.port.name, "source": self.port.source},
+            "start": dict(zip(STATE_NAMES, map(float, req.start), strict=True)),
+            "goal": {"x": g.x, "y": g.y, "psi": g.psi, "u": 0.0, "v": 0.0, "r": 0.0},
+            "goal_tolerance": {"position": o.goal_tolerance.position,
+                               "heading": o.goal_tolerance.heading,
+                               "speed": o.goal_tolerance.speed,
+                               "yaw_rate": o.goal_tolerance.yaw_rate},
+            "wind": {"speed": req.wind_speed, "direction": req.wind_direction},
+            "speed_band": {"enabled": band.enabled, "u_sN": band.u_sN,
+                           "lower": list(band.lower), "upper": list(band.upper),
+                           "distance": "euclidean distance of midship to the goal point",
+                           "d": "D / L"},
+            "ship_domain": {"lambda": self.dom.lam, "W": self.dom.W, "U_min": self.dom.U_min,
+                            "U_max": self.dom.U_max, "n_vertices": self.dom.n_vertices},
+            "actuator_limits": {n: {"min": float(self.limits.lo[i]),
+                                    "max": float(self.limits.hi[i]),
+                                    "rate": float(self.limits.plan_rate[i])}
+                                for i, n in enumerate(names)},
+            "options": {"objective": o.objective, "n_segments": o.n_segments,
+                        "rk4_substeps": o.rk4_substeps, "solver": o.solver,
+                        "speed_limit": band.enabled,
+                        "collision_avoidance": o.collision_avoidance,
+                        "max_solve_time": o.max_solve_time,
+                        "terminal_hold": self.transcription.terminal_hold,
+                        "saturation_profile": self.model.params.saturation_profile},
+        }
+        return {
+            "schema": "berth_msgs_json/Plan/1",
+            "plan_id": uuid.uuid4().hex[:12],
+            "stamp": float(req.stamp),
+            "frame": "mmg_earth",
+            "ship": self.model.name,
+            "status": status,
+            "message": reason,
+            "wind": {"speed": req.wind_speed, "direction": req.wind_direction},
+            "t": t.tolist(),
+            "states": {n: X[i].tolist() for i, n in enumerate(STATE_NAMES)},
+            "commands": {n: A[i, 1:].tolist() for i, n in enumerate(names)},
+            "actuators": {n: A[i].tolist() for i, n in enumerate(names)},
+            "tf": float(tf),
+            "solver": {"name": o.solver, "iterations": iters, "solve_time": solve_time,
+                       "max_violation": max(max_violation, 0.0), "init": init},
+            "checks": _jsonable(checks.to_dict()),
+            "problem": problem,
+        }
+
+
+def _jsonable(d):
+    if isinstance(d, dict):
+        return {k: _jsonable(v) for k, v in d.items()}
+    if isinstance(d, float) and not math.isfinite(d):
+        return None
+    return d
+
+
+__all__ = ["PlanResult", "Planner", "ca", "replace"]

@@ -1,0 +1,145 @@
+"""What to solve: the planning problem as plain data (no CasADi here).
+
+A :class:`PlannerConfig` fixes everything that shapes the NLP (ship, port, options): one
+NLP is built per config. A :class:`PlanRequest` carries what changes between solves
+(start state, goal pose, frozen wind, request time); it only sets parameters and bounds.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, replace
+
+import numpy as np
+
+from .errors import InputError
+from .port import DockingPose
+
+OBJECTIVES = ("min_time", "paper")
+SOLVERS = ("ipopt",)
+
+
+@dataclass(frozen=True)
+class SpeedBand:
+    """Speed-reduction band after Inoue (paper's table): u_d = c1 d + c2 (1 - exp(-c3 d)),
+    with d = D / L (D distance to the berth point, m) and u = u_d * u_sN [m/s].
+
+    u_sN is not given by the paper; 7.5 m/s is the value at which all six case starts and the
+    random generator's base state lie inside the band (planner_notes §4, docs/decisions.md).
+    """
+
+    enabled: bool = True
+    u_sN: float = 7.5
+    lower: tuple[float, float, float] = (1.50e-3, 1.70e-2, 3.78e-1)
+    upper: tuple[float, float, float] = (5.06e-3, 2.04e-2, 1.10)
+
+    def limits(self, D, L: float):
+        """(u_min, u_max) [m/s] at distance D [m] (numpy or CasADi)."""
+        import casadi as ca
+
+        exp = ca.exp if isinstance(D, (ca.SX, ca.MX)) else np.exp
+        d = D / L
+        lo = self.u_sN * (self.lower[0] * d + self.lower[1] * (1 - exp(-self.lower[2] * d)))
+        hi = self.u_sN * (self.upper[0] * d + self.upper[1] * (1 - exp(-self.upper[2] * d)))
+        return lo, hi
+
+
+@dataclass(frozen=True)
+class GoalTolerance:
+    """Terminal tolerances: position [m], heading [rad], speeds u, v [m/s]; yaw rate [rad/s]."""
+
+    position: float = 0.3
+    heading: float = 0.05
+    speed: float = 0.02
+    yaw_rate: float = 0.005
+
+
+@dataclass(frozen=True)
+class PlannerOptions:
+    """Options that shape the NLP (a change means a new NLP)."""
+
+    n_segments: int = 40
+    rk4_substeps: int = 4
+    objective: str = "min_time"
+    speed_band: SpeedBand = field(default_factory=SpeedBand)
+    collision_avoidance: bool = True
+    solver: str = "ipopt"
+    max_solve_time: float = 20.0
+    max_iter: int = 800
+    tf_min: float = 10.0
+    tf_max: float = 2000.0
+    max_rk4_step: float = 2.5
+    goal_tolerance: GoalTolerance = field(default_factory=GoalTolerance)
+    terminal_hold: bool | None = None  # None: on for ships with a bow thruster
+    halfplanes: int = 12
+    collision_margin: float = 0.0
+    saturation_profile: str | None = None
+
+    def validated(self) -> PlannerOptions:
+        def bad(name: str, why: str) -> InputError:
+            return InputError(f"options.{name}", why)
+
+        if not isinstance(self.n_segments, int) or not 2 <= self.n_segments <= 400:
+            raise bad("n_segments", "expected an integer in [2, 400]")
+        if not isinstance(self.rk4_substeps, int) or not 1 <= self.rk4_substeps <= 20:
+            raise bad("rk4_substeps", "expected an integer in [1, 20]")
+        if self.objective not in OBJECTIVES:
+            raise bad("objective", f"expected one of {', '.join(OBJECTIVES)}")
+        if self.solver not in SOLVERS:
+            raise bad("solver", f"expected one of {', '.join(SOLVERS)}")
+        for name in ("max_solve_time", "tf_min", "tf_max", "max_rk4_step"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise bad(name, "expected a positive number")
+        if self.tf_min >= self.tf_max:
+            raise bad("tf_min", "must be below tf_max")
+        if not self.speed_band.u_sN > 0:
+            raise bad("speed_band.u_sN", "expected a positive speed [m/s]")
+        return self
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class PlanRequest:
+    """One planning request: start state (lab order x,u,y,v,psi,r), start actuator
+    positions (None: neutral), goal, wind frozen at the request time (speed m/s, direction
+    it blows from, rad), request time ``stamp`` [s]."""
+
+    start: tuple[float, ...]
+    goal: DockingPose
+    wind_speed: float = 0.0
+    wind_direction: float = 0.0
+    stamp: float = 0.0
+    start_actuators: tuple[float, ...] | None = None
+
+    def with_start(self, start, stamp: float) -> PlanRequest:
+        return replace(self, start=tuple(float(s) for s in start), stamp=stamp)
+
+
+def check_request(req: PlanRequest, n_act: int) -> None:
+    """Reject malformed requests with an error naming the field."""
+    from .ships.model import STATE_NAMES
+
+    if len(req.start) != 6:
+        raise InputError("start", "expected 6 values x,u,y,v,psi,r")
+    for name, v in zip(STATE_NAMES, req.start, strict=True):
+        if not _finite(v):
+            raise InputError(f"start.{name}", "not a finite number")
+    for name in ("x", "y", "psi"):
+        if not _finite(getattr(req.goal, name)):
+            raise InputError(f"goal.{name}", "not a finite number")
+    if not _finite(req.wind_speed) or req.wind_speed < 0:
+        raise InputError("wind.speed", "must be a finite, non-negative speed [m/s]")
+    if req.wind_speed > 30:
+        raise InputError("wind.speed", "above 30 m/s: outside the model's validity")
+    if not _finite(req.wind_direction):
+        raise InputError("wind.direction", "not a finite number")
+    if req.start_actuators is not None:
+        if len(req.start_actuators) != n_act or not all(map(_finite, req.start_actuators)):
+            raise InputError("start_actuators", f"expected {n_act} finite numbers")
+
+
+def _finite(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)

@@ -1,0 +1,213 @@
+"""Direct multiple shooting transcription, built ONCE per (ship, port, options).
+
+Decision variables (scaled): states at the N+1 knots, actual actuator positions at the knots
+(linear ramps in between, slope bounded by the planning rate), and the free final time tf.
+Each segment is integrated with ``rk4_substeps`` RK4 steps of the ship model; the segment
+function is SX, expanded, and mapped over the segments. Requests change only parameters
+(goal, wind, collision half-planes per sample) and bounds (start state, start actuators).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from .actuators import ActuatorLimits
+from .constraints import band_function, domain_function
+from .domain import DomainParams
+from .problem import PlannerOptions
+from .ships.model import IPSI, IR, IU, IV, IX, IY, ShipModel
+
+#: Variable scales (planner_notes §7): positions, speeds, heading, yaw rate; tf.
+STATE_SCALE = np.array([10.0, 0.5, 10.0, 0.5, 1.0, 0.05])
+TF_SCALE = 100.0
+#: Objective weights of the minimum-time objective (see docs/decisions.md).
+W_RATE = 1e-2
+W_TERMINAL = 1e-2
+#: Terminal "hold" tolerances on du/dt, dv/dt [m/s^2] and dr/dt [rad/s^2].
+HOLD_TOL = (2e-4, 2e-4, 2e-5)
+
+
+def stage_function(model: ShipModel, M: int) -> ca.Function:
+    """(x_k, a_k, a_k1, h, w) -> (x_{k+1}, X_sub (6 x M)): M RK4 steps over a segment of
+    length h with actuators ramping linearly from a_k to a_k1."""
+    na = model.n_act
+    x = ca.SX.sym("x", 6)
+    a0 = ca.SX.sym("a0", na)
+    a1 = ca.SX.sym("a1", na)
+    h = ca.SX.sym("h")
+    w = ca.SX.sym("w", 2)
+    dt = h / M
+    xs = []
+    xi = x
+    for j in range(M):
+        def act(frac):
+            return a0 + (a1 - a0) * frac
+
+        f0, fm, f1 = j / M, (j + 0.5) / M, (j + 1.0) / M
+        k1 = model.f(xi, act(f0), w)
+        k2 = model.f(xi + dt / 2 * k1, act(fm), w)
+        k3 = model.f(xi + dt / 2 * k2, act(fm), w)
+        k4 = model.f(xi + dt * k3, act(f1), w)
+        xi = xi + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        xs.append(xi)
+    F = ca.Function("segment", [x, a0, a1, h, w], [xi, ca.horzcat(*xs)])
+    return F.expand()
+
+
+@dataclass
+class Layout:
+    """Index bookkeeping of the scaled decision vector V = [X (6, N+1), A (na, N+1), tf]."""
+
+    N: int
+    na: int
+
+    @property
+    def nx(self) -> int:
+        return 6 * (self.N + 1)
+
+    @property
+    def nv(self) -> int:
+        return self.nx + self.na * (self.N + 1) + 1
+
+    def pack(self, X: np.ndarray, A: np.ndarray, tf: float, a_scale: np.ndarray) -> np.ndarray:
+        Xs = (X / STATE_SCALE[:, None]).ravel(order="F")
+        As = (A / a_scale[:, None]).ravel(order="F")
+        return np.concatenate([Xs, As, [tf / TF_SCALE]])
+
+    def unpack(self, V, a_scale: np.ndarray):
+        V = np.asarray(V, dtype=float).ravel()
+        X = V[: self.nx].reshape((6, self.N + 1), order="F") * STATE_SCALE[:, None]
+        A = V[self.nx: self.nv - 1].reshape((self.na, self.N + 1), order="F") * a_scale[:, None]
+        return X, A, float(V[-1] * TF_SCALE)
+
+
+class Transcription:
+    """The NLP of one planner configuration and its IPOPT solvers (cold and warm)."""
+
+    def __init__(self, model: ShipModel, limits: ActuatorLimits, dom: DomainParams,
+                 options: PlannerOptions) -> None:
+        self.model = model
+        self.limits = limits
+        self.dom = dom
+        self.options = options
+        N, M = options.n_segments, options.rk4_substeps
+        na = model.n_act
+        self.N, self.M, self.na = N, M, na
+        self.S = N * M + 1  # collision/band samples: start + every RK4 sub-step end
+        self.m = options.halfplanes
+        self.layout = Layout(N, na)
+        self.a_scale = np.maximum(np.maximum(np.abs(limits.lo), np.abs(limits.hi)), 1e-3)
+        self.free = np.array([f is None for f in limits.fixed])
+        L = model.params["principal"]["L"]
+
+        V = ca.MX.sym("V", self.layout.nv)
+        nx = self.layout.nx
+        X = ca.diag(ca.DM(STATE_SCALE)) @ ca.reshape(V[:nx], 6, N + 1)
+        A = ca.diag(ca.DM(self.a_scale)) @ ca.reshape(V[nx: self.layout.nv - 1], na, N + 1)
+        tf = V[-1] * TF_SCALE
+        n_p = 5 + self.S * self.m * 3
+        P = ca.MX.sym("P", n_p)
+        goal = P[0:3]
+        wind = P[3:5]
+        Ahp = ca.reshape(P[5: 5 + 2 * self.S * self.m], self.m, 2 * self.S)
+        bhp = ca.reshape(P[5 + 2 * self.S * self.m:], self.m, self.S)
+
+        F = stage_function(model, M)
+        Fm = F.map(N, "serial")
+        h = tf / N
+        Xend, Xsub = Fm(X[:, :N], A[:, :N], A[:, 1:], h, wind)
+        g, lbg, ubg = [], [], []
+        self.g_index: dict[str, tuple[int, int]] = {}
+
+        def add(name, expr, lo, hi):
+            start = sum(int(e.numel()) for e in g)
+            g.append(ca.vec(expr))
+            n = int(expr.numel())
+            lbg.append(np.broadcast_to(lo, n).astype(float))
+            ubg.append(np.broadcast_to(hi, n).astype(float))
+            self.g_index[name] = (start, start + n)
+
+        add("dynamics", (Xend - X[:, 1:]) / ca.DM(STATE_SCALE), 0.0, 0.0)
+        rate_ref = limits.plan_rate * (options.tf_max / N)
+        dA = A[:, 1:] - A[:, :N]
+        idx = [i for i in range(na) if self.free[i]]
+        K = ca.DM(limits.plan_rate[idx])
+        scale = ca.DM(1.0 / rate_ref[idx])
+        add("actuator_rate", ca.vertcat((dA[idx, :] - K * h) * scale,
+                                        (-dA[idx, :] - K * h) * scale), -np.inf, 0.0)
+        samples = ca.horzcat(X[:, 0], Xsub)
+        if options.speed_band.enabled:
+            band = band_function(options.speed_band, L).map(self.S, "serial")
+            add("speed_band", 10.0 * band(samples, goal), -np.inf, 0.0)
+        if options.collision_avoidance:
+            domf = domain_function(dom, self.m, options.collision_margin).map(self.S, "serial")
+            add("collision", domf(samples, Ahp, bhp), -np.inf, 0.0)
+        xN = X[:, N]
+        tol = options.goal_tolerance
+        pos_err2 = (xN[IX] - goal[0]) ** 2 + (xN[IY] - goal[1]) ** 2
+        head_err = 1 - ca.cos(xN[IPSI] - goal[2])
+        add("terminal_position", pos_err2 / tol.position**2 - 1.0, -np.inf, 0.0)
+        add("terminal_heading", head_err / (1 - np.cos(tol.heading)) - 1.0, -np.inf, 0.0)
+        hold = options.terminal_hold
+        if hold is None:
+            hold = "n_bt" in limits.names
+        self.terminal_hold = bool(hold)
+        if hold:
+            xdot = model.f(xN, A[:, N], wind)
+            acc = ca.vertcat(xdot[IU], xdot[IV], xdot[IR]) / ca.DM(HOLD_TOL)
+            add("terminal_hold", acc, -1.0, 1.0)
+
+        if options.objective == "min_time":
+            nf = max(len(idx), 1)
+            J = tf / TF_SCALE
+            if idx:
+                J += W_RATE * ca.sumsqr(dA[idx, :] * scale) / (N * nf)
+            J += W_TERMINAL * (pos_err2 / tol.position**2 + head_err / (1 - np.cos(tol.heading)))
+        else:  # the paper's product objective (degenerate under a terminal equality)
+            ref = ca.vertcat(goal[0], 0, goal[1], 0, goal[2], 0)
+            d = X - ca.repmat(ref, 1, N + 1)
+            e2 = ca.sum1(d[[IX, IU, IY, IV, IR], :] ** 2) + 2 * (1 - ca.cos(d[IPSI, :]))
+            w_trap = np.full(N + 1, 1.0)
+            w_trap[[0, -1]] = 0.5
+            J = e2[N] * ca.dot(ca.DM(w_trap), e2.T) * h
+        self.g = ca.vertcat(*g)
+        self.lbg = np.concatenate(lbg)
+        self.ubg = np.concatenate(ubg)
+        self.nlp = {"x": V, "p": P, "f": J, "g": self.g}
+        self._solvers: dict[str, ca.Function] = {}
+        self.n_params = n_p
+        self.samples_fn = ca.Function("samples", [V, P], [samples])
+        self.g_fn = ca.Function("g", [V, P], [self.g])
+
+    def solver(self, warm: bool) -> ca.Function:
+        key = "warm" if warm else "cold"
+        if key not in self._solvers:
+            o = self.options
+            opts = {
+                "print_time": False,
+                "error_on_fail": False,
+                "ipopt.print_level": 0,
+                "ipopt.sb": "yes",
+                "ipopt.tol": 1e-6,
+                "ipopt.constr_viol_tol": 1e-6,
+                "ipopt.acceptable_tol": 1e-4,
+                "ipopt.acceptable_constr_viol_tol": 1e-5,
+                "ipopt.acceptable_iter": 8,
+                "ipopt.max_iter": o.max_iter,
+                "ipopt.max_wall_time": float(o.max_solve_time),
+                "ipopt.linear_solver": "mumps",
+                "ipopt.mu_strategy": "adaptive",
+                "ipopt.bound_relax_factor": 0.0,
+            }
+            if warm:
+                opts |= {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-4,
+                         "ipopt.warm_start_bound_push": 1e-6,
+                         "ipopt.warm_start_mult_bound_push": 1e-6,
+                         "ipopt.warm_start_slack_bound_push": 1e-6}
+            else:
+                opts |= {"ipopt.mu_init": 1e-2}
+            self._solvers[key] = ca.nlpsol(f"berth_{key}", "ipopt", self.nlp, opts)
+        return self._solvers[key]

@@ -1,0 +1,126 @@
+"""Independent checks of a plan: re-simulation, speed band and exact inside-port test on a
+fine time grid, terminal pose. Nothing here uses the NLP's own constraint functions."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+
+from .actuators import ActuatorLimits, plan_command
+from .domain import DomainParams, domain_vertices
+from .frames import wrap_angle
+from .port import Port, ship_outline
+from .problem import GoalTolerance, PlanRequest, SpeedBand
+from .ships.model import IPSI, IR, IU, IV, IX, IY, ShipModel
+from .simulate import replay, simulate
+
+#: Fine grid of the checks [s] and the tolerance of the band check [m/s].
+FINE_DT = 0.25
+BAND_TOL = 2e-3
+#: A plan passes when the re-simulated position stays within this of the plan [m].
+DEFECT_TOL = 0.01
+
+
+@dataclass
+class Checks:
+    """Verification results (all distances in m, speeds in m/s, angles in rad)."""
+
+    max_defect: float
+    max_defect_lagged: float
+    speed_band: bool
+    band_violation: float
+    inside_port: bool
+    hull_inside: bool
+    min_clearance: float
+    terminal_error: dict
+    terminal_ok: bool
+    finite: bool
+    collision_required: bool = True
+
+    @property
+    def passed(self) -> bool:
+        return (self.finite and self.max_defect < DEFECT_TOL and self.speed_band
+                and (self.inside_port or not self.collision_required)
+                and self.hull_inside and self.terminal_ok)
+
+    def failures(self) -> list[str]:
+        """Which checks failed, each with its measured value."""
+        out = []
+        if not self.finite:
+            return ["non-finite values in the plan or its re-simulation"]
+        if self.max_defect >= DEFECT_TOL:
+            out.append(f"re-simulation defect {self.max_defect:.3f} m >= {DEFECT_TOL} m")
+        if not self.speed_band:
+            out.append(f"speed band violated by {self.band_violation:.4f} m/s")
+        if self.collision_required and not self.inside_port:
+            out.append(f"ship domain leaves the water (clearance {self.min_clearance:.3f} m)")
+        if not self.hull_inside:
+            out.append("hull leaves the water")
+        if not self.terminal_ok:
+            e = self.terminal_error
+            out.append(f"terminal error position {e['position']:.3f} m, heading "
+                       f"{e['heading']:.3f} rad, speed {e['speed']:.3f} m/s")
+        return out
+
+    def to_dict(self) -> dict:
+        return {"speed_band": self.speed_band, "inside_port": self.inside_port,
+                "min_clearance": self.min_clearance, "max_defect": self.max_defect,
+                "max_defect_lagged": self.max_defect_lagged,
+                "band_violation": self.band_violation, "hull_inside": self.hull_inside,
+                "terminal_error": self.terminal_error, "terminal_ok": self.terminal_ok,
+                "finite": self.finite, "passed": self.passed}
+
+
+def verify(model: ShipModel, limits: ActuatorLimits, port: Port, dom: DomainParams,
+           band: SpeedBand, tol: GoalTolerance, req: PlanRequest, t: np.ndarray,
+           X: np.ndarray, A: np.ndarray, collision: bool = True) -> Checks:
+    """Check a plan (knot times t (N+1,), states X (6, N+1), actuators A (n_act, N+1))."""
+    finite = bool(np.all(np.isfinite(X)) and np.all(np.isfinite(A)) and np.isfinite(t[-1]))
+    if not finite:
+        return Checks(np.inf, np.inf, False, np.inf, False, False, -np.inf, {}, False, False,
+                      collision)
+    wind = (req.wind_speed, req.wind_direction)
+    tt, Xf = replay(model, X[:, 0], t, A.T, FINE_DT / 5, wind)
+    Xk = np.stack([np.interp(t, tt, Xf[:, i]) for i in range(6)])
+    max_defect = float(np.max(np.hypot(Xk[IX] - X[IX], Xk[IY] - X[IY])))
+    # the physical actuators (lag) driven by the lead command
+    dt = 0.05
+    n = max(1, int(np.ceil(t[-1] / dt)))
+    C = plan_command(t, A.T, limits.lag, dt * np.arange(n))
+    sim = simulate(model, X[:, 0], A[:, 0], C, dt, wind)
+    Xl = np.stack([np.interp(t, sim.t, sim.states[:, i]) for i in range(6)])
+    max_defect_lagged = float(np.max(np.hypot(Xl[IX] - X[IX], Xl[IY] - X[IY])))
+    # fine grid from the exact replay (the start itself is data, not a decision: skipped)
+    step = max(1, round(FINE_DT / (tt[1] - tt[0])))
+    G = Xf[step::step]
+    if not np.all(np.isfinite(Xf)):
+        return Checks(np.inf, np.inf, False, np.inf, False, False, -np.inf, {}, False, False,
+                      collision)
+    L = model.params["principal"]["L"]
+    B = model.params["principal"]["B"]
+    if band.enabled:
+        D = np.hypot(G[:, IX] - req.goal.x, G[:, IY] - req.goal.y)
+        lo, hi = band.limits(D, L)
+        viol = float(max(np.max(G[:, IU] - hi), np.max(lo - G[:, IU]), 0.0))
+    else:
+        viol = 0.0
+    polys = [shapely.Polygon(p) for p in domain_vertices(
+        dom, G[:, IX], G[:, IY], G[:, IPSI], G[:, IU], G[:, IV])]
+    hulls = [shapely.Polygon(ship_outline(g[IX], g[IY], g[IPSI], L, B)) for g in G]
+    water = port.water
+    inside = bool(np.all(shapely.contains(water, polys)))
+    hull_inside = bool(np.all(shapely.contains(water, hulls)))
+    dist = shapely.distance(water.boundary, polys)
+    sign = np.where(shapely.contains(water, polys), 1.0, -1.0)
+    min_clear = float(np.min(dist * sign))
+    end = Xf[-1]
+    err = {"position": float(np.hypot(end[IX] - req.goal.x, end[IY] - req.goal.y)),
+           "heading": float(abs(wrap_angle(end[IPSI] - req.goal.psi))),
+           "speed": float(np.hypot(end[IU], end[IV])), "yaw_rate": float(abs(end[IR]))}
+    term_ok = (err["position"] <= tol.position * 1.05 + 0.01
+               and err["heading"] <= tol.heading * 1.05 + 1e-3
+               and err["speed"] <= np.sqrt(2) * tol.speed + 1e-3)
+    return Checks(max_defect, max_defect_lagged, viol <= BAND_TOL, viol, inside, hull_inside,
+                  min_clear, err, bool(term_ok), True, collision)
