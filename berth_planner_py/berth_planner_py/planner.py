@@ -22,7 +22,7 @@ from .actuators import ActuatorLimits
 from .corridor import assign_regions, corridor, shortest_route, stacked_halfplanes
 from .domain import DomainParams, domain_vertices
 from .errors import InputError
-from .guess import Guess, linear_guess, shifted_guess
+from .guess import Guess, linear_guess, shifted_guess, surge_balanced_actuators
 from .port import DockingPose, Port, default_goal, default_port, ship_outline
 from .problem import PlannerOptions, PlanRequest, check_request
 from .ships.model import IPSI, IU, IV, IX, IY, STATE_NAMES, build_model
@@ -30,6 +30,7 @@ from .transcription import Transcription
 from .verify import Checks, verify
 
 CORRIDOR_SPACING = 4.0  # m between corridor seeds along the route
+ROUTE_MARGIN = 1.0  # m kept from land by the guide route (about the domain's half-width)
 
 
 @dataclass
@@ -141,9 +142,8 @@ class Planner:
         a0 = self._start_actuators(req)
         tf_hi = min(o.tf_max, o.max_rk4_step * N * o.rk4_substeps)
         tf_bounds = (o.tf_min, tf_hi)
-        route = shortest_route(self.port, req.start[IX::2][:2] if False else
-                               np.array([req.start[IX], req.start[IY]]),
-                               np.array([req.goal.x, req.goal.y]), margin=self.B)
+        route = shortest_route(self.port, np.array([req.start[IX], req.start[IY]]),
+                               np.array([req.goal.x, req.goal.y]), margin=ROUTE_MARGIN)
         guess = None
         prev = self._previous(previous)
         if (warm is None or warm) and prev is not None:
@@ -152,6 +152,8 @@ class Planner:
         if guess is None:
             guess = linear_guess(req, route, N, self._neutral(a0), o.speed_band, self.L,
                                  tf_bounds, 0.5 * o.goal_tolerance.position)
+            guess.A = surge_balanced_actuators(self.model, self.limits, guess.X, guess.tf,
+                                               (req.wind_speed, req.wind_direction))
             guess.A[:, 0] = a0
         regions = corridor(self.port, route, CORRIDOR_SPACING, max_halfplanes=o.halfplanes) \
             if o.collision_avoidance else None

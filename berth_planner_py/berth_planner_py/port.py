@@ -25,6 +25,8 @@ from shapely.geometry.base import BaseGeometry
 from shapely.geometry.polygon import orient
 from shapely.validation import explain_validity
 
+from .errors import InputError
+
 __all__ = [
     "INUKAI_SOURCE",
     "BerthFace",
@@ -46,8 +48,12 @@ FRAME = "mmg_earth"
 COORDINATES_NOTE = "coordinates are [x0, y0] in metres"
 
 
-class PortError(ValueError):
+class PortError(InputError):
     """Invalid port description; the message starts with the offending field/path."""
+
+    def __init__(self, message: str) -> None:
+        field, sep, reason = message.partition(": ")
+        super().__init__(field if sep else "port", reason if sep else message)
 
 
 @dataclass(frozen=True)

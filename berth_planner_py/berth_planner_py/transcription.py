@@ -26,6 +26,9 @@ TF_SCALE = 100.0
 #: Objective weights of the minimum-time objective (see docs/decisions.md).
 W_RATE = 1e-2
 W_TERMINAL = 1e-2
+#: How the segment function is mapped over the segments (2 cores here).
+MAP_MODE = "thread"
+MAP_THREADS = 2
 #: Terminal "hold" tolerances on du/dt, dv/dt [m/s^2] and dr/dt [rad/s^2].
 HOLD_TOL = (2e-4, 2e-4, 2e-5)
 
@@ -116,7 +119,7 @@ class Transcription:
         bhp = ca.reshape(P[5 + 2 * self.S * self.m:], self.m, self.S)
 
         F = stage_function(model, M)
-        Fm = F.map(N, "serial")
+        Fm = F.map(N, MAP_MODE, MAP_THREADS) if MAP_MODE == "thread" else F.map(N)
         h = tf / N
         Xend, Xsub = Fm(X[:, :N], A[:, :N], A[:, 1:], h, wind)
         g, lbg, ubg = [], [], []

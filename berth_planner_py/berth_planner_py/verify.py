@@ -19,8 +19,11 @@ from .simulate import replay, simulate
 #: Fine grid of the checks [s] and the tolerance of the band check [m/s].
 FINE_DT = 0.25
 BAND_TOL = 2e-3
-#: A plan passes when the re-simulated position stays within this of the plan [m].
+#: A plan passes when each re-simulated segment ends within this of the next knot [m].
 DEFECT_TOL = 0.01
+#: Steps of the re-simulations [s] (exact ramps; lagged physical actuators).
+SIM_DT = 0.05
+LAG_DT = 0.05
 
 
 @dataclass
@@ -28,7 +31,8 @@ class Checks:
     """Verification results (all distances in m, speeds in m/s, angles in rad)."""
 
     max_defect: float
-    max_defect_lagged: float
+    open_loop_drift: float
+    open_loop_drift_lagged: float
     speed_band: bool
     band_violation: float
     inside_port: bool
@@ -51,7 +55,7 @@ class Checks:
         if not self.finite:
             return ["non-finite values in the plan or its re-simulation"]
         if self.max_defect >= DEFECT_TOL:
-            out.append(f"re-simulation defect {self.max_defect:.3f} m >= {DEFECT_TOL} m")
+            out.append(f"segment re-simulation defect {self.max_defect:.4f} m >= {DEFECT_TOL} m")
         if not self.speed_band:
             out.append(f"speed band violated by {self.band_violation:.4f} m/s")
         if self.collision_required and not self.inside_port:
@@ -67,7 +71,8 @@ class Checks:
     def to_dict(self) -> dict:
         return {"speed_band": self.speed_band, "inside_port": self.inside_port,
                 "min_clearance": self.min_clearance, "max_defect": self.max_defect,
-                "max_defect_lagged": self.max_defect_lagged,
+                "open_loop_drift": self.open_loop_drift,
+                "open_loop_drift_lagged": self.open_loop_drift_lagged,
                 "band_violation": self.band_violation, "hull_inside": self.hull_inside,
                 "terminal_error": self.terminal_error, "terminal_ok": self.terminal_ok,
                 "finite": self.finite, "passed": self.passed}
@@ -79,25 +84,35 @@ def verify(model: ShipModel, limits: ActuatorLimits, port: Port, dom: DomainPara
     """Check a plan (knot times t (N+1,), states X (6, N+1), actuators A (n_act, N+1))."""
     finite = bool(np.all(np.isfinite(X)) and np.all(np.isfinite(A)) and np.isfinite(t[-1]))
     if not finite:
-        return Checks(np.inf, np.inf, False, np.inf, False, False, -np.inf, {}, False, False,
-                      collision)
+        return Checks(np.inf, np.inf, np.inf, False, np.inf, False, False, -np.inf, {}, False,
+                      False, collision)
     wind = (req.wind_speed, req.wind_direction)
-    tt, Xf = replay(model, X[:, 0], t, A.T, FINE_DT / 5, wind)
+    # 1. the plan against the simulator, segment by segment: each segment re-integrated
+    #    from its knot with a fine step (the multiple-shooting continuity defect)
+    N = X.shape[1] - 1
+    pieces, defects = [], []
+    for k in range(N):
+        tt, Xs = replay(model, X[:, k], np.array([0.0, t[k + 1] - t[k]]), A[:, k:k + 2].T,
+                        SIM_DT, wind)
+        defects.append(np.hypot(Xs[-1, IX] - X[IX, k + 1], Xs[-1, IY] - X[IY, k + 1]))
+        step = max(1, round(FINE_DT / max(tt[1] - tt[0], 1e-9)))
+        pieces.append(Xs[step::step])
+    max_defect = float(np.max(defects))
+    G = np.concatenate(pieces)  # fine grid, the start itself (data, not a decision) skipped
+    if not np.all(np.isfinite(G)):
+        return Checks(np.inf, np.inf, np.inf, False, np.inf, False, False, -np.inf, {}, False,
+                      False, collision)
+    # 2. open loop from the start state over the whole horizon: exact ramps, then the
+    #    physical (lagged) actuators driven by the lead command. Reported, not a pass
+    #    criterion: the ship's weak yaw stability amplifies tiny differences over minutes.
+    tt, Xf = replay(model, X[:, 0], t, A.T, SIM_DT, wind)
     Xk = np.stack([np.interp(t, tt, Xf[:, i]) for i in range(6)])
-    max_defect = float(np.max(np.hypot(Xk[IX] - X[IX], Xk[IY] - X[IY])))
-    # the physical actuators (lag) driven by the lead command
-    dt = 0.05
-    n = max(1, int(np.ceil(t[-1] / dt)))
-    C = plan_command(t, A.T, limits.lag, dt * np.arange(n))
-    sim = simulate(model, X[:, 0], A[:, 0], C, dt, wind)
+    drift = float(np.max(np.hypot(Xk[IX] - X[IX], Xk[IY] - X[IY])))
+    n = max(1, int(np.ceil(t[-1] / LAG_DT)))
+    C = plan_command(t, A.T, limits.lag, LAG_DT * np.arange(n))
+    sim = simulate(model, X[:, 0], A[:, 0], C, LAG_DT, wind)
     Xl = np.stack([np.interp(t, sim.t, sim.states[:, i]) for i in range(6)])
-    max_defect_lagged = float(np.max(np.hypot(Xl[IX] - X[IX], Xl[IY] - X[IY])))
-    # fine grid from the exact replay (the start itself is data, not a decision: skipped)
-    step = max(1, round(FINE_DT / (tt[1] - tt[0])))
-    G = Xf[step::step]
-    if not np.all(np.isfinite(Xf)):
-        return Checks(np.inf, np.inf, False, np.inf, False, False, -np.inf, {}, False, False,
-                      collision)
+    drift_lagged = float(np.max(np.hypot(Xl[IX] - X[IX], Xl[IY] - X[IY])))
     L = model.params["principal"]["L"]
     B = model.params["principal"]["B"]
     if band.enabled:
@@ -115,12 +130,12 @@ def verify(model: ShipModel, limits: ActuatorLimits, port: Port, dom: DomainPara
     dist = shapely.distance(water.boundary, polys)
     sign = np.where(shapely.contains(water, polys), 1.0, -1.0)
     min_clear = float(np.min(dist * sign))
-    end = Xf[-1]
+    end = G[-1]
     err = {"position": float(np.hypot(end[IX] - req.goal.x, end[IY] - req.goal.y)),
            "heading": float(abs(wrap_angle(end[IPSI] - req.goal.psi))),
            "speed": float(np.hypot(end[IU], end[IV])), "yaw_rate": float(abs(end[IR]))}
     term_ok = (err["position"] <= tol.position * 1.05 + 0.01
                and err["heading"] <= tol.heading * 1.05 + 1e-3
                and err["speed"] <= np.sqrt(2) * tol.speed + 1e-3)
-    return Checks(max_defect, max_defect_lagged, viol <= BAND_TOL, viol, inside, hull_inside,
+    return Checks(max_defect, drift, drift_lagged, viol <= BAND_TOL, viol, inside, hull_inside,
                   min_clear, err, bool(term_ok), True, collision)

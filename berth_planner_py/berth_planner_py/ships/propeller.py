@@ -15,8 +15,8 @@ EPS_N = 0.1
 #: Blend centres across u = 0 [m/s]: the published model uses "no wake, no thrust deduction"
 #: for u <= 0 and the J >= 0 K_T polynomial at J = 0 (bollard, spec §12 #7); the blends are
 #: centred slightly off zero so that both branch choices hold exactly at u = 0.
-U_WAKE_CENTRE = 4.0 * W_SURGE
-U_KT_CENTRE = -4.0 * W_SURGE
+U_WAKE_CENTRE = 3.0 * W_SURGE
+U_KT_CENTRE = -3.0 * W_SURGE
 
 
 class PropOut(dict):

@@ -43,9 +43,9 @@ def vectwin_forces(p, u, v, r, dP, dS, n, prop):
     dP1 = dP - poly(rr["neutral_P"], s)
     # 4. mutual interference (|cos| factor only when the blade is swung outboard)
     DS = (poly(rr["ds"], s) * dP + poly(rr["es"], s) * dP * dP) * blend(
-        dS1, W_ANGLE, sabs(ca.cos(dS1), 1e-3), 1.0)
+        dS1, W_ANGLE, sabs(ca.cos(dS1), 0.02), 1.0)
     DP = (poly(rr["dp"], s) * dS + poly(rr["ep"], s) * dS * dS) * blend(
-        -dP1, W_ANGLE, sabs(ca.cos(dP1), 1e-3), 1.0)
+        -dP1, W_ANGLE, sabs(ca.cos(dP1), 0.02), 1.0)
     dS2 = dS1 - DS
     dP2 = dP1 - DP
     # 6. propeller-accelerated inflow with blade-specific wake

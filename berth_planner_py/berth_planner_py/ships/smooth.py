@@ -14,15 +14,15 @@ EPS_SPEED = 1e-3
 #: Width of the smooth |x| for velocities [m/s].
 EPS_ABS_VEL = 1e-3
 #: Width of sigmoid blends across u = 0 (propeller wake/K_T branches) [m/s] (§4.2: ~0.01).
-W_SURGE = 0.005
-#: Width of sigmoid blends on angles (rudder branch selectors) [rad], about 0.3 deg.
-W_ANGLE = 0.005
+W_SURGE = 0.01
+#: Width of sigmoid blends on angles (rudder branch selectors) [rad], about 1.1 deg.
+W_ANGLE = 0.02
 #: Width of sigmoid blends on sway velocity (flow-straightening branch) [m/s].
-W_SWAY = 0.002
+W_SWAY = 0.01
 #: Width of sigmoid blends on yaw rate (flow-straightening branch) [rad/s].
-W_YAW = 0.0005
+W_YAW = 0.005
 #: Width of sigmoid blends on propeller/thruster revolutions [rps].
-W_REV = 0.05
+W_REV = 0.2
 #: Corner width of smooth min/max clips of dimensionless coefficients.
 EPS_CLIP = 1e-3
 
