@@ -59,6 +59,103 @@ def cmd_simulate(args) -> int:
     return 0
 
 
+def _options(args):
+    from .problem import PlannerOptions, SpeedBand
+
+    kw = {}
+    if getattr(args, "n_segments", None) is not None:
+        kw["n_segments"] = args.n_segments
+    if getattr(args, "max_solve_time", None) is not None:
+        kw["max_solve_time"] = args.max_solve_time
+    if getattr(args, "objective", None) is not None:
+        kw["objective"] = args.objective
+    if getattr(args, "saturation_profile", None) is not None:
+        kw["saturation_profile"] = args.saturation_profile
+    if getattr(args, "no_speed_limit", False):
+        kw["speed_band"] = SpeedBand(enabled=False)
+    if getattr(args, "no_collision", False):
+        kw["collision_avoidance"] = False
+    return PlannerOptions(**kw).validated()
+
+
+def _port_goal(args):
+    from .port import DockingPose, default_port, load_port
+
+    port = load_port(args.port) if getattr(args, "port", None) else default_port()
+    goal = None
+    if getattr(args, "goal", None):
+        parts = args.goal.split(",")
+        try:
+            vals = [float(p) for p in parts]
+        except ValueError:
+            raise InputError("goal", f"expected x,y,psi numbers, got {args.goal!r}") from None
+        if len(vals) != 3 or not all(math.isfinite(v) for v in vals):
+            raise InputError("goal", "expected three finite numbers x,y,psi (m, m, rad)")
+        goal = DockingPose(*vals)
+    return port, goal
+
+
+def cmd_plan(args) -> int:
+    from . import simulation_io as sio
+    from .planner import Planner
+    from .studies.cases import PAPER_CASES, case_request
+
+    port, goal = _port_goal(args)
+    planner = Planner(args.ship, port=port, options=_options(args), goal=goal)
+    if (args.case is None) == (args.start is None):
+        raise InputError("start", "give exactly one of --case or --start")
+    if args.case is not None:
+        if args.case not in PAPER_CASES:
+            raise InputError("case", f"expected 1..{len(PAPER_CASES)}")
+        req = case_request(planner, args.case)
+        if args.wind_speed or args.wind_dir is not None or args.wind_dir_deg is not None:
+            w = _wind(args)
+            req = planner.request(req.start, w[0], w[1])
+    else:
+        w = _wind(args)
+        req = planner.request(sio.parse_start(args.start), w[0], w[1])
+    previous = None
+    if args.warm_start:
+        try:
+            previous = json.loads(Path(args.warm_start).read_text())
+        except (OSError, json.JSONDecodeError) as exc:
+            raise InputError("warm_start", f"cannot read {args.warm_start}: {exc}") from None
+        if planner._previous(previous) is None:
+            raise InputError("warm_start", "not a Plan of this ship with the same n_segments")
+        req = planner.request(req.start, req.wind_speed, req.wind_direction,
+                              stamp=float(previous.get("stamp", 0.0)))
+    res = planner.plan(req, warm=previous is not None, previous=previous)
+    if res.status == "rejected":
+        raise InputError("request", res.reason)
+    _write_json(args.out, res.plan)
+    if args.plot:
+        from .plots import plot_plan
+
+        plot_plan(res.plan, planner.port, args.plot, planner.dom)
+    print(f"{res.status}: tf={res.tf:.1f} s, solve {res.solve_time:.2f} s, "
+          f"{res.iterations} iterations, init {res.plan['solver']['init']} -> {args.out}")
+    if not res.ok:
+        print(f"reason: {res.reason}", file=sys.stderr)
+    return 0 if res.ok else 1
+
+
+def cmd_cases(args) -> int:
+    from .studies.cases import run_cases
+
+    rows = run_cases(args.ship, Path(args.out), _options(args), plot=not args.no_plots)
+    ok = sum(r["status"] in ("optimal", "feasible") for r in rows)
+    print(f"{ok}/{len(rows)} solved and verified -> {args.out}/summary.md")
+    return 0 if ok == len(rows) else 1
+
+
+def _add_planner_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--ship", default="A", help="A, B or a ship YAML file")
+    p.add_argument("--n-segments", type=int, help="multiple-shooting segments N")
+    p.add_argument("--max-solve-time", type=float, help="[s]")
+    p.add_argument("--objective", choices=["min_time", "paper"])
+    p.add_argument("--saturation-profile", help="actuator saturation profile of the ship file")
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="berth-planner", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -73,6 +170,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True)
     p.add_argument("--plot")
     p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("plan", help="plan one berthing trajectory")
+    _add_planner_options(p)
+    p.add_argument("--case", type=int, help="one of the paper's six cases")
+    p.add_argument("--start", help="x,u,y,v,psi,r (m, m/s, m, m/s, rad, rad/s)")
+    _add_wind(p)
+    p.add_argument("--goal", help="docking pose x,y,psi (m, m, rad); default: the port's")
+    p.add_argument("--port", help="port GeoJSON (default: Inukai pond)")
+    p.add_argument("--no-speed-limit", action="store_true", help="no speed-reduction band")
+    p.add_argument("--no-collision", action="store_true", help="no collision avoidance")
+    p.add_argument("--warm-start", help="previous Plan JSON to start from")
+    p.add_argument("--out", required=True)
+    p.add_argument("--plot")
+    p.set_defaults(func=cmd_plan)
+
+    p = sub.add_parser("cases", help="the paper's six cases, with and without speed band")
+    _add_planner_options(p)
+    p.add_argument("--out", required=True)
+    p.add_argument("--no-plots", action="store_true")
+    p.set_defaults(func=cmd_cases)
     return ap
 
 

@@ -505,21 +505,25 @@ def assign_regions(
 ) -> list[int]:
     """Non-decreasing region index per point (e.g. the knots of an initial guess).
 
-    Minimises, over monotone assignments, first the total violation sum max(0, d_ij) with
-    d_ij = regions[i].signed_distance(point j), then prefers the deepest fit (sum d_ij).
-    So each point gets a region containing it whenever a monotone choice allows, else the
+    ``points_xy`` is (n, 2), or (n, k, 2) for a shape of k vertices per point (then a
+    point's distance is the worst of its vertices). Minimises, over monotone assignments,
+    first the total violation sum max(0, d_ij) with d_ij = regions[i].signed_distance(point
+    j), then prefers the deepest fit (sum d_ij). So each point gets a region containing it whenever a monotone choice allows, else the
     one it violates least. pin_ends forces the first point into region 0 and the last into
     the last region.
     """
-    P = np.asarray(points_xy, dtype=float).reshape(-1, 2)
+    P = np.asarray(points_xy, dtype=float)
+    k = P.shape[1] if P.ndim == 3 else 1  # (n, k, 2): a shape per point, e.g. its domain
+    P = P.reshape(-1, 2)
     R = len(regions)
     if R == 0:
         raise ValueError("assign_regions: no regions")
     if len(P) == 0:
         return []
-    D = np.column_stack([r.signed_distance(P) for r in regions])  # (n, R)
+    D = np.column_stack([r.signed_distance(P).reshape(-1, k).max(axis=1)
+                         for r in regions])  # (n, R)
     C = 1e6 * np.maximum(D, 0.0) + D
-    n = len(P)
+    n = D.shape[0]
     cost = np.empty((n, R))
     back = np.zeros((n, R), dtype=int)
     cost[0] = C[0]

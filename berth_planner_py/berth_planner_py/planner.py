@@ -22,7 +22,13 @@ from .actuators import ActuatorLimits
 from .corridor import assign_regions, corridor, shortest_route, stacked_halfplanes
 from .domain import DomainParams, domain_vertices
 from .errors import InputError
-from .guess import Guess, linear_guess, shifted_guess, surge_balanced_actuators
+from .guess import (
+    Guess,
+    linear_guess,
+    shifted_guess,
+    surge_balanced_actuators,
+    turn_then_straight,
+)
 from .port import DockingPose, Port, default_goal, default_port, ship_outline
 from .problem import PlannerOptions, PlanRequest, check_request
 from .ships.model import IPSI, IU, IV, IX, IY, STATE_NAMES, build_model
@@ -31,6 +37,7 @@ from .verify import Checks, verify
 
 CORRIDOR_SPACING = 4.0  # m between corridor seeds along the route
 ROUTE_MARGIN = 1.0  # m kept from land by the guide route (about the domain's half-width)
+GUESS_TURN_RADIUS = 6.0  # m, turning radius of the guessed path (ship A turns at ~4 m)
 
 
 @dataclass
@@ -142,8 +149,7 @@ class Planner:
         a0 = self._start_actuators(req)
         tf_hi = min(o.tf_max, o.max_rk4_step * N * o.rk4_substeps)
         tf_bounds = (o.tf_min, tf_hi)
-        route = shortest_route(self.port, np.array([req.start[IX], req.start[IY]]),
-                               np.array([req.goal.x, req.goal.y]), margin=ROUTE_MARGIN)
+        route = self._route(req)
         guess = None
         prev = self._previous(previous)
         if (warm is None or warm) and prev is not None:
@@ -155,8 +161,11 @@ class Planner:
             guess.A = surge_balanced_actuators(self.model, self.limits, guess.X, guess.tf,
                                                (req.wind_speed, req.wind_direction))
             guess.A[:, 0] = a0
-        regions = corridor(self.port, route, CORRIDOR_SPACING, max_halfplanes=o.halfplanes) \
-            if o.collision_avoidance else None
+        regions = None
+        if o.collision_avoidance:
+            # corridor along the path the guess follows (the previous plan when warm)
+            path = route if guess.init != "previous" else self._guess_path(guess, route)
+            regions = corridor(self.port, path, CORRIDOR_SPACING, max_halfplanes=o.halfplanes)
         result = None
         for attempt in range(2):
             P = self._parameters(req, guess, regions)
@@ -171,6 +180,31 @@ class Planner:
         return result
 
     # -- helpers --------------------------------------------------------------------------
+    def _guess_path(self, guess: Guess, route: np.ndarray) -> np.ndarray:
+        """The guess's knot positions as a polyline, or the route where it leaves the water."""
+        path = np.column_stack([guess.X[IX], guess.X[IY]])
+        keep = np.concatenate([[True], np.hypot(*np.diff(path, axis=0).T) > 0.05])
+        path = path[keep]
+        if len(path) < 2 or not self.port.water.contains(shapely.LineString(path)):
+            return route
+        return path
+
+    def _route(self, req: PlanRequest) -> np.ndarray:
+        """Guide route: turn from the start heading toward the shortest water route, then
+        follow it (falls back to the shortest route where the turn would leave the water)."""
+        p = np.array([req.start[IX], req.start[IY]])
+        g = np.array([req.goal.x, req.goal.y])
+        route = shortest_route(self.port, p, g, margin=ROUTE_MARGIN)
+        arc = turn_then_straight(p, req.start[IPSI], route[1], GUESS_TURN_RADIUS)
+        if arc is None:
+            return route
+        arc = arc[:-1]
+        path = shapely.LineString(arc).buffer(0.5 * self.B)
+        if not self.port.water.contains(path):
+            return route
+        rest = shortest_route(self.port, arc[-1], g, margin=ROUTE_MARGIN)
+        return np.vstack([arc, rest[1:]])
+
     def _neutral(self, a0: np.ndarray) -> np.ndarray:
         n = self.limits.neutral()
         if "n_prop" in self.limits.names and self.limits.fixed[
@@ -209,9 +243,9 @@ class Planner:
         if regions is not None:
             ts = np.linspace(0.0, guess.tf, S)
             tk = np.linspace(0.0, guess.tf, tr.N + 1)
-            pts = np.column_stack([np.interp(ts, tk, guess.X[IX]),
-                                   np.interp(ts, tk, guess.X[IY])])
-            idx = assign_regions(regions, pts, pin_ends=False)
+            Xs = [np.interp(ts, tk, guess.X[i]) for i in range(6)]
+            shapes = domain_vertices(self.dom, Xs[IX], Xs[IY], Xs[IPSI], Xs[IU], Xs[IV])
+            idx = assign_regions(regions, shapes, pin_ends=False)
             Ahp, bhp = stacked_halfplanes(regions, idx, m)  # (S, m, 2), (S, m)
             Ahp, bhp = Ahp.copy(), bhp.copy()
             Ahp[0] = [1.0, 0.0]  # the start is data: no constraint on it

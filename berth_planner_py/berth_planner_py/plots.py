@@ -53,3 +53,72 @@ def plot_simulation(doc: dict, path: str | Path) -> None:
 
 
 __all__ = ["STATE_NAMES", "plot_simulation"]
+
+
+def plot_plan(plan: dict, port, path, dom=None, band=None) -> None:
+    """A figure like the paper's: trajectory with ship outlines and domains in the port
+    (x0 up, y0 right), surge speed against the band, actuators against time."""
+    from .domain import domain_vertices
+    from .port import ship_outline
+    from .problem import SpeedBand
+
+    st = plan["states"]
+    t = np.asarray(plan["t"])
+    prob = plan.get("problem", {})
+    L = prob.get("ship", {}).get("L", 3.0)
+    B = prob.get("ship", {}).get("B", 0.48)
+    fig = plt.figure(figsize=(14, 8))
+    ax = fig.add_subplot(1, 2, 1)
+    water = port.water
+    xs, ys = water.exterior.xy
+    ax.fill(ys, xs, color="#d8ecf7", zorder=0)
+    ax.plot(ys, xs, "k-", lw=1)
+    for hole in water.interiors:
+        hx, hy = hole.xy
+        ax.fill(hy, hx, color="w")
+        ax.plot(hy, hx, "k-", lw=1)
+    ax.plot(st["y"], st["x"], "b-", lw=1.2, label="midship")
+    n = len(t)
+    for k in np.linspace(0, n - 1, min(n, 12)).astype(int):
+        o = ship_outline(st["x"][k], st["y"][k], st["psi"][k], L, B)
+        ax.fill(o[:, 1], o[:, 0], color="tab:blue", alpha=0.6)
+        if dom is not None:
+            d = domain_vertices(dom, st["x"][k], st["y"][k], st["psi"][k], st["u"][k],
+                                st["v"][k])
+            d = np.vstack([d, d[:1]])
+            ax.plot(d[:, 1], d[:, 0], "r-", lw=0.6)
+    g = prob.get("goal")
+    if g:
+        o = ship_outline(g["x"], g["y"], g["psi"], L, B)
+        ax.plot(np.append(o[:, 1], o[0, 1]), np.append(o[:, 0], o[0, 0]), "g--", lw=1)
+    ax.set_aspect("equal")
+    ax.set_xlabel("y0 [m]")
+    ax.set_ylabel("x0 [m]")
+    ax.set_title(f"ship {plan['ship']}: {plan['status']}, tf = {plan['tf']:.1f} s")
+    a = fig.add_subplot(3, 2, 2)
+    sb = prob.get("speed_band", {})
+    if g and sb:
+        band = SpeedBand(enabled=True, u_sN=sb["u_sN"], lower=tuple(sb["lower"]),
+                         upper=tuple(sb["upper"]))
+        D = np.hypot(np.asarray(st["x"]) - g["x"], np.asarray(st["y"]) - g["y"])
+        lo, hi = band.limits(D, L)
+        a.fill_between(t, lo, hi, color="0.85", label="speed band")
+    a.plot(t, st["u"], "b-", label="u")
+    a.set_ylabel("u [m/s]")
+    a.legend(fontsize=7)
+    a = fig.add_subplot(3, 2, 4)
+    for name, vals in plan["actuators"].items():
+        if name.startswith("delta"):
+            a.plot(t, np.degrees(vals), label=name)
+    a.set_ylabel("rudder [deg]")
+    a.legend(fontsize=7)
+    a = fig.add_subplot(3, 2, 6)
+    for name, vals in plan["actuators"].items():
+        if not name.startswith("delta"):
+            a.plot(t, vals, label=name)
+    a.set_ylabel("[rps]")
+    a.set_xlabel("t [s]")
+    a.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)

@@ -1,0 +1,1 @@
+"""Studies built on the planner: the paper's cases, benchmark, feasibility, validation."""
