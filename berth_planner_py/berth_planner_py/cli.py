@@ -148,6 +148,33 @@ def cmd_cases(args) -> int:
     return 0 if ok == len(rows) else 1
 
 
+def cmd_demo(args) -> int:
+    from .closed_loop import run_closed_loop, trajectory_doc
+    from .plots import plot_closed_loop
+    from .studies.cases import PAPER_CASES
+
+    if args.case not in PAPER_CASES:
+        raise InputError("case", f"expected 1..{len(PAPER_CASES)}")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    print(f"closed-loop berthing demo: ship {args.ship}, paper case {args.case}, replanning "
+          f"every {args.replan_period:g} s (simulated ship, no ROS)")
+    res = run_closed_loop(args.ship, args.case, args.replan_period, args.max_time)
+    _write_json(str(out / "summary.json"), res.summary)
+    _write_json(str(out / "trajectory.json"), trajectory_doc(res, args.ship))
+    if res.plans:
+        _write_json(str(out / "last_plan.json"), res.plans[-1])
+    from .planner import Planner
+
+    plot_closed_loop(res, Planner(args.ship).port, out / "trajectory.png",
+                     Planner(args.ship).dom)
+    s = res.summary
+    print(f"berthed={s['berthed']} final error {s['final_error']} after {s['sim_time']:.0f} s "
+          f"simulated, {s['replans']} replans (median solve {s['solve_time']['median']:.2f} s), "
+          f"wall {s['wall_time']:.0f} s -> {out}/summary.json")
+    return 0 if s["berthed"] else 1
+
+
 def _add_planner_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--ship", default="A", help="A, B or a ship YAML file")
     p.add_argument("--n-segments", type=int, help="multiple-shooting segments N")
@@ -190,6 +217,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True)
     p.add_argument("--no-plots", action="store_true")
     p.set_defaults(func=cmd_cases)
+
+    p = sub.add_parser("demo", help="closed-loop berthing demo (receding horizon)")
+    p.add_argument("--ship", default="A")
+    p.add_argument("--case", type=int, default=6, help="paper case (default 6)")
+    p.add_argument("--replan-period", type=float, default=10.0, help="[s] of simulated time")
+    p.add_argument("--max-time", type=float, default=600.0, help="[s] of simulated time")
+    p.add_argument("--out", required=True)
+    p.set_defaults(func=cmd_demo)
     return ap
 
 

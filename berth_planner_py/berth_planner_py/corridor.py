@@ -503,14 +503,14 @@ def assign_regions(
     points_xy: np.ndarray | Sequence[Sequence[float]],
     pin_ends: bool = False,
 ) -> list[int]:
-    """Non-decreasing region index per point (e.g. the knots of an initial guess).
+    """Non-decreasing region index per point (e.g. the samples of an initial guess).
 
     ``points_xy`` is (n, 2), or (n, k, 2) for a shape of k vertices per point (then a
     point's distance is the worst of its vertices). Minimises, over monotone assignments,
-    first the total violation sum max(0, d_ij) with d_ij = regions[i].signed_distance(point
-    j), then prefers the deepest fit (sum d_ij). So each point gets a region containing it whenever a monotone choice allows, else the
-    one it violates least. pin_ends forces the first point into region 0 and the last into
-    the last region.
+    first the total violation sum max(0, d_ij), d_ij = regions[i].signed_distance(point j),
+    then prefers the deepest fit (sum d_ij). So each point gets a region containing it
+    whenever a monotone choice allows, else the one it violates least. pin_ends forces the
+    first point into region 0 and the last into the last region.
     """
     P = np.asarray(points_xy, dtype=float)
     k = P.shape[1] if P.ndim == 3 else 1  # (n, k, 2): a shape per point, e.g. its domain

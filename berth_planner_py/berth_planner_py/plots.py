@@ -122,3 +122,32 @@ def plot_plan(plan: dict, port, path, dom=None, band=None) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
+
+
+def plot_closed_loop(res, port, path, dom=None) -> None:
+    """Executed trajectory (black) over the first and the last plan (blue/green)."""
+    fig, ax = plt.subplots(figsize=(8, 8))
+    water = port.water
+    xs, ys = water.exterior.xy
+    ax.fill(ys, xs, color="#d8ecf7", zorder=0)
+    ax.plot(ys, xs, "k-", lw=1)
+    for plan, style in ((res.plans[0], "b--"), (res.plans[-1], "g--")) if res.plans else ():
+        ax.plot(plan["states"]["y"], plan["states"]["x"], style, lw=1)
+    S = res.states
+    ax.plot(S[:, 2], S[:, 0], "k-", lw=1.5, label="executed")
+    if dom is not None:
+        from .domain import domain_vertices
+
+        for k in np.linspace(0, len(S) - 1, 10).astype(int):
+            d = domain_vertices(dom, S[k, 0], S[k, 2], S[k, 4], S[k, 1], S[k, 3])
+            d = np.vstack([d, d[:1]])
+            ax.plot(d[:, 1], d[:, 0], "r-", lw=0.6)
+    s = res.summary
+    ax.set_title(f"closed loop: berthed={s['berthed']}, {s['replans']} replans, "
+                 f"sim {s['sim_time']:.0f} s")
+    ax.set_aspect("equal")
+    ax.set_xlabel("y0 [m]")
+    ax.set_ylabel("x0 [m]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)

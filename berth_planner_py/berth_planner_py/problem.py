@@ -46,25 +46,31 @@ class SpeedBand:
 
 @dataclass(frozen=True)
 class GoalTolerance:
-    """Terminal tolerances: position [m], heading [rad], speeds u, v [m/s]; yaw rate [rad/s]."""
+    """Terminal tolerances of a plan: position [m], heading [rad], speeds u, v [m/s], yaw
+    rate [rad/s]. They are tighter than the docking acceptance (:data:`DOCKING_ACCEPTANCE`)
+    so that a ship following the plan under disturbances still docks."""
 
-    position: float = 0.3
-    heading: float = 0.05
-    speed: float = 0.02
+    position: float = 0.2
+    heading: float = 0.04
+    speed: float = 0.015
     yaw_rate: float = 0.005
+
+
+#: When a ship counts as berthed at the docking pose (closed loop, demo).
+DOCKING_ACCEPTANCE = GoalTolerance(position=0.3, heading=0.05, speed=0.02, yaw_rate=0.01)
 
 
 @dataclass(frozen=True)
 class PlannerOptions:
     """Options that shape the NLP (a change means a new NLP)."""
 
-    n_segments: int = 40
+    n_segments: int = 30
     rk4_substeps: int = 4
     objective: str = "min_time"
     speed_band: SpeedBand = field(default_factory=SpeedBand)
     collision_avoidance: bool = True
     solver: str = "ipopt"
-    max_solve_time: float = 20.0
+    max_solve_time: float = 60.0
     max_iter: int = 800
     tf_min: float = 10.0
     tf_max: float = 2000.0

@@ -25,7 +25,7 @@ STATE_SCALE = np.array([10.0, 0.5, 10.0, 0.5, 1.0, 0.05])
 TF_SCALE = 100.0
 #: Objective weights of the minimum-time objective (see docs/decisions.md).
 W_RATE = 1e-2
-W_TERMINAL = 1e-2
+W_TERMINAL = 0.05
 #: How the segment function is mapped over the segments (2 cores here).
 MAP_MODE = "thread"
 MAP_THREADS = 2
@@ -143,8 +143,9 @@ class Transcription:
                                         (-dA[idx, :] - K * h) * scale), -np.inf, 0.0)
         samples = ca.horzcat(X[:, 0], Xsub)
         if options.speed_band.enabled:
-            band = band_function(options.speed_band, L).map(self.S, "serial")
-            add("speed_band", 10.0 * band(samples, goal), -np.inf, 0.0)
+            # the start is data (it may sit just outside the band after a disturbance)
+            band = band_function(options.speed_band, L).map(self.S - 1, "serial")
+            add("speed_band", 10.0 * band(Xsub, goal), -np.inf, 0.0)
         if options.collision_avoidance:
             domf = domain_function(dom, self.m, options.collision_margin).map(self.S, "serial")
             add("collision", domf(samples, Ahp, bhp), -np.inf, 0.0)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+import random
 from itertools import accumulate
 from typing import Any
 
@@ -215,11 +216,6 @@ def _parent(root: Any, path: tuple) -> Any:
     return node
 
 
-REPLACEMENTS = st.one_of(
-    json_values,
-    st.sampled_from([math.nan, math.inf, -math.inf, True, False, None, "", 0, -1, 1e308]),
-    st.sampled_from([2**64, -(2**63) - 1, 10**400, [], {}, [[[]]], "berth_msgs_json/Plan/1"]),
-)
 
 
 # --------------------------------------------------------------------------- round trips
@@ -265,28 +261,35 @@ def test_random_bytes(raw: bytes) -> None:
     _accepts_or_rejects(raw)
 
 
+NASTY = [math.nan, math.inf, -math.inf, True, False, None, "", 0, -1, 1e308, 2**64,
+         -(2**63) - 1, 10**400, [], {}, [[[]]], "berth_msgs_json/Plan/1", "x", 0.5, [1, 2]]
+
+
 @FAST
-@given(st.data())
-def test_mutated_valid_messages(data: st.DataObject) -> None:
-    doc = json.loads(encode(data.draw(any_message)))
-    for _ in range(data.draw(st.integers(min_value=1, max_value=3))):
+@given(any_message, st.integers(min_value=0, max_value=2**32 - 1))
+def test_mutated_valid_messages(msg: Any, seed: int) -> None:
+    # The mutations come from a seeded RNG, not from dynamic draws, so that every example
+    # replays exactly (Hypothesis shrinks the message and the seed).
+    rnd = random.Random(seed)
+    doc = json.loads(encode(msg))
+    for _ in range(rnd.randint(1, 3)):
         paths = _paths(doc)
         if not paths:
             break
-        path = data.draw(st.sampled_from(paths))
+        path = rnd.choice(paths)
         parent = _parent(doc, path)
         key = path[-1]
-        action = data.draw(st.sampled_from(["replace", "delete", "wrap", "insert"]))
+        action = rnd.choice(["replace", "delete", "wrap", "insert"])
         if action == "replace":
-            parent[key] = data.draw(REPLACEMENTS)
+            parent[key] = rnd.choice(NASTY)
         elif action == "delete":
             del parent[key]
         elif action == "wrap":
             parent[key] = [parent[key]]
         elif isinstance(parent, list):
-            parent.insert(key, data.draw(REPLACEMENTS))
+            parent.insert(key, rnd.choice(NASTY))
         else:
-            parent[data.draw(texts)] = data.draw(REPLACEMENTS)
+            parent[rnd.choice(["extra", "schema", "t", "", "states"])] = rnd.choice(NASTY)
     try:
         text = json.dumps(doc)  # NaN/Infinity allowed on purpose: the decoder must reject them
     except ValueError:  # 10**400 cannot be printed as JSON text: go through from_dict instead

@@ -1,0 +1,126 @@
+"""Receding-horizon closed loop without ROS: the planner replans periodically from the
+simulated ship's state (wind frozen at each request) while the simulated ship follows the
+latest plan through its physical (lagged, rate-limited) actuators. The ROS demo runs the
+same loop across processes; this one is for studies, tests and a quick look.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+
+from .actuators import plan_command
+from .domain import domain_vertices
+from .frames import wrap_angle
+from .planner import Planner
+from .problem import DOCKING_ACCEPTANCE, PlannerOptions
+from .ships.model import IPSI, IU, IV, IX, IY, STATE_NAMES, build_model
+from .simulate import limits, simulate
+from .studies.cases import case_request
+
+
+@dataclass
+class LoopResult:
+    """Executed trajectory and the loop's summary (``summary`` has the demo's keys)."""
+
+    t: np.ndarray
+    states: np.ndarray
+    plans: list = field(default_factory=list)
+    summary: dict = field(default_factory=dict)
+
+
+def _follow(plan: dict, names, lag, t_abs: np.ndarray) -> np.ndarray:
+    tk = np.asarray(plan["t"]) + plan["stamp"]
+    A = np.stack([np.asarray(plan["actuators"][n]) for n in names], axis=1)
+    return plan_command(tk, A, lag, t_abs)
+
+
+def run_closed_loop(ship: str = "A", case: int = 6, replan_period: float = 10.0,
+                    max_time: float = 600.0, dt: float = 0.05,
+                    mismatch: dict | None = None, options: PlannerOptions | None = None,
+                    log=print) -> LoopResult:
+    """Berth from a paper case; the simulated ship may differ from the planner's model
+    (``mismatch`` scales its coefficients). Stops when berthed or at ``max_time`` [s]."""
+    wall0 = time.perf_counter()
+    planner = Planner(ship, options=options)
+    truth = build_model(ship, planner.options.saturation_profile, mismatch)
+    lim = limits(truth)
+    tol = DOCKING_ACCEPTANCE
+    req0 = case_request(planner, case)
+    x = np.array(req0.start)
+    a = planner._start_actuators(req0)
+    t_sim = 0.0
+    T, S = [0.0], [x.copy()]
+    plans, solve_times = [], []
+    plan = None
+    berthed = False
+    err = {}
+    while t_sim < max_time:
+        req = planner.request(x, req0.wind_speed, req0.wind_direction, stamp=t_sim,
+                              start_actuators=a)
+        remaining = (plan["stamp"] + plan["tf"] - t_sim) if plan else math.inf
+        # replan while the horizon is long, and again whenever a plan ran out unberthed
+        if remaining > planner.options.tf_min + 1.0 or remaining <= 0.0:
+            res = planner.plan(req)
+            solve_times.append(res.solve_time)
+            log(f"t={t_sim:6.1f} s replan {len(solve_times)}: {res.status} "
+                f"tf={res.tf or 0:.1f} s solve={res.solve_time:.2f} s "
+                f"({res.stats.get('init', '-')})")
+            if res.ok:
+                plan = res.plan
+                plans.append(plan)
+        if plan is None:
+            log("no valid plan: stopping")
+            break
+        n = max(1, round(replan_period / dt))
+        C = _follow(plan, lim.names, lim.lag, t_sim + dt * np.arange(n))
+        sim = simulate(truth, x, a, C, dt, (req0.wind_speed, req0.wind_direction))
+        g = req0.goal
+        Xs = sim.states
+        pos = np.hypot(Xs[:, IX] - g.x, Xs[:, IY] - g.y)
+        head = np.abs(wrap_angle(Xs[:, IPSI] - g.psi))
+        spd = np.hypot(Xs[:, IU], Xs[:, IV])
+        ok = (pos <= tol.position) & (head <= tol.heading) & (spd <= tol.speed)
+        j = int(np.argmax(ok)) if ok[1:].any() else len(Xs) - 1
+        j = max(j, 1)
+        x, a = Xs[j].copy(), sim.actuators[j].copy()
+        T.extend((t_sim + sim.t[1:j + 1]).tolist())
+        S.extend(Xs[1:j + 1])
+        t_sim += j * dt
+        err = {"position": float(pos[j]), "heading": float(head[j]), "speed": float(spd[j])}
+        if ok[j]:
+            berthed = True
+            log(f"t={t_sim:6.1f} s berthed: {err}")
+            break
+    S = np.array(S)
+    T = np.array(T)
+    dom = planner.dom
+    step = max(1, round(0.5 / dt))
+    G = S[::step]
+    polys = [shapely.Polygon(p) for p in domain_vertices(dom, G[:, IX], G[:, IY], G[:, IPSI],
+                                                         G[:, IU], G[:, IV])]
+    water = planner.port.water
+    clear = shapely.distance(water.boundary, polys) * np.where(
+        shapely.contains(water, polys), 1.0, -1.0)
+    st = np.array(solve_times) if solve_times else np.array([np.nan])
+    summary = {
+        "berthed": berthed, "case": case, "ship": ship,
+        "final_error": err, "tolerance": {"position": tol.position, "heading": tol.heading,
+                                          "speed": tol.speed},
+        "replans": len(solve_times),
+        "solve_time": {"median": float(np.median(st)), "p95": float(np.percentile(st, 95)),
+                       "max": float(np.max(st))},
+        "min_clearance": float(np.min(clear)), "wall_time": time.perf_counter() - wall0,
+        "sim_time": float(t_sim), "model_mismatch": mismatch or {},
+    }
+    return LoopResult(T, S, plans, summary)
+
+
+def trajectory_doc(res: LoopResult, ship: str) -> dict:
+    """The executed trajectory as named columns (like a simulation file)."""
+    return {"ship": ship, "t": res.t.tolist(),
+            "states": {n: res.states[:, i].tolist() for i, n in enumerate(STATE_NAMES)}}

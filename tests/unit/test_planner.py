@@ -1,0 +1,116 @@
+"""The planner's output satisfies its constraints (checked here independently of the NLP),
+warm starts work, broken plans fail verification, bad requests come back as `rejected`."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+
+from berth_msgs_json import Plan, decode
+from berth_planner_py.domain import domain_vertices
+from berth_planner_py.errors import InputError
+from berth_planner_py.planner import Planner
+from berth_planner_py.port import DockingPose
+from berth_planner_py.problem import PlannerOptions
+from berth_planner_py.verify import verify
+
+START = (14.0, 0.2, -2.0, 0.0, math.pi, 0.0)  # 17 m from the default docking pose
+
+
+@pytest.fixture(scope="module")
+def planner():
+    return Planner("A", options=PlannerOptions(n_segments=20, max_solve_time=120))
+
+
+@pytest.fixture(scope="module")
+def solved(planner):
+    req = planner.request(START, wind_speed=0.5, wind_direction=math.radians(45))
+    return req, planner.plan(req, warm=False)
+
+
+def arrays(plan, names):
+    X = np.stack([plan["states"][n] for n in ("x", "u", "y", "v", "psi", "r")])
+    A = np.stack([plan["actuators"][n] for n in names])
+    return np.asarray(plan["t"]), X, A
+
+
+def test_plan_is_valid_and_decodes(solved):
+    req, res = solved
+    assert res.ok, res.reason
+    msg = decode(__import__("json").dumps(res.plan), Plan)
+    assert msg.status == res.status and msg.ship == "A"
+    assert res.plan["checks"]["passed"] is True
+
+
+def test_plan_satisfies_constraints_independently(planner, solved):
+    req, res = solved
+    t, X, A = arrays(res.plan, planner.limits.names)
+    lim = planner.limits
+    # actuator bounds and slew rates
+    assert np.all(A >= lim.lo[:, None] - 1e-6) and np.all(A <= lim.hi[:, None] + 1e-6)
+    rate = np.abs(np.diff(A, axis=1)) / np.diff(t)
+    assert np.all(rate <= lim.rate[:, None] + 1e-6)
+    assert np.allclose(A[lim.names.index("n_prop")], 10.0)
+    # speed band at every knot after the start
+    g = req.goal
+    D = np.hypot(X[0] - g.x, X[2] - g.y)
+    lo, hi = planner.options.speed_band.limits(D, 3.0)
+    assert np.all(X[1, 1:] <= hi[1:] + 1e-3) and np.all(X[1, 1:] >= lo[1:] - 1e-3)
+    # ship domain inside the water at every knot (exact test)
+    for k in range(1, X.shape[1]):
+        poly = shapely.Polygon(domain_vertices(planner.dom, X[0, k], X[2, k], X[4, k],
+                                               X[1, k], X[3, k]))
+        assert planner.port.water.contains(poly), k
+    # terminal pose and rest within tolerance
+    tol = planner.options.goal_tolerance
+    assert math.hypot(X[0, -1] - g.x, X[2, -1] - g.y) <= tol.position + 1e-6
+    assert abs(math.remainder(X[4, -1] - g.psi, 2 * math.pi)) <= tol.heading + 1e-6
+    assert abs(X[1, -1]) <= tol.speed + 1e-9 and abs(X[3, -1]) <= tol.speed + 1e-9
+    assert res.plan["checks"]["max_defect"] < 0.01
+
+
+def test_warm_start_replans_from_the_previous_plan(planner, solved):
+    req, res = solved
+    p = res.plan
+    s = [np.interp(2.0, p["t"], p["states"][n]) for n in ("x", "u", "y", "v", "psi", "r")]
+    a = [np.interp(2.0, p["t"], p["actuators"][n]) for n in planner.limits.names]
+    s[0] += 0.05
+    r2 = planner.plan(planner.request(s, req.wind_speed, req.wind_direction, stamp=2.0,
+                                      start_actuators=a))
+    assert r2.ok, r2.reason
+    assert r2.plan["solver"]["init"].startswith("previous")
+    assert r2.plan["problem"]["start"]["x"] == pytest.approx(s[0])
+
+
+def test_verification_catches_a_broken_plan(planner, solved):
+    req, res = solved
+    t, X, A = arrays(res.plan, planner.limits.names)
+    X = X.copy()
+    X[2, 8] += 0.5  # a 0.5 m jump in y0 at knot 8
+    o = planner.options
+    ch = verify(planner.model, planner.limits, planner.port, planner.dom, o.speed_band,
+                o.goal_tolerance, req, t, X, A)
+    assert not ch.passed and ch.max_defect > 0.4
+
+
+@pytest.mark.parametrize("start, kw, field", [
+    ((-20.0, 0.0, 3.0, 0.0, 0.0, 0.0), {}, "start"),          # on the pier
+    ((20.0, float("nan"), 0.0, 0.0, math.pi, 0.0), {}, "start.u"),
+    ((20.0, 0.2, 0.0, 0.0, math.pi, 0.0), {"wind_speed": -1.0}, "wind.speed"),
+    ((20.0, 0.2, 0.0, 0.0, math.pi, 0.0), {"goal": DockingPose(-20.0, 3.0, math.pi)},
+     "goal"),                                                  # goal on land
+])
+def test_bad_requests_are_rejected_not_raised(planner, start, kw, field):
+    res = planner.plan(planner.request(start, **kw))
+    assert res.status == "rejected" and res.plan is None
+    assert res.reason.startswith(field)
+
+
+def test_bad_options_name_the_field():
+    with pytest.raises(InputError, match="options.n_segments"):
+        PlannerOptions(n_segments=1).validated()
+    with pytest.raises(InputError, match="options.objective"):
+        PlannerOptions(objective="fastest").validated()
