@@ -175,6 +175,24 @@ def cmd_demo(args) -> int:
     return 0 if s["berthed"] else 1
 
 
+def cmd_bench(args) -> int:
+    from .studies.bench import run_bench
+
+    try:
+        scaling = tuple(int(v) for v in args.scaling.split(",") if v)
+    except ValueError:
+        raise InputError("scaling", f"expected integers like 25,50, got {args.scaling!r}") from None
+    doc = run_bench(args.ship, scaling=scaling)
+    _write_json(args.out, doc)
+    c, w = doc["planner"]["cold"], doc["planner"]["warm"]
+    print(f"{'':6} {'n':>3} {'success':>8} {'median':>8} {'p95':>8} {'max':>8}")
+    for name, s in (("cold", c), ("warm", w)):
+        print(f"{name:6} {s['n']:3d} {s['success']:8.2f} {s['median']:8.2f} {s['p95']:8.2f} "
+              f"{s['max']:8.2f}")
+    print(f"-> {args.out}")
+    return 0
+
+
 def _add_planner_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--ship", default="A", help="A, B or a ship YAML file")
     p.add_argument("--n-segments", type=int, help="multiple-shooting segments N")
@@ -225,6 +243,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-time", type=float, default=600.0, help="[s] of simulated time")
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_demo)
+
+    p = sub.add_parser("bench", help="planner timings (cold, warm, against N)")
+    p.add_argument("--ship", default="A")
+    p.add_argument("--scaling", default="25,50", help="N values, e.g. 25,50,100,200")
+    p.add_argument("--out", required=True)
+    p.set_defaults(func=cmd_bench)
     return ap
 
 

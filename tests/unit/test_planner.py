@@ -3,6 +3,7 @@ warm starts work, broken plans fail verification, bad requests come back as `rej
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -38,9 +39,9 @@ def arrays(plan, names):
 
 
 def test_plan_is_valid_and_decodes(solved):
-    req, res = solved
+    _, res = solved
     assert res.ok, res.reason
-    msg = decode(__import__("json").dumps(res.plan), Plan)
+    msg = decode(json.dumps(res.plan), Plan)
     assert msg.status == res.status and msg.ship == "A"
     assert res.plan["checks"]["passed"] is True
 
@@ -110,7 +111,7 @@ def test_bad_requests_are_rejected_not_raised(planner, start, kw, field):
 
 
 def test_bad_options_name_the_field():
-    with pytest.raises(InputError, match="options.n_segments"):
+    with pytest.raises(InputError, match=r"options\.n_segments"):
         PlannerOptions(n_segments=1).validated()
-    with pytest.raises(InputError, match="options.objective"):
+    with pytest.raises(InputError, match=r"options\.objective"):
         PlannerOptions(objective="fastest").validated()

@@ -1,0 +1,79 @@
+"""Benchmark of the planner on the paper's cases: cold (linear guess) and warm (replan 1 s
+later from a perturbed state) solve times on the same NLP, and solve time against N.
+Timings belong here, not in tests."""
+
+from __future__ import annotations
+
+import os
+import platform
+import time
+
+import numpy as np
+
+from ..planner import Planner
+from ..problem import PlannerOptions
+from ..ships.model import STATE_NAMES
+from .cases import PAPER_CASES, case_request
+
+#: Perturbation of the replan start (1 sigma): x, u, y, v, psi, r.
+PERTURB = np.array([0.05, 0.005, 0.05, 0.002, 0.01, 0.0005])
+
+
+def stats(times: list[float], ok: list[bool]) -> dict:
+    t = np.array(times) if times else np.array([np.nan])
+    return {"n": len(times), "success": float(np.mean(ok)) if ok else 0.0,
+            "median": float(np.median(t)), "p95": float(np.percentile(t, 95)),
+            "max": float(np.max(t))}
+
+
+def machine() -> dict:
+    import casadi
+
+    return {"python": platform.python_version(), "cpus": os.cpu_count(),
+            "processor": platform.processor() or platform.machine(),
+            "casadi": casadi.__version__}
+
+
+def run_bench(ship: str = "A", cases=tuple(PAPER_CASES), scaling=(25, 50),
+              scaling_case: int = 6, seed: int = 0, log=print) -> dict:
+    """Cold and warm solves on every case, then solve time against N on one case."""
+    rng = np.random.default_rng(seed)
+    planner = Planner(ship)
+    t0 = time.perf_counter()
+    planner.prepare()
+    build = time.perf_counter() - t0
+    cold_t, cold_ok, warm_t, warm_ok, rows = [], [], [], [], []
+    for c in cases:
+        req = case_request(planner, c)
+        res = planner.plan(req, warm=False)
+        cold_t.append(res.solve_time)
+        cold_ok.append(res.ok)
+        row = {"case": c, "cold": {"status": res.status, "time": res.solve_time,
+                                   "iterations": res.iterations}}
+        if res.ok:
+            p = res.plan
+            s = np.array([np.interp(1.0, p["t"], p["states"][n]) for n in STATE_NAMES])
+            s += rng.normal(size=6) * PERTURB
+            a = [np.interp(1.0, p["t"], p["actuators"][n]) for n in planner.limits.names]
+            r2 = planner.plan(planner.request(s, req.wind_speed, req.wind_direction,
+                                              stamp=1.0, start_actuators=a))
+            warm_t.append(r2.solve_time)
+            warm_ok.append(r2.ok)
+            row["warm"] = {"status": r2.status, "time": r2.solve_time,
+                           "iterations": r2.iterations}
+        rows.append(row)
+        log(f"case {c}: cold {res.status} {res.solve_time:.2f} s ({res.iterations} it)"
+            + (f", warm {row['warm']['status']} {row['warm']['time']:.2f} s "
+               f"({row['warm']['iterations']} it)" if "warm" in row else ""))
+    scale = []
+    for n in scaling:
+        pl = Planner(ship, options=PlannerOptions(n_segments=n))
+        res = pl.plan(case_request(pl, scaling_case), warm=False)
+        scale.append({"n_segments": n, "median": res.solve_time, "status": res.status,
+                      "iterations": res.iterations})
+        log(f"N={n}: {res.status} {res.solve_time:.2f} s ({res.iterations} it)")
+    return {"machine": machine(), "ship": ship, "build_time": build,
+            "planner": {"cold": stats(cold_t, cold_ok), "warm": stats(warm_t, warm_ok)},
+            "baselines": {}, "ratios": {}, "cases": rows, "scaling": scale,
+            "paper": {"solve_time_range": [69.0, 274.0]},
+            "notes": "baselines (SLSQP, winding number) not implemented yet"}
