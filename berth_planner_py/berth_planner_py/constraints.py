@@ -16,7 +16,7 @@ import casadi as ca
 
 from .domain import DomainParams, semi_axes
 from .problem import SpeedBand
-from .ships.model import IPSI, IR, IU, IV, IX, IY
+from .ships.model import IPSI, IU, IV, IX, IY
 from .ships.smooth import EPS_SPEED, sigmoid
 
 #: Width of the bow/stern blend of the domain's support function (on n.e1, unitless).
@@ -48,5 +48,3 @@ def domain_function(dom: DomainParams, m: int, margin: float = 0.0) -> ca.Functi
     g = A[:, 0] * x[IX] + A[:, 1] * x[IY] + h + margin - b
     return ca.Function("domain", [x, A, b], [g])
 
-
-__all__ = ["IR", "band_function", "domain_function"]

@@ -12,9 +12,8 @@ from __future__ import annotations
 import math
 import time
 import uuid
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
-import casadi as ca
 import numpy as np
 import shapely
 
@@ -407,5 +406,3 @@ def _jsonable(d):
         return None
     return d
 
-
-__all__ = ["PlanResult", "Planner", "ca", "replace"]

@@ -11,8 +11,6 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .ships.model import STATE_NAMES
-
 _UNITS = {"x": "m", "y": "m", "psi": "deg", "u": "m/s", "v": "m/s", "r": "deg/s"}
 
 
@@ -51,8 +49,6 @@ def plot_simulation(doc: dict, path: str | Path) -> None:
     fig.savefig(path, dpi=90)
     plt.close(fig)
 
-
-__all__ = ["STATE_NAMES", "plot_simulation"]
 
 
 def plot_plan(plan: dict, port, path, dom=None, band=None) -> None:

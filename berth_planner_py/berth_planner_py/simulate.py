@@ -69,7 +69,7 @@ def simulate(model: ShipModel, x0, a0, commands: np.ndarray, dt: float,
     k = 0
     while k < n:
         m = min(CHUNK, n - k)
-        F = _step_function(model, CHUNK if m == CHUNK else m)
+        F = _step_function(model, m)
         Z = np.asarray(F(z, commands[k:k + m].T, w, dt))
         out[k + 1:k + m + 1] = Z.T
         z = Z[:, -1]

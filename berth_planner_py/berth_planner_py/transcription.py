@@ -183,7 +183,6 @@ class Transcription:
         self.nlp = {"x": V, "p": P, "f": J, "g": self.g}
         self._solvers: dict[str, ca.Function] = {}
         self.n_params = n_p
-        self.samples_fn = ca.Function("samples", [V, P], [samples])
         self.g_fn = ca.Function("g", [V, P], [self.g])
 
     def solver(self, warm: bool) -> ca.Function:

@@ -6,8 +6,6 @@ model is a polynomial in J, so they stay finite and smooth through n = 0.
 
 from __future__ import annotations
 
-import casadi as ca
-
 from .smooth import EPS_CLIP, W_REV, W_SURGE, blend, sabs, sclip, sigmoid, smax, smin
 
 #: Regularisation of J_s = u n / (D (n² + EPS_N²)) near n = 0 [rps].
@@ -109,5 +107,3 @@ def propeller_forces(p, u, v, r, U, n) -> PropOut:
         return propeller_takaoki(p, u, v, r, U, n)
     return propeller_esso(p, u, v, r, U, n)
 
-
-__all__ = ["PropOut", "ca", "propeller_esso", "propeller_forces", "propeller_takaoki"]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from .smooth import W_REV, W_SWAY, blend, sabs, sigmoid
+from .smooth import W_REV, W_SWAY, blend, sabs
 
 
 def single_rudder_forces(p, u, v, r, delta, n, prop):
@@ -44,5 +44,3 @@ def single_rudder_forces(p, u, v, r, delta, n, prop):
     N = -(xR + rr["a_H"] * xH) * FN * ca.cos(delta)
     return X, Y, N
 
-
-__all__ = ["sigmoid", "single_rudder_forces"]
