@@ -33,7 +33,8 @@ def _speed_profile(D: np.ndarray, u0: float, band: SpeedBand, L: float) -> np.nd
         lo, hi = band.limits(D, L)
         u = 0.5 * (lo + hi)
     else:
-        u = np.maximum(0.25, u0) * np.minimum(1.0, np.sqrt(D / (4 * L)))
+        # without the band: brake over the last 10 ship lengths (VecTwin braking is weak)
+        u = np.maximum(0.25, u0) * np.minimum(1.0, np.sqrt(D / (10 * L)))
     s = D[0] - D
     return np.maximum(u + (u0 - u[0]) * np.exp(-s / L), 1e-3)
 
@@ -128,6 +129,7 @@ def surge_balanced_actuators(model, limits, X: np.ndarray, tf: float, wind) -> n
     m = model.masses
     udot = np.gradient(X[IU], np.linspace(0.0, tf, N + 1))
     need = (m["m"] + m["mx"]) * udot
+    need[-1] = 0.0  # at rest at the end: hover (ship A) / propeller stopped (ship B)
     K = cand.size
     Xr = np.repeat(X, K, axis=1)
     Ar = np.tile(acts(cand), (1, N + 1))

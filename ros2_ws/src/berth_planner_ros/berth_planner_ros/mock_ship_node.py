@@ -1,0 +1,141 @@
+"""ROS 2 node ``mock_ship``: a simulated ship that follows the latest valid plan.
+
+Integrates the planner's ship model (optionally with scaled hull coefficients) with the
+physical actuator lag; the commands come from the latest Plan on ``plan`` by time (the plan's
+``stamp`` is in this node's simulation time, which is what it stamps ``odom`` with) and the
+last command is held after the plan ends. Publishes ``odom`` (pose ENU, twist FLU) and
+``wind`` (true wind velocity in ENU) at ``rate`` Hz.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+
+import numpy as np
+import rclpy
+from geometry_msgs.msg import Vector3Stamped
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from std_msgs.msg import String
+
+from berth_msgs_json import MessageError, Plan, decode
+from berth_planner_py.closed_loop import _follow
+from berth_planner_py.ships import build_model
+from berth_planner_py.simulate import limits, simulate
+
+from . import conversions as conv
+from .planner_node import latched_qos
+from .runtime import default_to_localhost
+
+DEFAULT_START = [14.0, 0.2, -2.0, 0.0, 3.14159, 0.0]
+MAX_SIM_STEP = 0.05  # s, RK4 step of the simulation
+
+
+class MockShipNode(Node):
+    def __init__(self) -> None:
+        super().__init__("mock_ship")
+        p = self._declare
+        self.ship = p("ship", "A", "ship model: 'A' or 'B'")
+        start = p("initial_state", DEFAULT_START,
+                  "start state in the MMG frame, lab order x, u, y, v, psi, r")
+        self.wind_speed = p("wind_speed", 0.0, "true wind speed, m/s")
+        self.wind_direction = p("wind_direction", 0.0,
+                                "rad, where the wind comes FROM, clockwise from x0 (paper)")
+        self.rate = p("rate", 10.0, "Hz of odom and wind")
+        self.time_scale = p("time_scale", 1.0, "simulated seconds per wall-clock second")
+        mismatch = p("model_mismatch", 1.0, "factor on the hull coefficients (1 = exact)")
+        self.map_frame = p("map_frame", "map", "ENU frame of odom and wind")
+        self.base_frame = p("base_frame", "base_link", "FLU body frame of odom")
+        if len(start) != 6 or not all(math.isfinite(s) for s in start):
+            raise ValueError(f"initial_state must be 6 finite numbers, got {list(start)}")
+        if self.rate <= 0.0 or self.time_scale <= 0.0:
+            raise ValueError("rate and time_scale must be > 0")
+
+        self.model = build_model(self.ship, None,
+                                 {"hull": float(mismatch)} if mismatch != 1.0 else None)
+        self.lim = limits(self.model)
+        self.x = np.array(start, dtype=float)
+        self.a = self.lim.neutral()
+        self.hold = self.a.copy()
+        self.plan: dict | None = None
+        dt_sim = self.time_scale / self.rate
+        self.n_sub = max(1, math.ceil(dt_sim / MAX_SIM_STEP))
+        self.h = dt_sim / self.n_sub
+        self.t_sim = self.get_clock().now().nanoseconds * 1e-9
+
+        self.odom_pub = self.create_publisher(Odometry, "odom", 10)
+        self.wind_pub = self.create_publisher(Vector3Stamped, "wind", 10)
+        self.create_subscription(String, "plan", self._on_plan, latched_qos())
+        self.create_timer(1.0 / self.rate, self._step)
+        self._publish()
+        self.get_logger().info(f"ship {self.ship} at {list(start)}, wind "
+                               f"{self.wind_speed} m/s from {self.wind_direction} rad")
+
+    def _declare(self, name, default, description):
+        desc = ParameterDescriptor(description=description)
+        return self.declare_parameter(name, default, desc).value
+
+    def _on_plan(self, msg: String) -> None:
+        try:
+            plan = decode(msg.data, Plan)
+        except MessageError as exc:
+            self.get_logger().warning(f"ignoring a malformed plan ({exc}); keeping the "
+                                      "previous one")
+            return
+        if plan.status not in ("optimal", "feasible"):
+            self.get_logger().warning(f"ignoring plan {plan.plan_id} with status {plan.status}")
+            return
+        if set(plan.actuators) != set(self.lim.names):
+            self.get_logger().warning(f"ignoring plan {plan.plan_id}: actuators "
+                                      f"{sorted(plan.actuators)} are not {self.lim.names}")
+            return
+        self.plan = json.loads(msg.data)
+        self.get_logger().info(f"following plan {plan.plan_id} (tf={plan.tf:.1f} s)")
+
+    def _step(self) -> None:
+        t = self.t_sim + self.h * np.arange(self.n_sub)
+        if self.plan is not None:
+            C = _follow(self.plan, self.lim.names, self.lim.lag, t)
+            self.hold = C[-1].copy()
+        else:
+            C = np.tile(self.hold, (self.n_sub, 1))
+        sim = simulate(self.model, self.x, self.a, C, self.h,
+                       (self.wind_speed, self.wind_direction))
+        x, a = sim.states[-1], sim.actuators[-1]
+        if np.all(np.isfinite(x)) and np.all(np.isfinite(a)):
+            self.x, self.a = x.copy(), a.copy()
+        else:
+            self.get_logger().error("simulation diverged; holding the last state")
+        self.t_sim += self.h * self.n_sub
+        self._publish()
+
+    def _publish(self) -> None:
+        self.odom_pub.publish(conv.state_to_odom(self.x, self.t_sim, self.map_frame,
+                                                 self.base_frame))
+        self.wind_pub.publish(conv.mmg_wind_to_msg(self.wind_speed, self.wind_direction,
+                                                   self.t_sim, self.map_frame))
+
+
+def main(args=None) -> int:
+    default_to_localhost()
+    rclpy.init(args=args if args is not None else sys.argv)
+    node = None
+    try:
+        node = MockShipNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,217 @@
+"""ROS 2 node ``berth_planner``: plans berthing trajectories on request.
+
+Subscribes ``odom`` (nav_msgs/Odometry, ENU/FLU) and ``wind`` (geometry_msgs/Vector3Stamped,
+true wind velocity in ENU); serves ``replan`` (std_srvs/Trigger, answer: JSON PlanStatus in
+``response.message``); publishes ``plan`` (std_msgs/String JSON Plan, reliable +
+transient-local, depth 1), ``plan_path`` (nav_msgs/Path, ENU) and ``diagnostics``.
+
+The solve runs in its own mutually exclusive callback group on a MultiThreadedExecutor, so
+odometry and wind keep being received while the NLP is being solved.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import threading
+import time
+from dataclasses import dataclass
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Vector3Stamped
+from nav_msgs.msg import Odometry, Path
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import String
+from std_srvs.srv import Trigger
+
+from berth_msgs_json import MessageError, Plan, PlanStatus, encode, from_dict
+from berth_planner_py.planner import Planner, PlanResult
+from berth_planner_py.problem import PlannerOptions
+
+from . import conversions as conv
+from .runtime import default_to_localhost
+
+STATUS_LEVELS = {"optimal": 0, "feasible": 1, "infeasible": 2, "failed": 2, "rejected": 1}
+
+
+@dataclass(frozen=True)
+class OdomSample:
+    state: tuple[float, ...]  # MMG, lab order
+    stamp: float  # s, header stamp (receipt time when the header is empty)
+    received: float  # s, node clock at receipt
+
+
+def latched_qos() -> QoSProfile:
+    """Reliable, transient-local, depth 1: late subscribers get the last valid plan."""
+    return QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+class PlannerNode(Node):
+    def __init__(self) -> None:
+        super().__init__("berth_planner")
+        p = self._declare
+        self.ship = p("ship", "A", "ship model: 'A' or 'B'")
+        self.n_segments = p("n_segments", 30, "number of shooting segments of the NLP")
+        self.max_solve_time = p("max_solve_time", 60.0, "wall-time bound of a solve, s")
+        self.replan_period = p("replan_period", 0.0,
+                               "s between automatic replans; 0 = only on request")
+        self.map_frame = p("map_frame", "map", "ENU frame of plan_path")
+        self.stale_timeout = p("stale_odom_timeout", 2.0,
+                               "odometry older than this (node clock, s) is stale")
+
+        options = PlannerOptions(n_segments=int(self.n_segments),
+                                 max_solve_time=float(self.max_solve_time))
+        self.planner = Planner(ship=self.ship, options=options)
+        t = self.planner.prepare()
+        self.get_logger().info(f"NLP for ship {self.ship} with N={self.n_segments} "
+                               f"built in {t:.1f} s")
+
+        self._lock = threading.Lock()
+        self._odom: OdomSample | None = None
+        self._wind: tuple[float, float] = (0.0, 0.0)
+        self._wind_seen = False
+        self.replans = 0
+
+        io = MutuallyExclusiveCallbackGroup()
+        self._solve_group = MutuallyExclusiveCallbackGroup()
+        self.create_subscription(Odometry, "odom", self._on_odom, 10, callback_group=io)
+        self.create_subscription(Vector3Stamped, "wind", self._on_wind, 10,
+                                 callback_group=io)
+        self.plan_pub = self.create_publisher(String, "plan", latched_qos())
+        self.path_pub = self.create_publisher(Path, "plan_path", latched_qos())
+        self.diag_pub = self.create_publisher(DiagnosticArray, "diagnostics", 10)
+        self.create_service(Trigger, "replan", self._on_replan,
+                            callback_group=self._solve_group)
+        if self.replan_period > 0.0:
+            self.create_timer(float(self.replan_period), self._on_timer,
+                              callback_group=self._solve_group)
+
+    def _declare(self, name, default, description):
+        desc = ParameterDescriptor(description=description)
+        return self.declare_parameter(name, default, desc).value
+
+    # -- inputs -------------------------------------------------------------------
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _on_odom(self, msg) -> None:
+        now = self._now()
+        stamp = conv.stamp_to_sec(msg.header.stamp)
+        sample = OdomSample(conv.odom_to_state(msg), stamp if stamp > 0.0 else now, now)
+        with self._lock:
+            self._odom = sample
+
+    def _on_wind(self, msg) -> None:
+        wind = conv.wind_msg_to_mmg(msg)
+        if not all(math.isfinite(w) for w in wind):
+            self.get_logger().warning(f"ignoring wind with non-finite values: {wind}")
+            return
+        with self._lock:
+            self._wind, self._wind_seen = wind, True
+
+    # -- planning -------------------------------------------------------------------
+    def _on_replan(self, request, response):
+        status = self.replan()
+        response.success = status.status in ("optimal", "feasible")
+        response.message = encode(status)
+        return response
+
+    def _on_timer(self) -> None:
+        self.replan()
+
+    def replan(self) -> PlanStatus:
+        """Plan from the latest odometry with the wind frozen now; never raises."""
+        with self._lock:
+            odom, wind = self._odom, self._wind
+        now = self._now()
+        self.replans += 1
+        if odom is None:
+            return self._reject("no odometry received yet on 'odom'")
+        age = now - odom.received
+        if age > self.stale_timeout:
+            return self._reject(f"odometry is stale: last message {age:.1f} s ago "
+                                f"(limit {self.stale_timeout:.1f} s)")
+        req = self.planner.request(odom.state, wind[0], wind[1], stamp=odom.stamp)
+        t0 = time.perf_counter()
+        try:
+            res = self.planner.plan(req)
+        except Exception as exc:  # the node must survive any solver failure
+            self.get_logger().error(f"planner raised: {exc!r}")
+            res = PlanResult("failed", f"planner error: {exc}",
+                             solve_time=time.perf_counter() - t0)
+        return self._publish_result(res)
+
+    def _publish_result(self, res: PlanResult) -> PlanStatus:
+        plan_id, tf, status, reason = "", None, res.status, res.reason
+        if res.ok and res.plan is not None:
+            try:
+                text = encode(from_dict(res.plan, Plan))
+            except MessageError as exc:
+                status, reason = "failed", f"plan did not validate: {exc}"
+            else:
+                self.plan_pub.publish(String(data=text))
+                self.path_pub.publish(conv.plan_to_path(res.plan, self.map_frame))
+                plan_id, tf = res.plan["plan_id"], float(res.tf)
+        init = res.stats.get("init") if res.stats else None
+        st = PlanStatus(plan_id=plan_id, status=status, solve_time=max(res.solve_time, 0.0),
+                        tf=tf, reason=reason, iterations=int(res.iterations), init=init)
+        log = self.get_logger().info if st.status in ("optimal", "feasible") else \
+            self.get_logger().warning
+        log(f"replan: {st.status} ({st.reason}) solve={st.solve_time:.2f} s tf={tf}")
+        self._diagnose(st)
+        return st
+
+    def _reject(self, reason: str) -> PlanStatus:
+        st = PlanStatus(plan_id="", status="rejected", solve_time=0.0, tf=None,
+                        reason=reason)
+        self.get_logger().warning(f"replan rejected: {reason}")
+        self._diagnose(st)
+        return st
+
+    def _diagnose(self, st: PlanStatus) -> None:
+        arr = DiagnosticArray()
+        arr.header.stamp = self.get_clock().now().to_msg()
+        d = DiagnosticStatus()
+        d.level = bytes([STATUS_LEVELS.get(st.status, 2)])
+        d.name = "berth_planner: plan"
+        d.hardware_id = f"ship {self.ship}"
+        d.message = f"{st.status}: {st.reason}"
+        last = self.planner.last_valid_plan
+        values = {"status": st.status, "reason": st.reason, "plan_id": st.plan_id,
+                  "solve_time": f"{st.solve_time:.3f}",
+                  "tf": "" if st.tf is None else f"{st.tf:.3f}",
+                  "replans": str(self.replans),
+                  "last_valid_plan": "" if last is None else last["plan_id"]}
+        d.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        arr.status = [d]
+        self.diag_pub.publish(arr)
+
+
+def main(args=None) -> int:
+    default_to_localhost()
+    rclpy.init(args=args if args is not None else sys.argv)
+    node = None
+    try:
+        node = PlannerNode()
+        executor = MultiThreadedExecutor(num_threads=3)
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

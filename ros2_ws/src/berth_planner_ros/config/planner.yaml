@@ -1,0 +1,21 @@
+# Parameters of the berthing planner nodes (ros2 run ... --ros-args --params-file planner.yaml)
+berth_planner:
+  ros__parameters:
+    ship: "A"
+    n_segments: 30
+    max_solve_time: 60.0
+    replan_period: 0.0        # s; 0 = plan only when `replan` is called
+    map_frame: "map"
+    stale_odom_timeout: 2.0   # s (node clock) after which odometry counts as stale
+
+mock_ship:
+  ros__parameters:
+    ship: "A"
+    initial_state: [14.0, 0.2, -2.0, 0.0, 3.14159, 0.0]   # lab order x, u, y, v, psi, r (MMG)
+    wind_speed: 0.0           # m/s
+    wind_direction: 0.0       # rad, where the wind comes FROM, clockwise from x0 (paper)
+    rate: 10.0                # Hz of odom and wind
+    time_scale: 1.0           # sim seconds per wall second
+    model_mismatch: 1.0       # scales the hull coefficients when != 1
+    map_frame: "map"
+    base_frame: "base_link"
