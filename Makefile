@@ -15,7 +15,7 @@ $(STAMP): $(SRC)
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 	$(BIN)/python -m pip install -q -r requirements-dev.txt
-	$(BIN)/python -m pip install -q -e berth_msgs_json -e berth_planner_py
+	$(BIN)/python -m pip install -q -e berth_msgs_json -e berth_planner_py -e ros2_ws/src/berth_planner_ros
 	touch $(STAMP)
 
 venv: $(STAMP)

@@ -203,10 +203,18 @@ def test_replan_plans_while_odometry_flows(graph):
                        "rate:=10.0", "wind_speed:=0.3", "wind_direction:=0.5")
     assert _wait(lambda: graph.odom_count() >= 5, 30.0), mock.output()
 
-    n0 = graph.odom_count()
-    resp, duration = graph.replan(SOLVE_TIMEOUT)
-    n1 = graph.odom_count()
-    st = _status(resp)
+    # the planner may match the mock's publisher a moment after this node did: until then
+    # it still holds the (stale) test odometry and rejects at once, without a solve
+    deadline = time.monotonic() + 15.0
+    while True:
+        n0 = graph.odom_count()
+        resp, duration = graph.replan(SOLVE_TIMEOUT)
+        n1 = graph.odom_count()
+        st = _status(resp)
+        if not (st.status == "rejected" and "stale" in st.reason) or \
+                time.monotonic() > deadline:
+            break
+        time.sleep(0.5)
     assert resp.success and st.status in ("optimal", "feasible"), st
     assert st.tf is not None and st.tf > 0 and st.plan_id
     rate = (n1 - n0) / duration

@@ -87,7 +87,8 @@ class MockShipNode(Node):
                                       "previous one")
             return
         if plan.status not in ("optimal", "feasible"):
-            self.get_logger().warning(f"ignoring plan {plan.plan_id} with status {plan.status}")
+            self.get_logger().warning(f"ignoring plan {plan.plan_id} with status "
+                                      f"{plan.status}")
             return
         if set(plan.actuators) != set(self.lim.names):
             self.get_logger().warning(f"ignoring plan {plan.plan_id}: actuators "
@@ -97,6 +98,15 @@ class MockShipNode(Node):
         self.get_logger().info(f"following plan {plan.plan_id} (tf={plan.tf:.1f} s)")
 
     def _step(self) -> None:
+        try:
+            self._advance()
+        except Exception as exc:  # keep publishing whatever goes wrong with one plan
+            self.get_logger().error(f"simulation step failed ({exc!r}); dropping the plan")
+            self.plan = None
+            self.t_sim += self.h * self.n_sub
+        self._publish()
+
+    def _advance(self) -> None:
         t = self.t_sim + self.h * np.arange(self.n_sub)
         if self.plan is not None:
             C = _follow(self.plan, self.lim.names, self.lim.lag, t)
@@ -111,7 +121,6 @@ class MockShipNode(Node):
         else:
             self.get_logger().error("simulation diverged; holding the last state")
         self.t_sim += self.h * self.n_sub
-        self._publish()
 
     def _publish(self) -> None:
         self.odom_pub.publish(conv.state_to_odom(self.x, self.t_sim, self.map_frame,

@@ -118,13 +118,21 @@ class PlannerNode(Node):
 
     # -- planning -------------------------------------------------------------------
     def _on_replan(self, request, response):
-        status = self.replan()
+        try:
+            status = self.replan()
+        except Exception as exc:  # an exception here would stop the executor: answer instead
+            self.get_logger().error(f"replan failed: {exc!r}")
+            status = PlanStatus(plan_id="", status="failed", solve_time=0.0, tf=None,
+                                reason=f"internal error: {exc}")
         response.success = status.status in ("optimal", "feasible")
         response.message = encode(status)
         return response
 
     def _on_timer(self) -> None:
-        self.replan()
+        try:
+            self.replan()
+        except Exception as exc:
+            self.get_logger().error(f"periodic replan failed: {exc!r}")
 
     def replan(self) -> PlanStatus:
         """Plan from the latest odometry with the wind frozen now; never raises."""
@@ -162,9 +170,11 @@ class PlannerNode(Node):
         init = res.stats.get("init") if res.stats else None
         st = PlanStatus(plan_id=plan_id, status=status, solve_time=max(res.solve_time, 0.0),
                         tf=tf, reason=reason, iterations=int(res.iterations), init=init)
-        log = self.get_logger().info if st.status in ("optimal", "feasible") else \
-            self.get_logger().warning
-        log(f"replan: {st.status} ({st.reason}) solve={st.solve_time:.2f} s tf={tf}")
+        text = f"replan: {st.status} ({st.reason}) solve={st.solve_time:.2f} s tf={tf}"
+        if st.status in ("optimal", "feasible"):
+            self.get_logger().info(text)
+        else:
+            self.get_logger().warning(text)
         self._diagnose(st)
         return st
 
