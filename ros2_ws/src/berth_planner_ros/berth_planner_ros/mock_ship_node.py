@@ -14,11 +14,9 @@ import math
 import sys
 
 import numpy as np
-import rclpy
 from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from std_msgs.msg import String
 
@@ -29,7 +27,7 @@ from berth_planner_py.simulate import limits, simulate
 
 from . import conversions as conv
 from .planner_node import latched_qos
-from .runtime import default_to_localhost
+from .runtime import run_node
 
 DEFAULT_START = [14.0, 0.2, -2.0, 0.0, 3.14159, 0.0]
 MAX_SIM_STEP = 0.05  # s, RK4 step of the simulation
@@ -130,20 +128,7 @@ class MockShipNode(Node):
 
 
 def main(args=None) -> int:
-    default_to_localhost()
-    rclpy.init(args=args if args is not None else sys.argv)
-    node = None
-    try:
-        node = MockShipNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-    return 0
+    return run_node(MockShipNode, threads=1, args=args)
 
 
 if __name__ == "__main__":

@@ -17,13 +17,11 @@ import threading
 import time
 from dataclasses import dataclass
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry, Path
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
@@ -34,7 +32,7 @@ from berth_planner_py.planner import Planner, PlanResult
 from berth_planner_py.problem import PlannerOptions
 
 from . import conversions as conv
-from .runtime import default_to_localhost
+from .runtime import run_node
 
 STATUS_LEVELS = {"optimal": 0, "feasible": 1, "infeasible": 2, "failed": 2, "rejected": 1}
 
@@ -205,22 +203,7 @@ class PlannerNode(Node):
 
 
 def main(args=None) -> int:
-    default_to_localhost()
-    rclpy.init(args=args if args is not None else sys.argv)
-    node = None
-    try:
-        node = PlannerNode()
-        executor = MultiThreadedExecutor(num_threads=3)
-        executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-    return 0
+    return run_node(PlannerNode, threads=3, args=args)
 
 
 if __name__ == "__main__":

@@ -11,3 +11,34 @@ def default_to_localhost() -> None:
     ``rclpy.init``."""
     if not os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE"):
         os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+
+
+def run_node(make_node, threads: int = 1, args=None) -> int:
+    """Initialise rclpy (loopback default), spin the node made by ``make_node`` until
+    Ctrl-C or shutdown (a MultiThreadedExecutor when ``threads`` > 1), clean up."""
+    import sys
+
+    import rclpy
+    from rclpy.executors import (
+        ExternalShutdownException,
+        MultiThreadedExecutor,
+        SingleThreadedExecutor,
+    )
+
+    default_to_localhost()
+    rclpy.init(args=args if args is not None else sys.argv)
+    node = None
+    try:
+        node = make_node()
+        executor = (MultiThreadedExecutor(num_threads=threads) if threads > 1
+                    else SingleThreadedExecutor())
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return 0
