@@ -33,7 +33,9 @@ class LoopResult:
     summary: dict = field(default_factory=dict)
 
 
-def _follow(plan: dict, names, lag, t_abs: np.ndarray) -> np.ndarray:
+def follow_plan(plan: dict, names, lag, t_abs: np.ndarray) -> np.ndarray:
+    """Actuator commands (len(t_abs), n_act) that make a ship follow a Plan dict at absolute
+    times ``t_abs`` [s, same clock as the plan's ``stamp``]; held after the plan ends."""
     tk = np.asarray(plan["t"]) + plan["stamp"]
     A = np.stack([np.asarray(plan["actuators"][n]) for n in names], axis=1)
     return plan_command(tk, A, lag, t_abs)
@@ -77,7 +79,7 @@ def run_closed_loop(ship: str = "A", case: int = 6, replan_period: float = 10.0,
             log("no valid plan: stopping")
             break
         n = max(1, round(replan_period / dt))
-        C = _follow(plan, lim.names, lim.lag, t_sim + dt * np.arange(n))
+        C = follow_plan(plan, lim.names, lim.lag, t_sim + dt * np.arange(n))
         sim = simulate(truth, x, a, C, dt, (req0.wind_speed, req0.wind_direction))
         g = req0.goal
         Xs = sim.states

@@ -21,7 +21,7 @@ from rclpy.node import Node
 from std_msgs.msg import String
 
 from berth_msgs_json import MessageError, Plan, decode
-from berth_planner_py.closed_loop import _follow
+from berth_planner_py.closed_loop import follow_plan
 from berth_planner_py.ships import build_model
 from berth_planner_py.simulate import limits, simulate
 
@@ -107,7 +107,7 @@ class MockShipNode(Node):
     def _advance(self) -> None:
         t = self.t_sim + self.h * np.arange(self.n_sub)
         if self.plan is not None:
-            C = _follow(self.plan, self.lim.names, self.lim.lag, t)
+            C = follow_plan(self.plan, self.lim.names, self.lim.lag, t)
             self.hold = C[-1].copy()
         else:
             C = np.tile(self.hold, (self.n_sub, 1))
