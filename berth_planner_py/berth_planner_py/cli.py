@@ -164,10 +164,7 @@ def cmd_demo(args) -> int:
     _write_json(str(out / "trajectory.json"), trajectory_doc(res, args.ship))
     if res.plans:
         _write_json(str(out / "last_plan.json"), res.plans[-1])
-    from .planner import Planner
-
-    plot_closed_loop(res, Planner(args.ship).port, out / "trajectory.png",
-                     Planner(args.ship).dom)
+    plot_closed_loop(res, res.port, out / "trajectory.png", res.dom)
     s = res.summary
     print(f"berthed={s['berthed']} final error {s['final_error']} after {s['sim_time']:.0f} s "
           f"simulated, {s['replans']} replans (median solve {s['solve_time']['median']:.2f} s), "

@@ -25,12 +25,15 @@ from .studies.cases import case_request
 
 @dataclass
 class LoopResult:
-    """Executed trajectory and the loop's summary (``summary`` has the demo's keys)."""
+    """Executed trajectory, the plans followed, the loop's summary (``summary`` has the
+    demo's keys), and the port and ship domain the planner used."""
 
     t: np.ndarray
     states: np.ndarray
     plans: list = field(default_factory=list)
     summary: dict = field(default_factory=dict)
+    port: object = None
+    dom: object = None
 
 
 def follow_plan(plan: dict, names, lag, t_abs: np.ndarray) -> np.ndarray:
@@ -119,7 +122,7 @@ def run_closed_loop(ship: str = "A", case: int = 6, replan_period: float = 10.0,
         "min_clearance": float(np.min(clear)), "wall_time": time.perf_counter() - wall0,
         "sim_time": float(t_sim), "model_mismatch": mismatch or {},
     }
-    return LoopResult(T, S, plans, summary)
+    return LoopResult(T, S, plans, summary, planner.port, dom)
 
 
 def trajectory_doc(res: LoopResult, ship: str) -> dict:
