@@ -17,6 +17,7 @@ from .port import DockingPose
 
 OBJECTIVES = ("min_time", "paper")
 SOLVERS = ("ipopt",)
+CODEGEN = ("auto", "off")
 
 
 @dataclass(frozen=True)
@@ -80,6 +81,7 @@ class PlannerOptions:
     halfplanes: int = 12
     collision_margin: float = 0.0
     saturation_profile: str | None = None
+    codegen: str = "auto"  # "auto": compiled C oracles when a C compiler exists; "off": VM
 
     def validated(self) -> PlannerOptions:
         def bad(name: str, why: str) -> InputError:
@@ -91,6 +93,8 @@ class PlannerOptions:
             raise bad("rk4_substeps", "expected an integer in [1, 20]")
         if self.objective not in OBJECTIVES:
             raise bad("objective", f"expected one of {', '.join(OBJECTIVES)}")
+        if self.codegen not in CODEGEN:
+            raise bad("codegen", f"expected one of {', '.join(CODEGEN)}")
         if self.solver not in SOLVERS:
             raise bad("solver", f"expected one of {', '.join(SOLVERS)}")
         for name in ("max_solve_time", "tf_min", "tf_max", "max_rk4_step"):

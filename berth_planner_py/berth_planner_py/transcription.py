@@ -2,9 +2,14 @@
 
 Decision variables (scaled): states at the N+1 knots, actual actuator positions at the knots
 (linear ramps in between, slope bounded by the planning rate), and the free final time tf.
-Each segment is integrated with ``rk4_substeps`` RK4 steps of the ship model; the segment
-function is SX, expanded, and mapped over the segments. Requests change only parameters
-(goal, wind, collision half-planes per sample) and bounds (start state, start actuators).
+Each segment is integrated with ``rk4_substeps`` RK4 steps of the ship model and mapped over
+the segments. Requests change only parameters (goal, wind, collision half-planes per sample)
+and bounds (start state, start actuators).
+
+Two evaluation back-ends (``PlannerOptions.codegen``): compiled C oracles (``compiled.py``;
+the segment is an MX graph of calls to the SX ship model, so the generated derivative code
+is many small functions that compile in about a minute), or CasADi's virtual machine (the
+segment expanded to one SX function, the faster choice without a compiler).
 """
 
 from __future__ import annotations
@@ -15,6 +20,7 @@ import casadi as ca
 import numpy as np
 
 from .actuators import ActuatorLimits
+from .compiled import compiled_nlpsol, find_compiler
 from .constraints import band_function, domain_function
 from .domain import DomainParams
 from .problem import PlannerOptions
@@ -26,22 +32,24 @@ TF_SCALE = 100.0
 #: Objective weights of the minimum-time objective (see docs/decisions.md).
 W_RATE = 1e-2
 W_TERMINAL = 0.05
-#: How the segment function is mapped over the segments (2 cores here).
+#: How the segment function is mapped over the segments by the virtual machine (2 cores).
 MAP_MODE = "thread"
 MAP_THREADS = 2
 #: Terminal "hold" tolerances on du/dt, dv/dt [m/s^2] and dr/dt [rad/s^2].
 HOLD_TOL = (2e-4, 2e-4, 2e-5)
 
 
-def stage_function(model: ShipModel, M: int) -> ca.Function:
+def stage_function(model: ShipModel, M: int, expand: bool = True) -> ca.Function:
     """(x_k, a_k, a_k1, h, w) -> (x_{k+1}, X_sub (6 x M)): M RK4 steps over a segment of
-    length h with actuators ramping linearly from a_k to a_k1."""
+    length h with actuators ramping linearly from a_k to a_k1. ``expand``: one SX function;
+    otherwise an MX graph calling the model's SX function 4 M times (for code generation)."""
     na = model.n_act
-    x = ca.SX.sym("x", 6)
-    a0 = ca.SX.sym("a0", na)
-    a1 = ca.SX.sym("a1", na)
-    h = ca.SX.sym("h")
-    w = ca.SX.sym("w", 2)
+    sym = ca.SX.sym if expand else ca.MX.sym
+    x = sym("x", 6)
+    a0 = sym("a0", na)
+    a1 = sym("a1", na)
+    h = sym("h")
+    w = sym("w", 2)
     dt = h / M
     xs = []
     xi = x
@@ -57,7 +65,7 @@ def stage_function(model: ShipModel, M: int) -> ca.Function:
         xi = xi + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         xs.append(xi)
     F = ca.Function("segment", [x, a0, a1, h, w], [xi, ca.horzcat(*xs)])
-    return F.expand()
+    return F.expand() if expand else F
 
 
 @dataclass
@@ -118,8 +126,10 @@ class Transcription:
         Ahp = ca.reshape(P[5: 5 + 2 * self.S * self.m], self.m, 2 * self.S)
         bhp = ca.reshape(P[5 + 2 * self.S * self.m:], self.m, self.S)
 
-        F = stage_function(model, M)
-        Fm = F.map(N, MAP_MODE, MAP_THREADS) if MAP_MODE == "thread" else F.map(N)
+        self.compiled = options.codegen != "off" and find_compiler() is not None
+        F = stage_function(model, M, expand=not self.compiled)
+        # generated code runs maps serially; the virtual machine can use threads
+        Fm = F.map(N) if self.compiled else F.map(N, MAP_MODE, MAP_THREADS)
         h = tf / N
         Xend, Xsub = Fm(X[:, :N], A[:, :N], A[:, 1:], h, wind)
         g, lbg, ubg = [], [], []
@@ -212,5 +222,7 @@ class Transcription:
                          "ipopt.warm_start_slack_bound_push": 1e-6}
             else:
                 opts |= {"ipopt.mu_init": 1e-2}
-            self._solvers[key] = ca.nlpsol(f"berth_{key}", "ipopt", self.nlp, opts)
+            name = f"berth_{key}"
+            solver = compiled_nlpsol(name, "ipopt", self.nlp, opts) if self.compiled else None
+            self._solvers[key] = solver or ca.nlpsol(name, "ipopt", self.nlp, opts)
         return self._solvers[key]

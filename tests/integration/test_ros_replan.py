@@ -25,6 +25,8 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from berth_msgs_json import Plan, PlanStatus, decode
+from berth_planner_py.planner import Planner
+from berth_planner_py.problem import PlannerOptions
 
 CLOSE_START = [14.0, 0.2, -2.0, 0.0, 3.14159, 0.0]  # ~17 m from the default goal
 N_SEGMENTS = 20
@@ -137,6 +139,9 @@ def graph(ros_env, venv_bin, tmp_path_factory):
     for exe in ("berth-planner-node", "berth-mock-ship-node"):
         if not (venv_bin / exe).exists():
             pytest.skip(f"{exe} not installed (pip install -e ros2_ws/src/berth_planner_ros)")
+    # compile the node's NLP into the shared cache first (about a minute on a fresh
+    # machine), so that the node's own build is a cache hit and the timeouts below hold
+    Planner("A", options=PlannerOptions(n_segments=N_SEGMENTS)).prepare()
     g = Graph(ros_env, venv_bin, tmp_path_factory.mktemp("ros_logs"))
     try:
         g.start("planner", "berth-planner-node", f"n_segments:={N_SEGMENTS}")
