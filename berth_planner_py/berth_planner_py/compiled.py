@@ -93,16 +93,22 @@ def compiled_library(source: str, compiler: str) -> Path:
     return lib
 
 
-def compiled_nlpsol(name: str, plugin: str, nlp: dict, opts: dict) -> ca.Function | None:
-    """``nlpsol`` on compiled oracles, or None (the caller then uses the virtual machine)
-    when no C compiler is available, the cache is not writable or compilation fails."""
+def oracle_library(nlp: dict, plugin: str = "ipopt") -> str | None:
+    """Path of the compiled oracle library of ``nlp`` (built or from the cache), or None
+    (the caller then uses the virtual machine) when no C compiler is available, the cache
+    is not writable or compilation fails."""
     compiler = find_compiler()
     if compiler is None:
         return None
-    reference = ca.nlpsol(name, plugin, nlp, opts)
+    reference = ca.nlpsol("reference", plugin, nlp, {"print_time": False})
     try:
-        lib = compiled_library(generate_source(reference), compiler)
+        return str(compiled_library(generate_source(reference), compiler))
     except (OSError, CompileError) as exc:
         LOG.warning("compiled NLP oracles unavailable, using CasADi's VM: %s", exc)
         return None
-    return ca.nlpsol(name, plugin, str(lib), opts)
+
+
+def compiled_nlpsol(name: str, plugin: str, nlp: dict, opts: dict) -> ca.Function | None:
+    """``nlpsol`` on compiled oracles, or None (see :func:`oracle_library`)."""
+    lib = oracle_library(nlp, plugin)
+    return None if lib is None else ca.nlpsol(name, plugin, lib, opts)

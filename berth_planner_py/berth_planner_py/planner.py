@@ -254,7 +254,9 @@ class Planner:
             bhp = np.full((S, m), 1e5)
         Amat = np.concatenate([Ahp[s] for s in range(S)], axis=1)  # (m, 2S)
         g = req.goal
-        head = [g.x, g.y, g.psi, req.wind_speed, req.wind_direction]
+        # the terminal heading constraint is linear: put the goal on the guess's branch
+        psi_goal = g.psi + 2 * np.pi * np.round((guess.X[IPSI, -1] - g.psi) / (2 * np.pi))
+        head = [g.x, g.y, psi_goal, req.wind_speed, req.wind_direction]
         return np.concatenate([head, Amat.ravel(order="F"), bhp.ravel()])
 
     def _bounds(self, req: PlanRequest, a0: np.ndarray, tf_bounds) -> tuple:
@@ -280,13 +282,13 @@ class Planner:
         ubx = tr.layout.pack(Xhi, Ahi, tf_bounds[1], tr.a_scale)
         return lbx, ubx
 
-    def _solve(self, req, guess: Guess, P, a0, tf_bounds):
+    def _solve(self, req, guess: Guess, P, a0, tf_bounds, max_iter: int | None = None):
         tr = self.transcription
         lbx, ubx = self._bounds(req, a0, tf_bounds)
         x0 = tr.layout.pack(guess.X, guess.A, float(np.clip(guess.tf, *tf_bounds)), tr.a_scale)
         x0 = np.clip(x0, lbx, ubx)
         warm = guess.lam_g is not None and guess.lam_g.size == tr.lbg.size
-        solver = tr.solver(warm=warm)
+        solver = tr.solver(warm=warm, max_iter=max_iter)
         args = {"x0": x0, "p": P, "lbx": lbx, "ubx": ubx, "lbg": tr.lbg, "ubg": tr.ubg}
         if warm:
             args |= {"lam_x0": guess.lam_x, "lam_g0": guess.lam_g}

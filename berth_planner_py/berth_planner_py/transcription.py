@@ -20,7 +20,7 @@ import casadi as ca
 import numpy as np
 
 from .actuators import ActuatorLimits
-from .compiled import compiled_nlpsol, find_compiler
+from .compiled import find_compiler, oracle_library
 from .constraints import band_function, domain_function
 from .domain import DomainParams
 from .problem import PlannerOptions
@@ -29,14 +29,16 @@ from .ships.model import IPSI, IR, IU, IV, IX, IY, ShipModel
 #: Variable scales (planner_notes §7): positions, speeds, heading, yaw rate; tf.
 STATE_SCALE = np.array([10.0, 0.5, 10.0, 0.5, 1.0, 0.05])
 TF_SCALE = 100.0
-#: Objective weights of the minimum-time objective (see docs/decisions.md).
+#: Weight of the actuator-rate regulariser of the minimum-time objective (decisions.md).
 W_RATE = 1e-2
-W_TERMINAL = 0.05
 #: How the segment function is mapped over the segments by the virtual machine (2 cores).
 MAP_MODE = "thread"
 MAP_THREADS = 2
-#: Terminal "hold" tolerances on du/dt, dv/dt [m/s^2] and dr/dt [rad/s^2].
+#: Terminal "hold" tolerances on du/dt, dv/dt [m/s^2] and dr/dt [rad/s^2], and the scales
+#: the accelerations are divided by in the NLP (typical magnitudes, so that a guess that
+#: does not hold still is an O(1) violation, not O(1e4): that scaling stalled IPOPT).
 HOLD_TOL = (2e-4, 2e-4, 2e-5)
+HOLD_SCALE = (1e-2, 1e-2, 1e-3)
 
 
 def stage_function(model: ShipModel, M: int, expand: bool = True) -> ca.Function:
@@ -162,24 +164,25 @@ class Transcription:
         xN = X[:, N]
         tol = options.goal_tolerance
         pos_err2 = (xN[IX] - goal[0]) ** 2 + (xN[IY] - goal[1]) ** 2
-        head_err = 1 - ca.cos(xN[IPSI] - goal[2])
-        add("terminal_position", pos_err2 / tol.position**2 - 1.0, -np.inf, 0.0)
-        add("terminal_heading", head_err / (1 - np.cos(tol.heading)) - 1.0, -np.inf, 0.0)
+        # in metres and radians (the goal heading parameter is on the branch of the guess)
+        add("terminal_position", (pos_err2 - tol.position**2) / (2 * tol.position),
+            -np.inf, 0.0)
+        add("terminal_heading", xN[IPSI] - goal[2], -tol.heading, tol.heading)
         hold = options.terminal_hold
         if hold is None:
             hold = "n_bt" in limits.names
         self.terminal_hold = bool(hold)
         if hold:
             xdot = model.f(xN, A[:, N], wind)
-            acc = ca.vertcat(xdot[IU], xdot[IV], xdot[IR]) / ca.DM(HOLD_TOL)
-            add("terminal_hold", acc, -1.0, 1.0)
+            acc = ca.vertcat(xdot[IU], xdot[IV], xdot[IR]) / ca.DM(HOLD_SCALE)
+            lim = np.array(HOLD_TOL) / np.array(HOLD_SCALE)
+            add("terminal_hold", acc, -lim, lim)
 
         if options.objective == "min_time":
             nf = max(len(idx), 1)
             J = tf / TF_SCALE
             if idx:
                 J += W_RATE * ca.sumsqr(dA[idx, :] * scale) / (N * nf)
-            J += W_TERMINAL * (pos_err2 / tol.position**2 + head_err / (1 - np.cos(tol.heading)))
         else:  # the paper's product objective (degenerate under a terminal equality)
             ref = ca.vertcat(goal[0], 0, goal[1], 0, goal[2], 0)
             d = X - ca.repmat(ref, 1, N + 1)
@@ -191,12 +194,16 @@ class Transcription:
         self.lbg = np.concatenate(lbg)
         self.ubg = np.concatenate(ubg)
         self.nlp = {"x": V, "p": P, "f": J, "g": self.g}
-        self._solvers: dict[str, ca.Function] = {}
+        self._solvers: dict[tuple, ca.Function] = {}
+        self._library: str | None = None  # compiled oracles ("" once compiling failed)
         self.n_params = n_p
         self.g_fn = ca.Function("g", [V, P], [self.g])
 
-    def solver(self, warm: bool) -> ca.Function:
-        key = "warm" if warm else "cold"
+    def solver(self, warm: bool, max_iter: int | None = None) -> ca.Function:
+        """IPOPT on this NLP: cold (linear guess) or warm (primal-dual start); ``max_iter``
+        overrides the options' iteration bound (short pre-solves). Solvers share the
+        compiled oracles and are cached per variant."""
+        key = ("warm" if warm else "cold", max_iter)
         if key not in self._solvers:
             o = self.options
             opts = {
@@ -209,7 +216,7 @@ class Transcription:
                 "ipopt.acceptable_tol": 1e-4,
                 "ipopt.acceptable_constr_viol_tol": 1e-5,
                 "ipopt.acceptable_iter": 8,
-                "ipopt.max_iter": o.max_iter,
+                "ipopt.max_iter": o.max_iter if max_iter is None else max_iter,
                 "ipopt.max_wall_time": float(o.max_solve_time),
                 "ipopt.linear_solver": "mumps",
                 "ipopt.mu_strategy": "adaptive",
@@ -222,7 +229,8 @@ class Transcription:
                          "ipopt.warm_start_slack_bound_push": 1e-6}
             else:
                 opts |= {"ipopt.mu_init": 1e-2}
-            name = f"berth_{key}"
-            solver = compiled_nlpsol(name, "ipopt", self.nlp, opts) if self.compiled else None
-            self._solvers[key] = solver or ca.nlpsol(name, "ipopt", self.nlp, opts)
+            if self.compiled and self._library is None:
+                self._library = oracle_library(self.nlp) or ""
+            self._solvers[key] = ca.nlpsol(f"berth_{key[0]}", "ipopt",
+                                           self._library or self.nlp, opts)
         return self._solvers[key]
