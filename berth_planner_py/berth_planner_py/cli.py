@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -198,6 +199,29 @@ def _add_planner_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--saturation-profile", help="actuator saturation profile of the ship file")
 
 
+def cmd_feasibility(args) -> int:
+    from .studies.feasibility import StudyConfig
+    from .studies.study_runner import run_study
+
+    if args.n < 1:
+        raise InputError("n", "expected at least one case")
+    if not 0 <= args.retries <= 3:
+        raise InputError("retries", "expected 0 to 3 recomputations")
+    if args.workers < 1:
+        raise InputError("workers", "expected at least one worker")
+    if args.scheduler is not None and not args.scheduler.startswith(("tcp://", "tls://",
+                                                                     "inproc://")):
+        raise InputError("scheduler", "expected a Dask address such as tcp://HOST:8786")
+    cfg = StudyConfig(ship=args.ship, n_segments=args.n_segments,
+                      max_solve_time=args.max_solve_time)
+    out = Path(args.out)
+    rep = run_study(args.n, args.retries, args.seed, args.workers, args.scheduler, cfg, out)
+    shares = ", ".join(f"{s:.1f} %" for s in rep["feasible_share_after_attempt"])
+    print(f"feasible after each attempt: {shares} (paper: 50, 62.5, 71, 75 %); "
+          f"wall {rep['timing']['wall']:.0f} s -> {out / 'report.md'}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="berth-planner", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -240,6 +264,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-time", type=float, default=600.0, help="[s] of simulated time")
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_demo)
+
+    p = sub.add_parser("feasibility", help="stochastic feasibility study (paper Alg. 1-3)")
+    p.add_argument("--ship", default="A")
+    p.add_argument("--n", type=int, default=200, help="number of random cases")
+    p.add_argument("--retries", type=int, default=3, help="recomputations (0-3)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+                   help="local worker processes")
+    p.add_argument("--scheduler", help="Dask scheduler address (tcp://HOST:PORT)")
+    p.add_argument("--n-segments", type=int, default=30)
+    p.add_argument("--max-solve-time", type=float, default=60.0, help="[s] per attempt")
+    p.add_argument("--out", required=True)
+    p.set_defaults(func=cmd_feasibility)
 
     p = sub.add_parser("bench", help="planner timings (cold, warm, against N)")
     p.add_argument("--ship", default="A")

@@ -1,0 +1,207 @@
+"""Feasibility study (paper: "Stochastic Generation of Initial Conditions and Positions").
+
+Random starts follow the paper's Algorithms 1-3: the base state (24, 0.29, -5, 0, 3.14, 0)
+(lab order x, u, y, v, psi, r) times a random multiplier vector whose heading factor depends
+on the quadrant of the position factors; starts whose ship domain leaves the water or whose
+surge speed lies outside the speed band are drawn again; wind direction uniform in [0, 360)
+degrees and speed uniform in [0, 1] m/s.
+
+Every case has its own random stream (``SeedSequence(seed).spawn``), so a case's start does
+not depend on how many workers run or in which order. A case is a pure function of
+(case, config): the same seed gives the same outcomes locally, in a process pool or on a
+Dask cluster. "Feasible" means converged (or acceptable) AND verified (planner_notes §8).
+
+Recomputation strategies, in order (the paper only changed the control guess):
+``relaxed_then_full`` (solve without the speed band, warm-start the full problem from it),
+``other_n`` (a coarser discretisation, N = 20), ``margin_homotopy`` (solve with the ship
+domain allowed 0.3 m outside the water, warm-start the full problem from it).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, replace
+
+import numpy as np
+import shapely
+
+from ..domain import domain_vertices
+from ..planner import Planner, domain_params
+from ..port import default_goal, default_port, ship_outline
+from ..problem import PlannerOptions, SpeedBand
+from ..ships.model import IPSI, IU, IV, IX, IY, build_model
+from ..simulate import simulate
+
+#: The paper's base state x (its order x0, u, y0, v_m, psi, r equals our lab order).
+BASE_STATE = np.array([24.0, 0.29, -5.0, 0.0, 3.14, 0.0])
+#: Algorithm 1 ranges of the multipliers v1, v2, v3, v4, v6.
+V_RANGES = {"v1": (0.2, 3.0), "v2": (0.2, 2.54), "v3": (-6.0, 4.0), "v4": (0.1, 1.0),
+            "v6": (0.1, 1.0)}
+#: Feasible share after each attempt in the paper (first try, then up to 3 recomputations).
+PAPER_SHARES = (50.0, 62.5, 71.0, 75.0)
+STRATEGIES = ("relaxed_then_full", "other_n", "margin_homotopy")
+MAX_DRAWS = 10_000  # rejection-sampling bound per case (Algorithm 2)
+
+
+@dataclass(frozen=True)
+class StudyConfig:
+    """What every case is solved with (one NLP per strategy, built once per worker)."""
+
+    ship: str = "A"
+    n_segments: int = 30
+    max_solve_time: float = 60.0
+    max_iter: int = 800
+    retries: int = 3
+
+    def options(self, **kw) -> PlannerOptions:
+        return PlannerOptions(n_segments=self.n_segments, max_solve_time=self.max_solve_time,
+                              max_iter=self.max_iter, **kw).validated()
+
+
+def multiplier(rng: np.random.Generator) -> np.ndarray:
+    """Algorithm 1: the random multiplier vector v_r (heading factor by quadrant)."""
+    u = {k: rng.uniform(*r) for k, r in V_RANGES.items()}
+    v1, v3 = u["v1"], u["v3"]
+    if v1 <= 1.0 and v3 >= 0.0:
+        v5 = rng.uniform(0.5, 0.85)
+    elif v1 < 1.0 and v3 < 0.0:
+        v5 = rng.uniform(1.35, 1.50)
+    elif v1 > 1.0 and v3 < 0.0:
+        v5 = rng.uniform(1.0, 1.5)
+    else:
+        v5 = rng.uniform(0.5, 1.0)
+    return np.array([v1, u["v2"], v3, u["v4"], v5, u["v6"]])
+
+
+def random_case(index: int, seed: int, ship: str = "A") -> dict:
+    """Case ``index`` of the study with ``seed``: start (Algorithms 1, 2) and wind (3)."""
+    rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(index + 1)[index])
+    model = build_model(ship)
+    dom = domain_params(model)
+    port = default_port()
+    L = model.params["principal"]["L"]
+    band = SpeedBand()
+    g = default_goal()
+    goal = np.array([g.x, g.y])
+    draws = 0
+    while True:
+        draws += 1
+        if draws > MAX_DRAWS:
+            raise RuntimeError(f"case {index}: no admissible start in {MAX_DRAWS} draws")
+        x = multiplier(rng) * BASE_STATE
+        shape = shapely.Polygon(domain_vertices(dom, x[IX], x[IY], x[IPSI], x[IU], x[IV]))
+        D = float(np.hypot(x[IX] - goal[0], x[IY] - goal[1]))
+        lo, hi = band.limits(D, L)
+        if port.water.contains(shape) and lo <= x[IU] <= hi:
+            break
+    wind_dir_deg = float(rng.uniform(0.0, 360.0))
+    wind_speed = float(rng.uniform(0.0, 1.0))
+    return {"case": index, "start": [float(v) for v in x], "wind_speed": wind_speed,
+            "wind_direction_deg": wind_dir_deg, "draws": draws, "distance": D}
+
+
+# -- solving one case (runs in a worker process) ----------------------------------------
+_PLANNERS: dict[tuple, Planner] = {}
+
+
+def _planner(cfg: StudyConfig, **kw) -> Planner:
+    key = (cfg.ship, cfg.n_segments, cfg.max_solve_time, cfg.max_iter,
+           tuple(sorted(kw.items(), key=lambda i: i[0])))
+    if key not in _PLANNERS:
+        kw = dict(kw)
+        n = kw.pop("n_segments", cfg.n_segments)
+        opts = replace(cfg.options(**kw), n_segments=n).validated()
+        _PLANNERS[key] = Planner(cfg.ship, options=opts)
+    return _PLANNERS[key]
+
+
+def _attempt_record(strategy: str, res, elapsed: float) -> dict:
+    return {"strategy": strategy, "status": res.status, "feasible": res.ok,
+            "solve_time": round(elapsed, 3), "iterations": res.iterations,
+            "tf": res.tf, "reason": res.reason}
+
+
+def _homotopy(cfg: StudyConfig, relaxed_kw: dict, case: dict):
+    """Solve a relaxed problem, then the full one warm-started from its plan."""
+    relaxed = _planner(cfg, **relaxed_kw)
+    full = _planner(cfg)
+    req = _request(full, case)
+    first = relaxed.plan(_request(relaxed, case), warm=False)
+    if first.plan is None or first.status in ("failed", "rejected"):
+        return first
+    full.last = None
+    return full.plan(req, warm=True, previous=first.plan)
+
+
+def _request(planner: Planner, case: dict):
+    return planner.request(case["start"], case["wind_speed"],
+                           math.radians(case["wind_direction_deg"]))
+
+
+def braking_check(cfg: StudyConfig, case: dict, duration: float = 120.0) -> dict:
+    """Can the start be saved at all? Brake as hard as the saturation allows (ship A: both
+    VecTwin blades outboard; ship B: full astern) from the start and see whether the hull
+    stays in the water until the ship stops."""
+    model = build_model(cfg.ship)
+    pl = _planner(cfg)
+    lim, names = pl.limits, pl.limits.names
+    a = lim.neutral()
+    if "delta_stbd" in names:
+        i_s, i_p = names.index("delta_stbd"), names.index("delta_port")
+        c = min(lim.hi[i_s], -lim.lo[i_p])
+        a[i_s], a[i_p] = c, -c
+    elif "n_prop" in names:
+        a[names.index("n_prop")] = lim.lo[names.index("n_prop")]
+    dt = 0.25
+    n = int(duration / dt)
+    sim = simulate(model, case["start"], pl._neutral(lim.neutral()), np.tile(a, (n, 1)), dt,
+                   (case["wind_speed"], math.radians(case["wind_direction_deg"])))
+    X = sim.states
+    stop = np.argmax(np.abs(X[:, IU]) < 0.02) if np.any(np.abs(X[:, IU]) < 0.02) else n
+    water = pl.port.water
+    inside = all(water.contains(shapely.Polygon(ship_outline(X[k, IX], X[k, IY], X[k, IPSI],
+                                                             pl.L, pl.B)))
+                 for k in range(0, int(stop) + 1, 4))
+    return {"stops_in_water": bool(inside), "stop_time": float(stop * dt),
+            "stop_distance": float(np.hypot(X[stop, IX] - X[0, IX], X[stop, IY] - X[0, IY]))}
+
+
+def solve_case(case: dict, cfg: StudyConfig) -> dict:
+    """All attempts of one case: the cold plan, then the recomputation strategies until one
+    is feasible. Returns a JSON-able record including the final plan."""
+    import time
+
+    attempts, plan = [], None
+    runs = [("linear_guess", None), *[(s, s) for s in STRATEGIES[: cfg.retries]]]
+    for label, strategy in runs:
+        t0 = time.perf_counter()
+        if strategy is None:
+            pl = _planner(cfg)
+            pl.last = None
+            res = pl.plan(_request(pl, case), warm=False)
+        elif strategy == "relaxed_then_full":
+            res = _homotopy(cfg, {"speed_band": SpeedBand(enabled=False)}, case)
+        elif strategy == "other_n":
+            pl = _planner(cfg, n_segments=20)
+            pl.last = None
+            res = pl.plan(_request(pl, case), warm=False)
+        else:  # margin_homotopy
+            res = _homotopy(cfg, {"collision_margin": -0.3}, case)
+        attempts.append(_attempt_record(label, res, time.perf_counter() - t0))
+        if res.plan is not None:
+            plan = res.plan
+        if res.ok:
+            break
+    ok = attempts[-1]["feasible"]
+    record = {**case, "feasible": ok,
+              "attempt": len(attempts) - 1 if ok else None,
+              "strategy": attempts[-1]["strategy"] if ok else None,
+              "attempts": attempts, "plan": plan}
+    if not ok:
+        record["explanation"] = {"binding": attempts[-1]["reason"],
+                                 **braking_check(cfg, case)}
+    return record
+
+
+def config_dict(cfg: StudyConfig) -> dict:
+    return asdict(cfg)

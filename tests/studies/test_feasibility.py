@@ -1,0 +1,83 @@
+"""Feasibility study: reproducible random starts (paper Alg. 1-3) and the same report from a
+local process pool and from a Dask cluster on loopback."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import shapely
+
+from berth_planner_py.domain import domain_vertices
+from berth_planner_py.planner import domain_params
+from berth_planner_py.port import default_goal, default_port
+from berth_planner_py.problem import SpeedBand
+from berth_planner_py.ships.model import build_model
+from berth_planner_py.studies.feasibility import (
+    BASE_STATE,
+    StudyConfig,
+    multiplier,
+    random_case,
+)
+from berth_planner_py.studies.study_runner import comparable, run_study
+
+
+def test_multiplier_follows_algorithm_1():
+    rng = np.random.default_rng(3)
+    for _ in range(2000):
+        v = multiplier(rng)
+        assert 0.2 <= v[0] <= 3.0 and 0.2 <= v[1] <= 2.54 and -6.0 <= v[2] <= 4.0
+        if v[0] <= 1.0 and v[2] >= 0.0:
+            assert 0.5 <= v[4] <= 0.85
+        elif v[0] < 1.0 and v[2] < 0.0:
+            assert 1.35 <= v[4] <= 1.5
+        elif v[0] > 1.0 and v[2] < 0.0:
+            assert 1.0 <= v[4] <= 1.5
+        else:
+            assert 0.5 <= v[4] <= 1.0
+
+
+def test_random_cases_are_admissible_and_reproducible():
+    model = build_model("A")
+    dom = domain_params(model)
+    water = default_port().water
+    g = default_goal()
+    L = model.params["principal"]["L"]
+    cases = [random_case(i, seed=11) for i in range(40)]
+    assert [random_case(i, seed=11) for i in (5, 0)] == [cases[5], cases[0]]
+    assert random_case(0, seed=12) != cases[0]
+    for c in cases:
+        x = np.array(c["start"])
+        assert x[3] == 0.0 and x[5] == 0.0  # v and r multiply zeros of the base state
+        ratio = x / np.where(BASE_STATE == 0, 1, BASE_STATE)
+        assert 0.2 <= ratio[0] <= 3.0 and -6.0 <= ratio[2] <= 4.0
+        shape = shapely.Polygon(domain_vertices(dom, x[0], x[2], x[4], x[1], x[3]))
+        assert water.contains(shape)
+        lo, hi = SpeedBand().limits(np.hypot(x[0] - g.x, x[2] - g.y), L)
+        assert lo <= x[1] <= hi
+        assert 0.0 <= c["wind_speed"] <= 1.0 and 0.0 <= c["wind_direction_deg"] < 360.0
+
+
+def test_local_and_dask_reports_match(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    # deterministic outcomes: an iteration bound instead of a wall-time bound
+    cfg = StudyConfig(n_segments=20, max_solve_time=900.0, max_iter=250)
+    local = run_study(2, retries=0, seed=5, workers=2, cfg=cfg, out=tmp_path / "local",
+                      progress=False)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  host="127.0.0.1", dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        remote = run_study(2, retries=0, seed=5, scheduler=client, cfg=cfg,
+                           out=tmp_path / "dask", progress=False)
+    assert comparable(local) == comparable(remote)
+    assert remote["timing"]["executor"] == "dask"
+    saved = json.loads((tmp_path / "dask" / "report.json").read_text())
+    assert comparable(saved) == comparable(remote)
+    for name in ("report.md", "starts.png", "times.png"):
+        assert (tmp_path / "local" / name).stat().st_size > 0
+    for o in local["outcomes"]:
+        if o["feasible"]:  # each feasible case's plan is kept for replay
+            plan = json.loads((tmp_path / "local" / "cases" /
+                               f"case_{o['case']:03d}.json").read_text())
+            assert plan["checks"]["passed"] is True
