@@ -150,17 +150,32 @@ def cmd_cases(args) -> int:
 
 
 def cmd_demo(args) -> int:
-    from .closed_loop import run_closed_loop, trajectory_doc
-    from .plots import plot_closed_loop
     from .studies.cases import PAPER_CASES
 
     if args.case not in PAPER_CASES:
         raise InputError("case", f"expected 1..{len(PAPER_CASES)}")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    if not args.no_ros:
+        try:
+            from berth_planner_ros.demo import run_demo
+        except ImportError as exc:
+            raise InputError("ros", f"the ROS demo needs rclpy and berth_planner_ros ({exc}); "
+                             "use --no-ros for the in-process loop") from None
+        print(f"closed-loop berthing demo over ROS 2: ship {args.ship}, paper case "
+              f"{args.case}, mock ship and planner as separate processes, replanning every "
+              f"{args.replan_period:g} s")
+        s = run_demo(out, args.case, args.ship, args.replan_period, args.max_time,
+                     args.time_scale, args.model_mismatch)
+        return 0 if s["berthed"] else 1
+    from .closed_loop import run_closed_loop, trajectory_doc
+    from .plots import plot_closed_loop
+
     print(f"closed-loop berthing demo: ship {args.ship}, paper case {args.case}, replanning "
           f"every {args.replan_period:g} s (simulated ship, no ROS)")
-    res = run_closed_loop(args.ship, args.case, args.replan_period, args.max_time)
+    mismatch = {"hull": args.model_mismatch} if args.model_mismatch != 1.0 else None
+    res = run_closed_loop(args.ship, args.case, args.replan_period, args.max_time,
+                          mismatch=mismatch)
     _write_json(str(out / "summary.json"), res.summary)
     _write_json(str(out / "trajectory.json"), trajectory_doc(res, args.ship))
     if res.plans:
@@ -262,6 +277,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--case", type=int, default=6, help="paper case (default 6)")
     p.add_argument("--replan-period", type=float, default=10.0, help="[s] of simulated time")
     p.add_argument("--max-time", type=float, default=600.0, help="[s] of simulated time")
+    p.add_argument("--time-scale", type=float, default=1.0,
+                   help="simulated seconds per wall second of the mock ship (ROS demo)")
+    p.add_argument("--model-mismatch", type=float, default=1.0,
+                   help="factor on the simulated ship's hull coefficients")
+    p.add_argument("--no-ros", action="store_true",
+                   help="run the loop in this process instead of over ROS 2")
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_demo)
 

@@ -44,6 +44,25 @@ def follow_plan(plan: dict, names, lag, t_abs: np.ndarray) -> np.ndarray:
     return plan_command(tk, A, lag, t_abs)
 
 
+def predict(model, lim, x0, t0: float, lead: float, plan: dict | None, hold, wind,
+            dt: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
+    """State and actuator positions ``lead`` seconds after ``t0`` [s, the plans' clock] of
+    a ship at ``x0`` that follows ``plan`` (or holds the commands ``hold``). A planner
+    requests its plan for that future instant, so the solve time is not lost (the ship
+    keeps following its current plan meanwhile)."""
+    n = max(1, round(lead / dt))
+    t = t0 + dt * np.arange(n)
+    if plan is not None:
+        C = follow_plan(plan, lim.names, lim.lag, t)
+        tk = np.asarray(plan["t"]) + plan["stamp"]
+        a0 = np.array([np.interp(t0, tk, plan["actuators"][nm]) for nm in lim.names])
+    else:
+        C = np.tile(np.asarray(hold, float), (n, 1))
+        a0 = np.asarray(hold, float)
+    sim = simulate(model, np.asarray(x0, float), a0, C, lead / n, wind)
+    return sim.states[-1], sim.actuators[-1]
+
+
 def run_closed_loop(ship: str = "A", case: int = 6, replan_period: float = 10.0,
                     max_time: float = 600.0, dt: float = 0.05,
                     mismatch: dict | None = None, options: PlannerOptions | None = None,

@@ -74,10 +74,10 @@ def test_local_and_dask_reports_match(tmp_path):
     assert remote["timing"]["executor"] == "dask"
     saved = json.loads((tmp_path / "dask" / "report.json").read_text())
     assert comparable(saved) == comparable(remote)
-    for name in ("report.md", "starts.png", "times.png"):
+    for name in ("report.md", "starts.png", "times.png", "port.geojson"):
         assert (tmp_path / "local" / name).stat().st_size > 0
-    for o in local["outcomes"]:
-        if o["feasible"]:  # each feasible case's plan is kept for replay
-            plan = json.loads((tmp_path / "local" / "cases" /
-                               f"case_{o['case']:03d}.json").read_text())
+    assert [a["attempt"] for a in local["attempts"]] == [0]
+    for c in local["cases"]:
+        if c["outcome"] == "feasible":  # each feasible case's plan is kept for replay
+            plan = json.loads((tmp_path / "local" / c["plan"]).read_text())
             assert plan["checks"]["passed"] is True

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..ships.model import STATE_NAMES
 from .feasibility import PAPER_SHARES, StudyConfig, config_dict, random_case, solve_case
 
 
@@ -86,8 +87,7 @@ def run_study(n: int, retries: int = 3, seed: int = 0, workers: int = 1, schedul
         results.append(rec)
         if out is not None and rec.get("plan") is not None:
             (out / "cases").mkdir(parents=True, exist_ok=True)
-            (out / "cases" / f"case_{rec['case']:03d}.json").write_text(
-                json.dumps(rec["plan"]))
+            (out / "cases" / f"{rec['case']}.json").write_text(json.dumps(rec["plan"]))
         if bar is not None:
             bar.update(1)
             bar.set_postfix(feasible=sum(r["feasible"] for r in results))
@@ -128,9 +128,21 @@ def build_report(results: list[dict], cfg: StudyConfig, seed: int, wall: float,
     for r in results:
         if r["feasible"]:
             by_strategy[r["strategy"]] = by_strategy.get(r["strategy"], 0) + 1
+    attempts = [{"attempt": k, "feasible": sum(1 for r in results if r["feasible"]
+                                              and r["attempt"] <= k), "share": shares[k]}
+                for k in range(cfg.retries + 1)]
+    cases = [{"id": r["case"], "start": dict(zip(STATE_NAMES, r["start"], strict=True)),
+              "wind": {"speed": r["wind_speed"],
+                       "direction": math.radians(r["wind_direction_deg"])},
+              "outcome": "feasible" if r["feasible"] else "infeasible",
+              "attempt": r["attempt"], "strategy": r["strategy"],
+              "plan": f"cases/{r['case']}.json" if r.get("plan") is not None else None}
+             for r in results]
     return {
         "schema": "berth_planner/FeasibilityReport/1",
         "seed": seed, "n": n, "config": config_dict(cfg),
+        "attempts": attempts, "final_share": shares[-1], "wall_time": round(wall, 2),
+        "solve_time": _stats(first), "cases": cases,
         "feasible_share_after_attempt": shares,
         "paper_share_after_attempt": list(PAPER_SHARES[: cfg.retries + 1]),
         "feasible_by_strategy": by_strategy,
@@ -162,12 +174,15 @@ def _stats(t: Iterable[float]) -> dict:
 
 def comparable(report: dict) -> dict:
     """The part of a report that must match between executors for the same seed."""
-    return {k: report[k] for k in ("seed", "n", "config", "feasible_share_after_attempt",
-                                   "feasible_by_strategy", "outcomes")}
+    return {k: report[k] for k in ("seed", "n", "config", "attempts", "final_share",
+                                   "feasible_by_strategy", "cases", "outcomes")}
 
 
 def write_report(report: dict, results: list[dict], out: Path) -> None:
+    from ..port import default_port, port_to_geojson
+
     out.mkdir(parents=True, exist_ok=True)
+    (out / "port.geojson").write_text(json.dumps(port_to_geojson(default_port())))
     (out / "report.json").write_text(json.dumps(report, indent=1))
     (out / "report.md").write_text(_markdown(report))
     _plots(report, results, out)

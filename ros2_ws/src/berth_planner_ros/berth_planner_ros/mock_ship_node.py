@@ -46,6 +46,8 @@ class MockShipNode(Node):
         self.rate = p("rate", 10.0, "Hz of odom and wind")
         self.time_scale = p("time_scale", 1.0, "simulated seconds per wall-clock second")
         mismatch = p("model_mismatch", 1.0, "factor on the hull coefficients (1 = exact)")
+        self.wait_for_plan = p("wait_for_plan", True,
+                               "hold the initial state (and the clock) until the first plan")
         self.map_frame = p("map_frame", "map", "ENU frame of odom and wind")
         self.base_frame = p("base_frame", "base_link", "FLU body frame of odom")
         if len(start) != 6 or not all(math.isfinite(s) for s in start):
@@ -60,6 +62,7 @@ class MockShipNode(Node):
         self.a = self.lim.neutral()
         self.hold = self.a.copy()
         self.plan: dict | None = None
+        self.pending: dict | None = None  # next plan, followed from its stamp on
         dt_sim = self.time_scale / self.rate
         self.n_sub = max(1, math.ceil(dt_sim / MAX_SIM_STEP))
         self.h = dt_sim / self.n_sub
@@ -92,19 +95,32 @@ class MockShipNode(Node):
             self.get_logger().warning(f"ignoring plan {plan.plan_id}: actuators "
                                       f"{sorted(plan.actuators)} are not {self.lim.names}")
             return
-        self.plan = json.loads(msg.data)
-        self.get_logger().info(f"following plan {plan.plan_id} (tf={plan.tf:.1f} s)")
+        doc = json.loads(msg.data)
+        if doc["stamp"] > self.t_sim:  # planned for a future instant: switch then
+            self.pending = doc
+            self.get_logger().info(f"plan {plan.plan_id} starts in "
+                                   f"{doc['stamp'] - self.t_sim:.1f} s (tf={plan.tf:.1f} s)")
+        else:
+            self.plan, self.pending = doc, None
+            self.get_logger().info(f"following plan {plan.plan_id} (tf={plan.tf:.1f} s)")
 
     def _step(self) -> None:
+        if self.wait_for_plan and self.plan is None and self.pending is None:
+            self._publish()  # frozen: same state, same stamp, until a plan arrives
+            return
         try:
             self._advance()
         except Exception as exc:  # keep publishing whatever goes wrong with one plan
             self.get_logger().error(f"simulation step failed ({exc!r}); dropping the plan")
-            self.plan = None
+            self.plan = self.pending = None
             self.t_sim += self.h * self.n_sub
         self._publish()
 
     def _advance(self) -> None:
+        if self.pending is not None and self.t_sim >= self.pending["stamp"]:
+            self.plan, self.pending = self.pending, None
+            self.get_logger().info(f"following plan {self.plan['plan_id']} "
+                                   f"(tf={self.plan['tf']:.1f} s)")
         t = self.t_sim + self.h * np.arange(self.n_sub)
         if self.plan is not None:
             C = follow_plan(self.plan, self.lim.names, self.lim.lag, t)

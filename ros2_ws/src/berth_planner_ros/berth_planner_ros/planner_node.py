@@ -28,6 +28,7 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from berth_msgs_json import MessageError, Plan, PlanStatus, encode, from_dict
+from berth_planner_py.closed_loop import predict
 from berth_planner_py.planner import Planner, PlanResult
 from berth_planner_py.problem import PlannerOptions
 
@@ -63,6 +64,11 @@ class PlannerNode(Node):
         self.map_frame = p("map_frame", "map", "ENU frame of plan_path")
         self.stale_timeout = p("stale_odom_timeout", 2.0,
                                "odometry older than this (node clock, s) is stale")
+        self.lead_time = p("lead_time", -1.0,
+                           "s ahead of the odometry stamp a plan starts (the ship follows "
+                           "its current plan meanwhile); < 0: 1.3 x the last solve time")
+        self.first_lead_time = p("first_lead_time", 0.0,
+                                 "lead time of the first plan when lead_time < 0, s")
 
         options = PlannerOptions(n_segments=int(self.n_segments),
                                  max_solve_time=float(self.max_solve_time))
@@ -87,8 +93,11 @@ class PlannerNode(Node):
         self.diag_pub = self.create_publisher(DiagnosticArray, "diagnostics", 10)
         self.create_service(Trigger, "replan", self._on_replan,
                             callback_group=self._solve_group)
+        self._last_request = -math.inf
+        self._last_solve: float | None = None
         if self.replan_period > 0.0:
-            self.create_timer(float(self.replan_period), self._on_timer,
+            # poll often: plan as soon as odometry first arrives, then every period
+            self.create_timer(min(0.5, float(self.replan_period)), self._on_timer,
                               callback_group=self._solve_group)
 
     def _declare(self, name, default, description):
@@ -127,6 +136,12 @@ class PlannerNode(Node):
         return response
 
     def _on_timer(self) -> None:
+        with self._lock:
+            has_odom = self._odom is not None
+        never = self.planner.last_valid_plan is None
+        if not has_odom or (not never and self._now() - self._last_request
+                            < self.replan_period):
+            return
         try:
             self.replan()
         except Exception as exc:
@@ -144,15 +159,33 @@ class PlannerNode(Node):
         if age > self.stale_timeout:
             return self._reject(f"odometry is stale: last message {age:.1f} s ago "
                                 f"(limit {self.stale_timeout:.1f} s)")
-        req = self.planner.request(odom.state, wind[0], wind[1], stamp=odom.stamp)
+        self._last_request = now
         t0 = time.perf_counter()
         try:
+            req = self._request(odom, wind)
             res = self.planner.plan(req)
         except Exception as exc:  # the node must survive any solver failure
             self.get_logger().error(f"planner raised: {exc!r}")
             res = PlanResult("failed", f"planner error: {exc}",
                              solve_time=time.perf_counter() - t0)
+        self._last_solve = time.perf_counter() - t0
         return self._publish_result(res)
+
+    def _request(self, odom: OdomSample, wind):
+        """The request for ``lead`` seconds after the odometry stamp: the state predicted
+        along the current plan (or with neutral actuators before the first plan)."""
+        if self.lead_time >= 0.0:
+            lead = float(self.lead_time)
+        elif self._last_solve is None:
+            lead = float(self.first_lead_time)
+        else:
+            lead = min(max(1.3 * self._last_solve, 1.0), float(self.max_solve_time))
+        if lead <= 0.0 or not all(math.isfinite(v) for v in odom.state):
+            return self.planner.request(odom.state, wind[0], wind[1], stamp=odom.stamp)
+        pl = self.planner
+        x, a = predict(pl.model, pl.limits, odom.state, odom.stamp, lead, pl.last_valid_plan,
+                       pl.limits.neutral(), wind)
+        return pl.request(x, wind[0], wind[1], stamp=odom.stamp + lead, start_actuators=a)
 
     def _publish_result(self, res: PlanResult) -> PlanStatus:
         plan_id, tf, status, reason = "", None, res.status, res.reason

@@ -7,6 +7,8 @@ berth_planner:
     replan_period: 0.0        # s; 0 = plan only when `replan` is called
     map_frame: "map"
     stale_odom_timeout: 2.0   # s (node clock) after which odometry counts as stale
+    lead_time: -1.0           # s a plan starts after its odometry; < 0: 1.3 x last solve time
+    first_lead_time: 0.0      # s, lead of the first plan when lead_time < 0
 
 mock_ship:
   ros__parameters:
@@ -17,5 +19,6 @@ mock_ship:
     rate: 10.0                # Hz of odom and wind
     time_scale: 1.0           # sim seconds per wall second
     model_mismatch: 1.0       # scales the hull coefficients when != 1
+    wait_for_plan: true       # hold the initial state and clock until the first plan
     map_frame: "map"
     base_frame: "base_link"

@@ -1,0 +1,292 @@
+"""Closed-loop berthing demo over ROS 2 DDS (loopback only).
+
+The mock ship and the planner run as separate processes (``berth-mock-ship-node``,
+``berth-planner-node`` with periodic replanning); a monitor node in this process records
+``odom``, ``wind``, ``plan`` and ``plan_path`` to an MCAP bag, and stops the run when the ship
+rests at the docking pose within :data:`DOCKING_ACCEPTANCE` or on a timeout. Writes
+``summary.json``, ``trajectory.png``, ``run.mcap`` and the nodes' logs to ``out``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import random
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import shapely
+
+from berth_planner_py.closed_loop import LoopResult
+from berth_planner_py.errors import InputError
+from berth_planner_py.frames import wrap_angle
+from berth_planner_py.planner import Planner
+from berth_planner_py.port import ship_outline
+from berth_planner_py.problem import DOCKING_ACCEPTANCE, PlannerOptions
+from berth_planner_py.studies.cases import PAPER_CASES
+
+from . import conversions as conv
+
+PACKAGE = "berth_planner_ros"
+TOPICS = {"odom": "nav_msgs/msg/Odometry", "wind": "geometry_msgs/msg/Vector3Stamped",
+          "plan": "std_msgs/msg/String", "plan_path": "nav_msgs/msg/Path"}
+
+
+def check_environment() -> None:
+    """Refuse to start ROS processes unless discovery is restricted to this machine."""
+    rng = os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "")
+    if rng != "LOCALHOST":
+        raise InputError("ROS_AUTOMATIC_DISCOVERY_RANGE",
+                         f"is {rng or 'unset'}; the demo runs only with LOCALHOST "
+                         "(export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST)")
+
+
+def fastdds_profile() -> Path | None:
+    """The package's loopback-only Fast DDS profile (source tree or installed share)."""
+    here = Path(__file__).resolve().parents[1] / "config" / "fastdds_localhost.xml"
+    if here.exists():
+        return here
+    try:
+        from ament_index_python.packages import get_package_share_directory
+
+        p = Path(get_package_share_directory(PACKAGE)) / "config" / "fastdds_localhost.xml"
+        return p if p.exists() else None
+    except (ImportError, LookupError, OSError):
+        return None
+
+
+def _executable(name: str) -> str:
+    local = Path(sys.executable).parent / name
+    found = str(local) if local.exists() else shutil.which(name)
+    if found is None:
+        raise InputError("executables", f"{name} not found (pip install -e "
+                         "ros2_ws/src/berth_planner_ros, or source a colcon install)")
+    return found
+
+
+def _param(name: str, value) -> list[str]:
+    if isinstance(value, (list, tuple)):
+        value = "[" + ",".join(f"{float(v)!r}" for v in value) + "]"
+    elif isinstance(value, float):
+        value = repr(value)
+    return ["-p", f"{name}:={value}"]
+
+
+class _Monitor:
+    """rclpy node of the demo: records the topics and watches for the berthed condition."""
+
+    def __init__(self, bag, goal) -> None:
+        import rclpy
+        from geometry_msgs.msg import Vector3Stamped
+        from nav_msgs.msg import Odometry
+        from nav_msgs.msg import Path as PathMsg
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+        from std_msgs.msg import String
+
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx)
+        self.node = rclpy.create_node("berth_demo_monitor", context=self.ctx)
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.bag, self.goal = bag, goal
+        self.t: list[float] = []
+        self.states: list[tuple[float, ...]] = []
+        self.plans: list[dict] = []
+        self.wind: tuple[float, float] | None = None
+        for topic, dtype in TOPICS.items():
+            bag.add_topic(topic, dtype)
+        n = self.node
+        n.create_subscription(Odometry, "odom", self._odom, 20)
+        n.create_subscription(Vector3Stamped, "wind", self._wind, 20)
+        n.create_subscription(String, "plan", self._plan, latched)
+        n.create_subscription(PathMsg, "plan_path", lambda m: bag.write("plan_path", m),
+                              latched)
+        from rclpy.executors import SingleThreadedExecutor
+
+        self.executor = SingleThreadedExecutor(context=self.ctx)
+        self.executor.add_node(n)
+
+    def _odom(self, msg) -> None:
+        self.bag.write("odom", msg)
+        s = conv.odom_to_state(msg)
+        if all(math.isfinite(v) for v in s):
+            self.t.append(conv.stamp_to_sec(msg.header.stamp))
+            self.states.append(s)
+
+    def _wind(self, msg) -> None:
+        self.bag.write("wind", msg)
+        self.wind = conv.wind_msg_to_mmg(msg)
+
+    def _plan(self, msg) -> None:
+        self.bag.write("plan", msg)
+        try:
+            self.plans.append(json.loads(msg.data))
+        except ValueError:
+            pass
+
+    def errors(self) -> dict | None:
+        if not self.states:
+            return None
+        x, u, y, v, psi, r = self.states[-1]
+        g = self.goal
+        return {"position": math.hypot(x - g.x, y - g.y),
+                "heading": abs(float(wrap_angle(psi - g.psi))),
+                "speed": math.hypot(u, v), "yaw_rate": abs(r)}
+
+    def berthed(self) -> bool:
+        e = self.errors()
+        tol = DOCKING_ACCEPTANCE
+        return e is not None and (e["position"] <= tol.position and e["heading"] <= tol.heading
+                                  and e["speed"] <= tol.speed and e["yaw_rate"] <= tol.yaw_rate)
+
+    def spin(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def close(self) -> None:
+        import rclpy
+
+        self.executor.shutdown(timeout_sec=2.0)
+        self.node.destroy_node()
+        rclpy.shutdown(context=self.ctx)
+
+
+def _stop(procs: dict[str, subprocess.Popen]) -> None:
+    for p in procs.values():
+        if p.poll() is None:
+            p.send_signal(signal.SIGINT)
+    for p in procs.values():
+        try:
+            p.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait(timeout=5)
+
+
+def run_demo(out: Path, case: int = 6, ship: str = "A", replan_period: float = 10.0,
+             max_time: float = 600.0, time_scale: float = 1.0, model_mismatch: float = 1.0,
+             n_segments: int = 30, log=print) -> dict:
+    """Berth from a paper case over ROS; returns the summary (also in summary.json)."""
+    from .bag import BagWriter
+
+    check_environment()
+    if case not in PAPER_CASES:
+        raise InputError("case", f"expected 1..{len(PAPER_CASES)}")
+    if not (time_scale > 0 and replan_period > 0 and max_time > 0):
+        raise InputError("time_scale", "time_scale, replan_period and max_time must be > 0")
+    os.environ.setdefault("ROS_DOMAIN_ID", str(random.randint(1, 100)))
+    profile = fastdds_profile()
+    if profile is not None:
+        os.environ.setdefault("FASTDDS_DEFAULT_PROFILES_FILE", str(profile))
+        os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(profile))
+    out.mkdir(parents=True, exist_ok=True)
+    wall0 = time.perf_counter()
+    # build (or load from the compiled cache) the node's NLP here first: the planner node's
+    # own build is then a cache hit, and the port/domain are at hand for the summary
+    planner = Planner(ship, options=PlannerOptions(n_segments=n_segments))
+    log(f"NLP ready in {planner.prepare():.1f} s (ROS_DOMAIN_ID="
+        f"{os.environ['ROS_DOMAIN_ID']}, discovery LOCALHOST)")
+    start, wind_dir_deg, wind_speed = PAPER_CASES[case]
+    logs = out / "logs"
+    logs.mkdir(exist_ok=True)
+    procs: dict[str, subprocess.Popen] = {}
+    cmds = {
+        "mock_ship": [_executable("berth-mock-ship-node"), "--ros-args",
+                      *_param("ship", ship), *_param("initial_state", list(start)),
+                      *_param("wind_speed", float(wind_speed)),
+                      *_param("wind_direction", math.radians(wind_dir_deg)),
+                      *_param("time_scale", float(time_scale)),
+                      *_param("model_mismatch", float(model_mismatch))],
+        "planner": [_executable("berth-planner-node"), "--ros-args", *_param("ship", ship),
+                    *_param("n_segments", int(n_segments)),
+                    *_param("replan_period", float(replan_period))],
+    }
+    bag = BagWriter(out / "run.mcap")
+    monitor = None
+    try:
+        monitor = _Monitor(bag, planner.goal)
+        for name, cmd in cmds.items():
+            procs[name] = subprocess.Popen(cmd, stdout=open(logs / f"{name}.log", "w"),
+                                           stderr=subprocess.STDOUT, env=dict(os.environ))
+        t_first, last_report, n_plans = None, 0.0, 0
+        reason = "timeout"
+        while True:
+            monitor.spin(0.5)
+            for name, p in procs.items():
+                if p.poll() is not None:
+                    raise RuntimeError(f"{name} exited with {p.returncode}; see "
+                                       f"{logs / (name + '.log')}")
+            if monitor.t and t_first is None:
+                t_first = monitor.t[0]
+            sim = (monitor.t[-1] - t_first) if monitor.t else 0.0
+            if len(monitor.plans) != n_plans or time.monotonic() - last_report > 15:
+                n_plans, last_report = len(monitor.plans), time.monotonic()
+                e = monitor.errors() or {}
+                log(f"t={sim:6.1f} s  plans={n_plans:3d}  distance to berth="
+                    f"{e.get('position', float('nan')):.2f} m  speed="
+                    f"{e.get('speed', float('nan')):.3f} m/s")
+            if monitor.plans and monitor.berthed():
+                reason = "berthed"
+                break
+            if sim > max_time:
+                break
+    finally:
+        _stop(procs)
+        if monitor is not None:
+            monitor.close()
+        bag.close()
+    summary = _summary(monitor, planner, reason, time.perf_counter() - wall0, out, case,
+                       ship, model_mismatch, time_scale)
+    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    _plot(monitor, planner, summary, out)
+    log(f"{'berthed' if summary['berthed'] else 'NOT berthed'} after "
+        f"{summary['sim_time']:.1f} s simulated, {summary['replans']} plans, wall "
+        f"{summary['wall_time']:.0f} s -> {out / 'summary.json'}")
+    return summary
+
+
+def _summary(monitor: _Monitor, planner: Planner, reason: str, wall: float, out: Path,
+             case: int, ship: str, mismatch: float, time_scale: float) -> dict:
+    S = np.array(monitor.states) if monitor.states else np.zeros((0, 6))
+    boundary = planner.port.water.exterior
+    clear = [float(boundary.distance(shapely.Polygon(ship_outline(s[0], s[2], s[4],
+                                                                   planner.L, planner.B))))
+             * (1 if planner.port.water.contains(shapely.Point(s[0], s[2])) else -1)
+             for s in S[:: max(1, len(S) // 400)]] if len(S) else []
+    solve = [p.get("solver", {}).get("solve_time", float("nan")) for p in monitor.plans]
+    tol = DOCKING_ACCEPTANCE
+    return {
+        "berthed": reason == "berthed", "stop_reason": reason, "case": case, "ship": ship,
+        "sim_time": float(monitor.t[-1] - monitor.t[0]) if monitor.t else 0.0,
+        "wall_time": round(wall, 2), "replans": len(monitor.plans),
+        "final_error": monitor.errors(),
+        "acceptance": {"position": tol.position, "heading": tol.heading,
+                       "speed": tol.speed, "yaw_rate": tol.yaw_rate},
+        "solve_time": ({"median": float(np.median(solve)),
+                        "p95": float(np.percentile(solve, 95)), "max": float(np.max(solve)),
+                        "n": len(solve)} if solve else None),
+        "min_clearance": min(clear) if clear else None,
+        "model_mismatch": mismatch, "time_scale": time_scale,
+        "ros_domain_id": int(os.environ["ROS_DOMAIN_ID"]),
+        "bag": "run.mcap",
+    }
+
+
+def _plot(monitor: _Monitor, planner: Planner, summary: dict, out: Path) -> None:
+    if not monitor.states:
+        return
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from berth_planner_py.plots import plot_closed_loop
+
+    res = LoopResult(np.array(monitor.t), np.array(monitor.states), monitor.plans, summary,
+                     planner.port, planner.dom)
+    plot_closed_loop(res, planner.port, out / "trajectory.png", planner.dom)

@@ -1,0 +1,35 @@
+"""Closed-loop berthing over real DDS: mock ship and planner as separate processes, the
+demo's monitor in this process (recording an MCAP bag)."""
+
+from __future__ import annotations
+
+import pytest
+from mcap_ros2.reader import read_ros2_messages
+
+from berth_planner_ros.demo import TOPICS, run_demo
+
+
+@pytest.mark.parametrize(("case", "mismatch"), [(6, 1.0), (5, 1.0), (6, 1.1)],
+                         ids=["case6", "case5", "case6-hull+10%"])
+def test_closed_loop_berths_over_ros(case, mismatch, tmp_path, ros_env):
+    s = run_demo(tmp_path, case=case, model_mismatch=mismatch, max_time=400.0,
+                 log=lambda *_: None)
+    assert s["berthed"], s
+    assert s["wall_time"] < 180.0, s  # the issue's bound on this 2-core machine
+    assert s["replans"] >= 2  # it replanned while the ship moved
+    assert s["min_clearance"] > 0.0  # the hull never touched land
+    e, tol = s["final_error"], s["acceptance"]
+    assert e["position"] <= tol["position"] and e["speed"] <= tol["speed"]
+    topics = {m.channel.topic for m in read_ros2_messages(str(tmp_path / s["bag"]))}
+    assert topics == set(TOPICS)
+
+
+def test_no_rtps_packet_leaves_the_machine(tmp_path, ros_env):
+    from netcapture import RtpsCapture, can_capture
+
+    if not can_capture():
+        pytest.skip("no CAP_NET_RAW or no external interface to listen on")
+    with RtpsCapture() as cap:
+        s = run_demo(tmp_path, case=6, max_time=20.0, log=lambda *_: None)
+    assert s["replans"] >= 1  # DDS traffic really flowed (plans reached the monitor)
+    assert cap.interfaces and cap.rtps == 0, (cap.interfaces, cap.rtps, cap.frames)
