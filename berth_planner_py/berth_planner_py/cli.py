@@ -237,6 +237,20 @@ def cmd_feasibility(args) -> int:
     return 0
 
 
+def cmd_validate(args) -> int:
+    from .studies.validate import run_validation
+
+    if not args.time_cap > 0:
+        raise InputError("time_cap", "expected a positive number of seconds")
+    rep = run_validation(args.ship, Path(args.out), args.time_cap, args.seed)
+    print(f"CMA-ES cost {rep['cmaes']['cost']:.1f} in {rep['cmaes']['time']:.0f} s; planner "
+          f"(linear guess) {rep['planner_linear']['cost']:.1f} in "
+          f"{rep['planner_linear']['time']:.1f} s; from CMA-ES "
+          f"{rep['planner_from_cmaes']['cost']:.1f}; speed-up {rep['speedup'] or 0:.0f}x "
+          f"-> {args.out}/report.json")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="berth-planner", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -298,6 +312,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-solve-time", type=float, default=60.0, help="[s] per attempt")
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_feasibility)
+
+    p = sub.add_parser("validate", help="CMA-ES against the planner (paper's validation)")
+    p.add_argument("--ship", default="A")
+    p.add_argument("--time-cap", type=float, default=120.0, help="CMA-ES wall time [s]")
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--out", required=True)
+    p.set_defaults(func=cmd_validate)
 
     p = sub.add_parser("bench", help="planner timings (cold, warm, against N)")
     p.add_argument("--ship", default="A")

@@ -29,7 +29,13 @@ from .guess import (
     turn_then_straight,
 )
 from .port import DockingPose, Port, default_goal, default_port, ship_outline
-from .problem import PlannerOptions, PlanRequest, check_request
+from .problem import (
+    BAND_MARGIN,
+    PlannerOptions,
+    PlanRequest,
+    band_allowance,
+    check_request,
+)
 from .ships.model import IPSI, IU, IV, IX, IY, STATE_NAMES, build_model
 from .transcription import Transcription
 from .verify import Checks, verify
@@ -289,7 +295,8 @@ class Planner:
         x0 = np.clip(x0, lbx, ubx)
         warm = guess.lam_g is not None and guess.lam_g.size == tr.lbg.size
         solver = tr.solver(warm=warm, max_iter=max_iter)
-        args = {"x0": x0, "p": P, "lbx": lbx, "ubx": ubx, "lbg": tr.lbg, "ubg": tr.ubg}
+        args = {"x0": x0, "p": P, "lbx": lbx, "ubx": ubx, "lbg": tr.lbg,
+                "ubg": self._ubg(req, float(np.clip(guess.tf, *tf_bounds)), guess.X)}
         if warm:
             args |= {"lam_x0": guess.lam_x, "lam_g0": guess.lam_g}
         t0 = time.perf_counter()
@@ -300,12 +307,33 @@ class Planner:
         return (np.asarray(sol["x"]).ravel(), np.asarray(sol["lam_x"]).ravel(),
                 np.asarray(sol["lam_g"]).ravel(), stats)
 
-    def _violations(self, V, P) -> dict[str, float]:
+    def _ubg(self, req, tf: float, X: np.ndarray) -> np.ndarray:
+        """Upper constraint bounds of this request: the band's upper limit lowered by the
+        planning margin (a fraction of the limit along the trajectory X (6, N+1) over
+        [0, tf], the guess or the solution); both limits relaxed near the start when the
+        ship starts outside the band."""
+        tr = self.transcription
+        ubg = tr.ubg.copy()
+        band = self.options.speed_band
+        if "speed_band" not in tr.g_index:
+            return ubg
+        a, _ = tr.g_index["speed_band"]
+        s, g = req.start, req.goal
+        lo0, hi0 = band.limits(math.hypot(s[IX] - g.x, s[IY] - g.y), self.L)
+        t = tf * np.arange(1, tr.S) / (tr.S - 1)  # times of the band samples
+        tk = np.linspace(0.0, tf, X.shape[1])
+        D = np.hypot(np.interp(t, tk, X[IX]) - g.x, np.interp(t, tk, X[IY]) - g.y)
+        margin = BAND_MARGIN * band.limits(D, self.L)[1]
+        ubg[a:a + 2 * (tr.S - 1):2] = 10.0 * band_allowance(s[IU] - hi0, t, margin)
+        ubg[a + 1:a + 2 * (tr.S - 1):2] = 10.0 * band_allowance(lo0 - s[IU], t)
+        return ubg
+
+    def _violations(self, V, P, ubg) -> dict[str, float]:
         tr = self.transcription
         g = np.asarray(tr.g_fn(V, P)).ravel()
         out = {}
         for name, (a, b) in tr.g_index.items():
-            v = np.maximum(g[a:b] - tr.ubg[a:b], tr.lbg[a:b] - g[a:b])
+            v = np.maximum(g[a:b] - ubg[a:b], tr.lbg[a:b] - g[a:b])
             out[name] = float(np.max(v)) if v.size else 0.0
         return out
 
@@ -317,7 +345,7 @@ class Planner:
         iters = int(stats.get("iter_count", 0))
         checks = verify(self.model, self.limits, self.port, self.dom, o.speed_band,
                         o.goal_tolerance, req, t, X, A, o.collision_avoidance)
-        viol = self._violations(V, P)
+        viol = self._violations(V, P, self._ubg(req, tf, X))
         worst = max(viol, key=viol.get)
         if ret == "Solve_Succeeded" and checks.passed:
             status, reason = "optimal", "converged; verification passed"

@@ -45,6 +45,24 @@ class SpeedBand:
         return lo, hi
 
 
+#: Planning margin below the band's upper limit, as a fraction of that limit: a
+#: minimum-time plan rides the limit, and a ship tracking it with lagged actuators and model
+#: error would leave the band.
+BAND_MARGIN = 0.03
+#: A start above the band's upper limit (after a disturbance) must be back inside within
+#: this time [s]; the allowed excess decreases linearly from the start's own excess.
+BAND_RECOVERY_TIME = 15.0
+
+
+def band_allowance(excess0: float, t, margin=0.0):
+    """Allowed u - u_max [m/s] at times ``t`` [s] after the start when the start is
+    ``excess0`` above the band: linear recovery from max(excess0, 0) down to -margin [m/s,
+    scalar or per time] (numpy)."""
+    ramp = np.maximum(0.0, 1.0 - np.asarray(t, float) / BAND_RECOVERY_TIME)
+    margin = np.asarray(margin, float)
+    return np.maximum(excess0 + margin, 0.0) * ramp - margin
+
+
 @dataclass(frozen=True)
 class GoalTolerance:
     """Terminal tolerances of a plan: position [m], heading [rad], speeds u, v [m/s], yaw

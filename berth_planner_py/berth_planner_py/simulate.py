@@ -97,6 +97,12 @@ def _replay_function(model: ShipModel, n_steps: int) -> ca.Function:
     return step.mapaccum("replay", n_steps)
 
 
+def replay_function(model: ShipModel, n_steps: int) -> ca.Function:
+    """(x0, A0 (n_act, n), A1 (n_act, n), w, dt) -> states (6, n): n RK4 steps with
+    actuators ramping from A0[:, k] to A1[:, k] in step k (fixed size: fast to reuse)."""
+    return _replay_function(model, n_steps)
+
+
 def replay(model: ShipModel, x0, t_knots: np.ndarray, a_knots: np.ndarray, dt: float,
            wind=(0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
     """Integrate the planned actuator positions (linear between knots, (N+1, n_act)) exactly

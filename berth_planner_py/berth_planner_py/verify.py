@@ -12,7 +12,7 @@ from .actuators import ActuatorLimits, plan_command
 from .domain import DomainParams, domain_vertices
 from .frames import wrap_angle
 from .port import Port, ship_outline
-from .problem import GoalTolerance, PlanRequest, SpeedBand
+from .problem import GoalTolerance, PlanRequest, SpeedBand, band_allowance
 from .ships.model import IPSI, IR, IU, IV, IX, IY, ShipModel
 from .simulate import replay, simulate
 
@@ -90,13 +90,14 @@ def verify(model: ShipModel, limits: ActuatorLimits, port: Port, dom: DomainPara
     # 1. the plan against the simulator, segment by segment: each segment re-integrated
     #    from its knot with a fine step (the multiple-shooting continuity defect)
     N = X.shape[1] - 1
-    pieces, defects = [], []
+    pieces, times, defects = [], [], []
     for k in range(N):
         tt, Xs = replay(model, X[:, k], np.array([0.0, t[k + 1] - t[k]]), A[:, k:k + 2].T,
                         SIM_DT, wind)
         defects.append(np.hypot(Xs[-1, IX] - X[IX, k + 1], Xs[-1, IY] - X[IY, k + 1]))
         step = max(1, round(FINE_DT / max(tt[1] - tt[0], 1e-9)))
         pieces.append(Xs[step::step])
+        times.append(t[k] + tt[step::step])
     max_defect = float(np.max(defects))
     G = np.concatenate(pieces)  # fine grid, the start itself (data, not a decision) skipped
     if not np.all(np.isfinite(G)):
@@ -118,7 +119,12 @@ def verify(model: ShipModel, limits: ActuatorLimits, port: Port, dom: DomainPara
     if band.enabled:
         D = np.hypot(G[:, IX] - req.goal.x, G[:, IY] - req.goal.y)
         lo, hi = band.limits(D, L)
-        viol = float(max(np.max(G[:, IU] - hi), np.max(lo - G[:, IU]), 0.0))
+        # a start outside the band (data) may recover over BAND_RECOVERY_TIME (problem.py)
+        s0 = req.start
+        lo0, hi0 = band.limits(np.hypot(s0[IX] - req.goal.x, s0[IY] - req.goal.y), L)
+        tg = np.concatenate(times)
+        viol = float(max(np.max(G[:, IU] - hi - band_allowance(s0[IU] - hi0, tg)),
+                         np.max(lo - G[:, IU] - band_allowance(lo0 - s0[IU], tg)), 0.0))
     else:
         viol = 0.0
     polys = [shapely.Polygon(p) for p in domain_vertices(

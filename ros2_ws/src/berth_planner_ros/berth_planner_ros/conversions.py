@@ -105,3 +105,55 @@ def plan_to_path(plan: dict, frame_id: str) -> Path:
         path.poses.append(ps)
     return path
 
+
+
+def pose_msg_to_goal(msg: PoseStamped) -> tuple[float, float, float]:
+    """berth_goal (PoseStamped, ENU) -> docking pose (x0, y0, psi) in the MMG earth frame."""
+    p, q = msg.pose.position, msg.pose.orientation
+    yaw = frames.quaternion_to_yaw(q.x, q.y, q.z, q.w)
+    x0, y0, psi = frames.enu_pose_to_mmg(p.x, p.y, yaw)
+    return float(x0), float(y0), float(psi)
+
+
+def _line_marker(ns: str, mid: int, points_mmg, frame_id: str, rgba, width: float = 0.1):
+    from geometry_msgs.msg import Point
+    from visualization_msgs.msg import Marker
+
+    m = Marker()
+    m.header.frame_id = frame_id
+    m.ns, m.id, m.type, m.action = ns, mid, Marker.LINE_STRIP, Marker.ADD
+    m.pose.orientation.w = 1.0
+    m.scale.x = width
+    m.color.r, m.color.g, m.color.b, m.color.a = rgba
+    for x0, y0 in points_mmg:
+        x, y = frames.mmg_point_to_enu(x0, y0)
+        m.points.append(Point(x=float(x), y=float(y), z=0.0))
+    return m
+
+
+def port_markers(water, goal, domain_polygon, frame_id: str):
+    """MarkerArray (ENU) of the port: water boundary, pier (interior rings), docking pose
+    (arrow) and the ship domain at the docking pose. Shapes are given in the MMG frame."""
+    from visualization_msgs.msg import Marker, MarkerArray
+
+    arr = MarkerArray()
+    arr.markers.append(_line_marker("port", 0, list(water.exterior.coords), frame_id,
+                                    (0.1, 0.3, 0.9, 1.0), 0.15))
+    for k, ring in enumerate(water.interiors):
+        arr.markers.append(_line_marker("pier", k, list(ring.coords), frame_id,
+                                        (0.4, 0.4, 0.4, 1.0), 0.15))
+    dom = [tuple(p) for p in domain_polygon] + [tuple(domain_polygon[0])]
+    arr.markers.append(_line_marker("ship_domain", 0, dom, frame_id, (0.9, 0.2, 0.2, 1.0),
+                                    0.05))
+    g = Marker()
+    g.header.frame_id = frame_id
+    g.ns, g.id, g.type, g.action = "goal", 0, Marker.ARROW, Marker.ADD
+    x, y, yaw = frames.mmg_pose_to_enu(goal[0], goal[1], goal[2])
+    qx, qy, qz, qw = frames.yaw_to_quaternion(yaw)
+    g.pose.position.x, g.pose.position.y = float(x), float(y)
+    g.pose.orientation.x, g.pose.orientation.y = float(qx), float(qy)
+    g.pose.orientation.z, g.pose.orientation.w = float(qz), float(qw)
+    g.scale.x, g.scale.y, g.scale.z = 2.0, 0.3, 0.3
+    g.color.g, g.color.a = 0.8, 1.0
+    arr.markers.append(g)
+    return arr

@@ -187,12 +187,13 @@ def run_demo(out: Path, case: int = 6, ship: str = "A", replan_period: float = 1
         os.environ.setdefault("FASTDDS_DEFAULT_PROFILES_FILE", str(profile))
         os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(profile))
     out.mkdir(parents=True, exist_ok=True)
-    wall0 = time.perf_counter()
     # build (or load from the compiled cache) the node's NLP here first: the planner node's
     # own build is then a cache hit, and the port/domain are at hand for the summary
     planner = Planner(ship, options=PlannerOptions(n_segments=n_segments))
-    log(f"NLP ready in {planner.prepare():.1f} s (ROS_DOMAIN_ID="
-        f"{os.environ['ROS_DOMAIN_ID']}, discovery LOCALHOST)")
+    setup = planner.prepare()
+    log(f"NLP ready in {setup:.1f} s (ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}, "
+        "discovery LOCALHOST)")
+    wall0 = time.perf_counter()  # the run proper: from starting the nodes
     start, wind_dir_deg, wind_speed = PAPER_CASES[case]
     logs = out / "logs"
     logs.mkdir(exist_ok=True)
@@ -244,6 +245,7 @@ def run_demo(out: Path, case: int = 6, ship: str = "A", replan_period: float = 1
         bag.close()
     summary = _summary(monitor, planner, reason, time.perf_counter() - wall0, out, case,
                        ship, model_mismatch, time_scale)
+    summary["setup_time"] = round(setup, 2)  # NLP build (a compile on a fresh machine)
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     _plot(monitor, planner, summary, out)
     log(f"{'berthed' if summary['berthed'] else 'NOT berthed'} after "

@@ -17,8 +17,9 @@ import threading
 import time
 from dataclasses import dataclass
 
+import shapely
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Vector3Stamped
+from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from nav_msgs.msg import Odometry, Path
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
@@ -26,10 +27,13 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
+from visualization_msgs.msg import MarkerArray
 
 from berth_msgs_json import MessageError, Plan, PlanStatus, encode, from_dict
 from berth_planner_py.closed_loop import predict
+from berth_planner_py.domain import domain_vertices
 from berth_planner_py.planner import Planner, PlanResult
+from berth_planner_py.port import DockingPose
 from berth_planner_py.problem import PlannerOptions
 
 from . import conversions as conv
@@ -88,11 +92,15 @@ class PlannerNode(Node):
         self.create_subscription(Odometry, "odom", self._on_odom, 10, callback_group=io)
         self.create_subscription(Vector3Stamped, "wind", self._on_wind, 10,
                                  callback_group=io)
+        self.create_subscription(PoseStamped, "berth_goal", self._on_goal, 10,
+                                 callback_group=io)
+        self.markers_pub = self.create_publisher(MarkerArray, "port_markers", latched_qos())
         self.plan_pub = self.create_publisher(String, "plan", latched_qos())
         self.path_pub = self.create_publisher(Path, "plan_path", latched_qos())
         self.diag_pub = self.create_publisher(DiagnosticArray, "diagnostics", 10)
         self.create_service(Trigger, "replan", self._on_replan,
                             callback_group=self._solve_group)
+        self._publish_markers()
         self._last_request = -math.inf
         self._last_solve: float | None = None
         if self.replan_period > 0.0:
@@ -122,6 +130,30 @@ class PlannerNode(Node):
             return
         with self._lock:
             self._wind, self._wind_seen = wind, True
+
+    def _on_goal(self, msg) -> None:
+        """A new docking pose (ENU): used by the next replan; the markers follow it. A pose
+        whose ship domain would not fit in the water is refused (the old goal stays)."""
+        x0, y0, psi = conv.pose_msg_to_goal(msg)
+        if not all(math.isfinite(v) for v in (x0, y0, psi)):
+            self.get_logger().warning("ignoring berth_goal with non-finite values")
+            return
+        dom = shapely.Polygon(domain_vertices(self.planner.dom, x0, y0, psi, 0.0, 0.0))
+        if not self.planner.port.water.contains(dom):
+            self.get_logger().warning(f"ignoring berth_goal x0={x0:.2f}, y0={y0:.2f} m: the "
+                                      "ship domain there is not inside the water")
+            return
+        with self._lock:
+            self.planner.goal = DockingPose(x0, y0, psi)
+            self.planner.last = None  # a new goal: start from the linear guess
+        self.get_logger().info(f"berth goal set to x0={x0:.2f} y0={y0:.2f} psi={psi:.3f}")
+        self._publish_markers()
+
+    def _publish_markers(self) -> None:
+        g = self.planner.goal
+        dom = domain_vertices(self.planner.dom, g.x, g.y, g.psi, 0.0, 0.0)
+        self.markers_pub.publish(conv.port_markers(self.planner.port.water,
+                                                   (g.x, g.y, g.psi), dom, self.map_frame))
 
     # -- planning -------------------------------------------------------------------
     def _on_replan(self, request, response):

@@ -1,0 +1,201 @@
+"""Validation against CMA-ES (paper: "Algorithm Validation"; CMA-ES after Maki et al. 2021).
+
+Setting: no speed band, the same start, goal and wind for every method. CMA-ES (pycma)
+searches a control parameterisation: K actuator knots per free actuator (linear in between,
+as the planner's actuator ramps) and the final time, with penalties for the terminal pose
+and rest, actuator slew rates and the ship domain leaving the water. Our planner solves the
+same problem from (a) its linear guess and (b) the CMA-ES solution. All results are scored
+by the same function :func:`score` (re-simulation of the actuator knots), so costs compare.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import shapely
+
+from ..domain import domain_vertices
+from ..frames import wrap_angle
+from ..planner import Planner
+from ..problem import PlannerOptions, SpeedBand
+from ..ships.model import IPSI, IR, IU, IV, IX, IY, STATE_NAMES
+from ..simulate import replay_function
+from .cases import case_request
+
+#: Validation start: paper case 6 (wind included), band off (paper: speed reduction excluded).
+VALIDATION_CASE = 6
+K_KNOTS = 12  # actuator knots of the CMA-ES parameterisation (over the whole horizon)
+N_STEPS = 240  # RK4 steps of a re-simulation
+#: Penalty weights of the score: position [1/m^2], heading [1/rad^2], speed [s^2/m^2], yaw
+#: rate [s^2/rad^2], rate excess [per unit of the rate bound], outside water [1/m].
+W_POS, W_HEAD, W_SPEED, W_YAW, W_RATE, W_OUT = 50.0, 50.0, 2000.0, 2e4, 20.0, 200.0
+
+
+@dataclass
+class Scored:
+    cost: float  # tf [s] + penalties [s]
+    tf: float
+    penalty: float
+    t: np.ndarray
+    states: np.ndarray
+
+
+def score(planner: Planner, req, tf: float, A: np.ndarray) -> Scored:
+    """Cost of actuator knots ``A`` (n_act, K+1), uniform over [0, tf]: tf plus penalties,
+    by re-simulating them exactly (linear ramps, RK4)."""
+    lim = planner.limits
+    tk = np.linspace(0.0, tf, A.shape[1])
+    t = np.linspace(0.0, tf, N_STEPS + 1)
+    Ag = np.stack([np.interp(t, tk, A[j]) for j in range(A.shape[0])])
+    F = replay_function(planner.model, N_STEPS)
+    X = np.asarray(F(np.array(req.start), Ag[:, :-1], Ag[:, 1:],
+                     np.array([req.wind_speed, req.wind_direction]), tf / N_STEPS)).T
+    X = np.vstack([np.array(req.start)[None, :], X])
+    if not np.all(np.isfinite(X)):
+        return Scored(1e6, tf, 1e6, t, X)
+    g = req.goal
+    xN = X[-1]
+    pen = (W_POS * ((xN[IX] - g.x) ** 2 + (xN[IY] - g.y) ** 2)
+           + W_HEAD * float(wrap_angle(xN[IPSI] - g.psi)) ** 2
+           + W_SPEED * (xN[IU] ** 2 + xN[IV] ** 2) + W_YAW * xN[IR] ** 2)
+    dA = np.abs(np.diff(A, axis=1)) / (tf / (A.shape[1] - 1))
+    free = np.array([f is None for f in lim.fixed])
+    excess = np.maximum(dA[free] / lim.plan_rate[free, None] - 1.0, 0.0)
+    pen += W_RATE * float(np.sum(excess))
+    G = X[::4]
+    polys = shapely.polygons(domain_vertices(planner.dom, G[:, IX], G[:, IY], G[:, IPSI],
+                                             G[:, IU], G[:, IV]))
+    water = planner.port.water
+    outside = ~shapely.contains(water, polys)
+    if np.any(outside):
+        d = shapely.area(shapely.difference(polys[outside], water))
+        pen += W_OUT * float(np.sum(np.sqrt(d)))
+    return Scored(tf + pen, tf, pen, t, X)
+
+
+def _decode(z: np.ndarray, planner: Planner, tf_bounds) -> tuple[float, np.ndarray]:
+    """CMA-ES vector in [0, 1]^d -> (tf, knots (n_act, K+1)); fixed actuators stay fixed."""
+    lim = planner.limits
+    free = [i for i, f in enumerate(lim.fixed) if f is None]
+    z = np.clip(z, 0.0, 1.0)
+    tf = tf_bounds[0] + z[0] * (tf_bounds[1] - tf_bounds[0])
+    A = np.tile(planner._neutral(lim.neutral())[:, None], (1, K_KNOTS + 1))
+    body = z[1:].reshape(len(free), K_KNOTS)
+    for r, i in enumerate(free):
+        A[i, 1:] = lim.lo[i] + body[r] * (lim.hi[i] - lim.lo[i])
+    return tf, A
+
+
+def run_cmaes(planner: Planner, req, time_cap: float, seed: int, x0=None) -> dict:
+    import cma
+
+    free = [i for i, f in enumerate(planner.limits.fixed) if f is None]
+    dim = 1 + len(free) * K_KNOTS
+    tf_bounds = (60.0, 400.0)
+    if x0 is None:
+        x0 = np.full(dim, 0.5)
+        x0[0] = (150.0 - tf_bounds[0]) / (tf_bounds[1] - tf_bounds[0])
+    es = cma.CMAEvolutionStrategy(list(x0), 0.25, {"bounds": [0.0, 1.0], "seed": seed,
+                                                   "verbose": -9, "maxfevals": 200_000})
+    t0 = time.perf_counter()
+    evals = 0
+    while not es.stop() and time.perf_counter() - t0 < time_cap:
+        Z = es.ask()
+        es.tell(Z, [score(planner, req, *_decode(np.asarray(z), planner, tf_bounds)).cost
+                    for z in Z])
+        evals += len(Z)
+    tf, A = _decode(np.asarray(es.result.xbest), planner, tf_bounds)
+    return {"tf": tf, "A": A, "time": time.perf_counter() - t0, "evaluations": evals,
+            "generations": int(es.countiter)}
+
+
+def _plan_from_knots(planner: Planner, req, tf: float, A: np.ndarray, sc: Scored) -> dict:
+    """A Plan-like dict on the planner's grid (to warm-start it from CMA-ES)."""
+    N = planner.options.n_segments
+    t = np.linspace(0.0, tf, N + 1)
+    tk = np.linspace(0.0, tf, A.shape[1])
+    return {"t": t.tolist(), "stamp": req.stamp,
+            "states": {n: np.interp(t, sc.t, sc.states[:, i]).tolist()
+                       for i, n in enumerate(STATE_NAMES)},
+            "actuators": {n: np.interp(t, tk, A[j]).tolist()
+                          for j, n in enumerate(planner.limits.names)}}
+
+
+def run_validation(ship: str, out: Path, time_cap: float = 120.0, seed: int = 1,
+                   log=print) -> dict:
+    """CMA-ES vs the planner (linear guess, and started from CMA-ES), one figure + JSON."""
+    opts = PlannerOptions(speed_band=SpeedBand(enabled=False))
+    planner = Planner(ship, options=opts)
+    planner.prepare()
+    req = case_request(planner, VALIDATION_CASE)
+    out.mkdir(parents=True, exist_ok=True)
+
+    cm = run_cmaes(planner, req, time_cap, seed)
+    sc_cm = score(planner, req, cm["tf"], cm["A"])
+    log(f"CMA-ES: cost {sc_cm.cost:.1f} (tf {sc_cm.tf:.1f} s + penalty {sc_cm.penalty:.2f}), "
+        f"{cm['evaluations']} evaluations, {cm['time']:.1f} s")
+
+    def ours(previous, label):
+        planner.last = None
+        res = planner.plan(req, warm=previous is not None, previous=previous)
+        if res.plan is None:
+            return {"status": res.status, "time": res.solve_time, "cost": math.inf}, None
+        A = np.stack([res.plan["actuators"][n] for n in planner.limits.names])
+        sc = score(planner, req, res.tf, A)
+        log(f"planner ({label}): {res.status}, cost {sc.cost:.1f} (tf {res.tf:.1f} s + "
+            f"penalty {sc.penalty:.3f}), {res.solve_time:.2f} s, {res.iterations} it")
+        return {"status": res.status, "time": res.solve_time, "cost": sc.cost, "tf": res.tf,
+                "penalty": sc.penalty, "iterations": res.iterations}, sc
+
+    lin, sc_lin = ours(None, "linear guess")
+    warm, sc_warm = ours(_plan_from_knots(planner, req, cm["tf"], cm["A"], sc_cm), "from CMA-ES")
+    diff = None
+    if sc_warm is not None:
+        t = np.linspace(0, 1, 400)
+        p1 = np.stack([np.interp(t, sc_cm.t / sc_cm.t[-1], sc_cm.states[:, i]) for i in (IX, IY)])
+        p2 = np.stack([np.interp(t, sc_warm.t / sc_warm.t[-1], sc_warm.states[:, i])
+                       for i in (IX, IY)])
+        diff = float(np.max(np.hypot(*(p1 - p2))))
+    best_ours = min(lin["time"] if lin["cost"] < math.inf else math.inf, warm["time"])
+    rep = {"ship": ship, "case": VALIDATION_CASE, "speed_band": False, "seed": seed,
+           "cmaes": {"cost": sc_cm.cost, "tf": sc_cm.tf, "penalty": sc_cm.penalty,
+                     "time": cm["time"], "evaluations": cm["evaluations"],
+                     "time_cap": time_cap},
+           "planner_linear": lin, "planner_from_cmaes": warm,
+           "max_position_difference": diff,
+           "speedup": cm["time"] / best_ours if best_ours > 0 else None,
+           "score": "tf + penalties of the re-simulated actuator knots (validate.score)"}
+    (out / "report.json").write_text(json.dumps(rep, indent=1, default=float))
+    _figure(planner, [("CMA-ES", sc_cm), ("planner (linear guess)", sc_lin),
+                      ("planner (from CMA-ES)", sc_warm)], out / "validation.png")
+    return rep
+
+
+def _figure(planner: Planner, runs, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(1, 2, figsize=(12, 5))
+    x, y = planner.port.water.exterior.xy
+    ax[0].plot(y, x, "k-", lw=1)
+    for (label, sc), style in zip(runs, ("r-", "b--", "g:"), strict=True):
+        if sc is None:
+            continue
+        ax[0].plot(sc.states[:, IY], sc.states[:, IX], style, label=label)
+        ax[1].plot(sc.t, sc.states[:, IU], style, label=label)
+    ax[0].set_aspect("equal")
+    ax[0].set_xlabel("y0 [m]")
+    ax[0].set_ylabel("x0 [m]")
+    ax[0].legend()
+    ax[1].set_xlabel("t [s]")
+    ax[1].set_ylabel("u [m/s]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
