@@ -41,3 +41,4 @@ def test_colcon_build_installs_executables(ros_env, venv_bin, repo_root, tmp_pat
     assert any((s / "package.xml").is_file() for s in shares)
     assert any((s / "config" / "fastdds_localhost.xml").is_file() for s in shares)
     assert any((s / "config" / "planner.yaml").is_file() for s in shares)
+    assert any((s / "launch" / "berthing_demo.launch.py").is_file() for s in shares)

@@ -115,3 +115,13 @@ def test_bad_options_name_the_field():
         PlannerOptions(n_segments=1).validated()
     with pytest.raises(InputError, match=r"options\.objective"):
         PlannerOptions(objective="fastest").validated()
+
+
+def test_band_allowance_recovers_linearly_to_the_margin():
+    from berth_planner_py.problem import BAND_RECOVERY_TIME, band_allowance
+
+    t = np.array([0.0, 0.5 * BAND_RECOVERY_TIME, BAND_RECOVERY_TIME, 2 * BAND_RECOVERY_TIME])
+    a = band_allowance(0.05, t, 0.01)
+    np.testing.assert_allclose(a, [0.05, 0.02, -0.01, -0.01])
+    # a start inside the band gets no allowance, only the margin
+    np.testing.assert_allclose(band_allowance(-0.2, t, 0.01), -0.01)

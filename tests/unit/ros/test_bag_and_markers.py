@@ -1,0 +1,70 @@
+"""MCAP recording readable by standard tooling; berth_goal and port_markers conversions."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from geometry_msgs.msg import PoseStamped
+from mcap_ros2.reader import read_ros2_messages
+from nav_msgs.msg import Odometry
+from std_msgs.msg import String
+
+from berth_planner_py import frames
+from berth_planner_py.domain import domain_vertices
+from berth_planner_py.planner import domain_params
+from berth_planner_py.port import default_goal, default_port
+from berth_planner_py.ships.model import build_model
+from berth_planner_ros import conversions as conv
+from berth_planner_ros.bag import BagWriter, message_definition
+
+
+def test_message_definition_carries_its_dependencies():
+    text = message_definition("nav_msgs/msg/Odometry")
+    for dep in ("std_msgs/Header", "geometry_msgs/PoseWithCovariance",
+                "geometry_msgs/Quaternion", "builtin_interfaces/Time"):
+        assert f"MSG: {dep}\n" in text
+    with pytest.raises(FileNotFoundError, match="NoSuchType"):
+        message_definition("nav_msgs/msg/NoSuchType")
+
+
+def test_bag_round_trip(tmp_path):
+    path = tmp_path / "run.mcap"
+    odom = conv.state_to_odom([10.0, 0.3, -2.0, 0.01, 3.0, 0.002], 12.5, "map", "base_link")
+    with BagWriter(path) as bag:
+        bag.add_topic("odom", "nav_msgs/msg/Odometry")
+        bag.add_topic("plan", "std_msgs/msg/String")
+        bag.write("odom", odom)
+        bag.write("plan", String(data='{"k": 1}'))
+    msgs = list(read_ros2_messages(str(path)))
+    assert [m.channel.topic for m in msgs] == ["odom", "plan"]
+    back = msgs[0].ros_msg
+    assert back.pose.pose.position.x == pytest.approx(odom.pose.pose.position.x)
+    assert back.twist.twist.angular.z == pytest.approx(odom.twist.twist.angular.z)
+    assert msgs[1].ros_msg.data == '{"k": 1}'
+    assert isinstance(Odometry(), Odometry)
+
+
+def test_berth_goal_is_converted_from_enu():
+    x, y, yaw = frames.mmg_pose_to_enu(-3.0, -1.0, math.pi)
+    msg = PoseStamped()
+    msg.pose.position.x, msg.pose.position.y = float(x), float(y)
+    _, _, qz, qw = frames.yaw_to_quaternion(yaw)
+    msg.pose.orientation.z, msg.pose.orientation.w = float(qz), float(qw)
+    x0, y0, psi = conv.pose_msg_to_goal(msg)
+    assert (x0, y0) == pytest.approx((-3.0, -1.0))
+    assert abs(frames.wrap_angle(psi - math.pi)) < 1e-9
+
+
+def test_port_markers_are_in_enu():
+    port, g = default_port(), default_goal()
+    dom = domain_vertices(domain_params(build_model("A")), g.x, g.y, g.psi, 0.0, 0.0)
+    arr = conv.port_markers(port.water, (g.x, g.y, g.psi), dom, "map")
+    names = [m.ns for m in arr.markers]
+    assert names.count("port") == 1 and "goal" in names and "ship_domain" in names
+    assert names.count("pier") == len(port.water.interiors)
+    outline = arr.markers[0]
+    x0, y0 = port.water.exterior.coords[0]
+    ex, ey = frames.mmg_point_to_enu(x0, y0)
+    assert (outline.points[0].x, outline.points[0].y) == pytest.approx((ex, ey))
+    assert all(m.header.frame_id == "map" for m in arr.markers)
