@@ -270,4 +270,5 @@ def test_mock_ship_survives_malformed_plan(graph):
     time.sleep(1.0)
     assert graph.odom_count() - n0 >= 7, "odometry stopped after a malformed plan"
     assert mock.alive(), mock.output()
-    assert "following plan" in mock.output()
+    out = mock.output()
+    assert "following plan" in out or "starts in" in out, out  # the valid plan is kept

@@ -200,7 +200,8 @@ class PlannerNode(Node):
             self.get_logger().error(f"planner raised: {exc!r}")
             res = PlanResult("failed", f"planner error: {exc}",
                              solve_time=time.perf_counter() - t0)
-        self._last_solve = time.perf_counter() - t0
+        if res.status != "rejected":  # a rejection took no solve: keep the estimate
+            self._last_solve = time.perf_counter() - t0
         return self._publish_result(res)
 
     def _request(self, odom: OdomSample, wind):
