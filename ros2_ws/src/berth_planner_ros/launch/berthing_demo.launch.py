@@ -16,22 +16,14 @@ from launch.actions import DeclareLaunchArgument, OpaqueFunction, SetEnvironment
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-# Mwange et al., Table "Summary of Initial Conditions" (x0, u, y0, v_m, psi, r), wind from
-# [deg], wind speed [m/s]; the same data as berth_planner_py.studies.cases.PAPER_CASES.
-CASES = {
-    1: ((60.0, 0.74, 0.0, 0.0, 3.14, 0.0), 0.0, 1.0),
-    2: ((55.2, 0.58, -6.0, 0.0, 2.36, 0.0), 45.0, 0.75),
-    3: ((57.6, 0.58, 10.0, 0.0, 3.93, 0.0), 250.0, 0.5),
-    4: ((52.8, 0.47, -10.0, 0.0, 1.57, 0.0), 45.0, 0.25),
-    5: ((24.0, 0.34, 6.0, 0.0, 3.77, 0.0), 90.0, 0.5),
-    6: ((28.8, 0.29, 0.0, 0.0, 3.14, 0.0), 315.0, 0.75),
-}
+from berth_planner_py.studies.cases import PAPER_CASES  # the paper's table of starts
 
 
 def _nodes(context):
     share = get_package_share_directory("berth_planner_ros")
     params = os.path.join(share, "config", "planner.yaml")
-    start, wind_deg, wind_speed = CASES[int(LaunchConfiguration("case").perform(context))]
+    case = int(LaunchConfiguration("case").perform(context))
+    start, wind_deg, wind_speed = PAPER_CASES[case]
     return [
         Node(package="berth_planner_ros", executable="mock_ship_node", name="mock_ship",
              parameters=[params, {"initial_state": list(start), "wind_speed": wind_speed,
