@@ -31,6 +31,7 @@ from .guess import (
 from .port import DockingPose, Port, default_goal, default_port, ship_outline
 from .problem import (
     BAND_MARGIN,
+    BAND_RECOVERY_TIME,
     PlannerOptions,
     PlanRequest,
     band_allowance,
@@ -393,7 +394,11 @@ class Planner:
             "speed_band": {"enabled": band.enabled, "u_sN": band.u_sN,
                            "lower": list(band.lower), "upper": list(band.upper),
                            "distance": "euclidean distance of midship to the goal point",
-                           "d": "D / L"},
+                           "d": "D / L",
+                           "planning_margin_fraction": BAND_MARGIN,
+                           "recovery_time": BAND_RECOVERY_TIME,
+                           "recovery": "a start outside the band may return to it linearly "
+                                       "over recovery_time [s]"},
             "ship_domain": {"lambda": self.dom.lam, "W": self.dom.W, "U_min": self.dom.U_min,
                             "U_max": self.dom.U_max, "n_vertices": self.dom.n_vertices},
             "actuator_limits": {n: {"min": float(self.limits.lo[i]),

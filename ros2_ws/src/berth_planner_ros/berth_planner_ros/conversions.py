@@ -48,8 +48,9 @@ def odom_to_state(msg: Odometry) -> tuple[float, ...]:
 
 
 def state_to_odom(state: Sequence[float], stamp: float, frame_id: str,
-                  child_frame_id: str) -> Odometry:
-    """MMG state (lab order) -> Odometry with pose in ENU and twist in FLU."""
+                  child_frame_id: str, noise: Sequence[float] | None = None) -> Odometry:
+    """MMG state (lab order) -> Odometry with pose in ENU and twist in FLU. ``noise``
+    (1-sigma of position, heading, speed, yaw rate) raises the covariance diagonal."""
     x, y, yaw = frames.mmg_pose_to_enu(state[IX], state[IY], state[IPSI])
     qx, qy, qz, qw = frames.yaw_to_quaternion(yaw)
     vx, vy, wz = frames.mmg_twist_to_flu(state[IU], state[IV], state[IR])
@@ -61,10 +62,15 @@ def state_to_odom(state: Sequence[float], stamp: float, frame_id: str,
     pose.position.x, pose.position.y = float(x), float(y)
     pose.orientation.x, pose.orientation.y = float(qx), float(qy)
     pose.orientation.z, pose.orientation.w = float(qz), float(qw)
-    msg.pose.covariance = _diag6(POSE_VARIANCE)
+    pose_var, twist_var = list(POSE_VARIANCE), list(TWIST_VARIANCE)
+    if noise is not None:
+        sp, sh, sv, sr = (float(v) ** 2 for v in noise)
+        pose_var = [max(a, b) for a, b in zip(pose_var, (sp, sp, 0, 0, 0, sh), strict=True)]
+        twist_var = [max(a, b) for a, b in zip(twist_var, (sv, sv, 0, 0, 0, sr), strict=True)]
+    msg.pose.covariance = _diag6(pose_var)
     msg.twist.twist.linear.x, msg.twist.twist.linear.y = float(vx), float(vy)
     msg.twist.twist.angular.z = float(wz)
-    msg.twist.covariance = _diag6(TWIST_VARIANCE)
+    msg.twist.covariance = _diag6(twist_var)
     return msg
 
 

@@ -4,7 +4,8 @@ Integrates the planner's ship model (optionally with scaled hull coefficients) w
 physical actuator lag; the commands come from the latest Plan on ``plan`` by time (the plan's
 ``stamp`` is in this node's simulation time, which is what it stamps ``odom`` with) and the
 last command is held after the plan ends. Publishes ``odom`` (pose ENU, twist FLU) and
-``wind`` (true wind velocity in ENU) at ``rate`` Hz.
+``wind`` (true wind velocity in ENU) at ``rate`` Hz; ``noise`` adds Gaussian measurement
+noise to the published odometry (the simulated ship itself is not disturbed).
 """
 
 from __future__ import annotations
@@ -30,6 +31,14 @@ from .planner_node import latched_qos
 from .runtime import run_node
 
 DEFAULT_START = [14.0, 0.2, -2.0, 0.0, 3.14159, 0.0]
+
+
+def measured_state(x, sigma, rng: np.random.Generator) -> np.ndarray:
+    """State as a noisy sensor reports it: ``sigma`` = 1-sigma of (position m, heading rad,
+    speed m/s, yaw rate rad/s), lab order x, u, y, v, psi, r."""
+    sp, sh, sv, sr = (float(v) for v in sigma)
+    scale = np.array([sp, sv, sp, sv, sh, sr])
+    return np.asarray(x, float) + scale * rng.standard_normal(6)
 MAX_SIM_STEP = 0.05  # s, RK4 step of the simulation
 
 
@@ -48,10 +57,16 @@ class MockShipNode(Node):
         mismatch = p("model_mismatch", 1.0, "factor on the hull coefficients (1 = exact)")
         self.wait_for_plan = p("wait_for_plan", True,
                                "hold the initial state (and the clock) until the first plan")
+        noise = p("noise", [0.0, 0.0, 0.0, 0.0], "odometry noise, 1-sigma: position m, "
+                  "heading rad, speed m/s, yaw rate rad/s")
+        self.noise_rng = np.random.default_rng(p("noise_seed", 0, "seed of the noise"))
         self.map_frame = p("map_frame", "map", "ENU frame of odom and wind")
         self.base_frame = p("base_frame", "base_link", "FLU body frame of odom")
         if len(start) != 6 or not all(math.isfinite(s) for s in start):
             raise ValueError(f"initial_state must be 6 finite numbers, got {list(start)}")
+        if len(noise) != 4 or not all(math.isfinite(v) and v >= 0 for v in noise):
+            raise ValueError(f"noise must be 4 finite sigmas >= 0, got {list(noise)}")
+        self.noise = [float(v) for v in noise]
         if self.rate <= 0.0 or self.time_scale <= 0.0:
             raise ValueError("rate and time_scale must be > 0")
 
@@ -137,8 +152,11 @@ class MockShipNode(Node):
         self.t_sim += self.h * self.n_sub
 
     def _publish(self) -> None:
-        self.odom_pub.publish(conv.state_to_odom(self.x, self.t_sim, self.map_frame,
-                                                 self.base_frame))
+        x = self.x
+        if any(self.noise):
+            x = measured_state(x, self.noise, self.noise_rng)
+        self.odom_pub.publish(conv.state_to_odom(x, self.t_sim, self.map_frame,
+                                                 self.base_frame, self.noise))
         self.wind_pub.publish(conv.mmg_wind_to_msg(self.wind_speed, self.wind_direction,
                                                    self.t_sim, self.map_frame))
 

@@ -20,5 +20,7 @@ mock_ship:
     time_scale: 1.0           # sim seconds per wall second
     model_mismatch: 1.0       # scales the hull coefficients when != 1
     wait_for_plan: true       # hold the initial state and clock until the first plan
+    noise: [0.0, 0.0, 0.0, 0.0]   # odometry 1-sigma: position m, heading rad, speed m/s, yaw rate rad/s
+    noise_seed: 0
     map_frame: "map"
     base_frame: "base_link"
