@@ -165,8 +165,12 @@ def cmd_demo(args) -> int:
         print(f"closed-loop berthing demo over ROS 2: ship {args.ship}, paper case "
               f"{args.case}, mock ship and planner as separate processes, replanning every "
               f"{args.replan_period:g} s")
-        s = run_demo(out, args.case, args.ship, args.replan_period, args.max_time,
-                     args.time_scale, args.model_mismatch)
+        try:
+            s = run_demo(out, args.case, args.ship, args.replan_period, args.max_time,
+                         args.time_scale, args.model_mismatch)
+        except RuntimeError as exc:  # a node process died: its log is named in the message
+            print(f"berth-planner demo: {exc}", file=sys.stderr)
+            return 1
         return 0 if s["berthed"] else 1
     from .closed_loop import run_closed_loop, trajectory_doc
     from .plots import plot_closed_loop
@@ -195,11 +199,20 @@ def cmd_bench(args) -> int:
         scaling = tuple(int(v) for v in args.scaling.split(",") if v)
     except ValueError:
         raise InputError("scaling", f"expected integers like 25,50, got {args.scaling!r}") from None
-    doc = run_bench(args.ship, scaling=scaling)
+    try:
+        cases = tuple(int(v) for v in args.cases.split(",") if v)
+        bcases = tuple(int(v) for v in args.baseline_cases.split(",") if v)
+    except ValueError:
+        raise InputError("cases", "expected case numbers like 1,6") from None
+    if not set(cases) | set(bcases) <= set(range(1, 7)) or not set(bcases) <= set(cases):
+        raise InputError("baseline_cases", "expected paper cases 1-6, a subset of --cases")
+    doc = run_bench(args.ship, cases=cases, scaling=scaling, baseline_cases=bcases,
+                    baseline_cap=args.baseline_cap)
     _write_json(args.out, doc)
     c, w = doc["planner"]["cold"], doc["planner"]["warm"]
     print(f"{'':6} {'n':>3} {'success':>8} {'median':>8} {'p95':>8} {'max':>8}")
-    for name, s in (("cold", c), ("warm", w)):
+    rows = [("cold", c), ("warm", w)] + [(k, v) for k, v in doc["baselines"].items()]
+    for name, s in rows:
         print(f"{name:6} {s['n']:3d} {s['success']:8.2f} {s['median']:8.2f} {s['p95']:8.2f} "
               f"{s['max']:8.2f}")
     print(f"-> {args.out}")
@@ -323,6 +336,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="planner timings (cold, warm, against N)")
     p.add_argument("--ship", default="A")
     p.add_argument("--scaling", default="25,50", help="N values, e.g. 25,50,100,200")
+    p.add_argument("--cases", default="1,2,3,4,5,6", help="paper cases to time")
+    p.add_argument("--baseline-cases", default="1,2,3,4,5,6",
+                   help="cases for the SLSQP baseline ('' = none)")
+    p.add_argument("--baseline-cap", type=float, default=120.0,
+                   help="[s] per SLSQP solve")
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_bench)
     return ap

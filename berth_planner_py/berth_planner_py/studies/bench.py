@@ -35,8 +35,10 @@ def machine() -> dict:
 
 
 def run_bench(ship: str = "A", cases=tuple(PAPER_CASES), scaling=(25, 50),
-              scaling_case: int = 6, seed: int = 0, log=print) -> dict:
-    """Cold and warm solves on every case, then solve time against N on one case."""
+              scaling_case: int = 6, seed: int = 0, baseline_cases=tuple(PAPER_CASES),
+              baseline_cap: float = 120.0, log=print) -> dict:
+    """Cold and warm solves on every case, the SLSQP baseline (same NLP, capped at
+    ``baseline_cap`` s per solve) on ``baseline_cases``, then solve time against N."""
     rng = np.random.default_rng(seed)
     planner = Planner(ship)
     t0 = time.perf_counter()
@@ -65,6 +67,23 @@ def run_bench(ship: str = "A", cases=tuple(PAPER_CASES), scaling=(25, 50),
         log(f"case {c}: cold {res.status} {res.solve_time:.2f} s ({res.iterations} it)"
             + (f", warm {row['warm']['status']} {row['warm']['time']:.2f} s "
                f"({row['warm']['iterations']} it)" if "warm" in row else ""))
+    baselines, ratios = {}, {}
+    if baseline_cases:
+        from .slsqp_baseline import SlsqpPlanner
+
+        sq = SlsqpPlanner(ship, time_cap=baseline_cap)
+        b_t, b_ok, p_t = [], [], []
+        for c in baseline_cases:
+            res = sq.plan(case_request(sq, c), warm=False)
+            b_t.append(res.solve_time)
+            b_ok.append(res.ok)
+            p_t.append(next(r["cold"]["time"] for r in rows if r["case"] == c))
+            log(f"case {c}: SLSQP {res.status} {res.solve_time:.1f} s ({res.iterations} it; "
+                f"{res.stats.get('return_status')})")
+        baselines["slsqp"] = stats(b_t, b_ok) | {"cases": list(baseline_cases),
+                                                  "time_cap": baseline_cap}
+        ratios["slsqp_cold_median_over_planner_cold_median"] = float(
+            np.median(b_t) / np.median(p_t))
     scale = []
     for n in scaling:
         pl = Planner(ship, options=PlannerOptions(n_segments=n))
@@ -74,6 +93,8 @@ def run_bench(ship: str = "A", cases=tuple(PAPER_CASES), scaling=(25, 50),
         log(f"N={n}: {res.status} {res.solve_time:.2f} s ({res.iterations} it)")
     return {"machine": machine(), "ship": ship, "build_time": build,
             "planner": {"cold": stats(cold_t, cold_ok), "warm": stats(warm_t, warm_ok)},
-            "baselines": {}, "ratios": {}, "cases": rows, "scaling": scale,
+            "baselines": baselines, "ratios": ratios, "cases": rows, "scaling": scale,
             "paper": {"solve_time_range": [69.0, 274.0]},
-            "notes": "baselines (SLSQP, winding number) not implemented yet"}
+            "notes": "SLSQP solves are capped at time_cap (a capped run counts as a "
+                     "failure unless its iterate passes verification); the literal "
+                     "winding-number baseline is not implemented"}
