@@ -85,3 +85,17 @@ def test_odometry_noise_has_the_requested_spread_and_covariance():
     assert msg.pose.covariance[0] == pytest.approx(0.01)  # sigma_position^2
     assert msg.pose.covariance[35] == pytest.approx(1e-4)  # sigma_heading^2 on yaw
     assert msg.twist.covariance[0] == pytest.approx(4e-4)
+
+
+def test_demo_refuses_to_start_without_localhost_discovery(tmp_path, monkeypatch):
+    from berth_planner_py.errors import InputError
+    from berth_planner_ros.demo import run_demo
+
+    for value in (None, "SUBNET"):
+        if value is None:
+            monkeypatch.delenv("ROS_AUTOMATIC_DISCOVERY_RANGE", raising=False)
+        else:
+            monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", value)
+        with pytest.raises(InputError, match="ROS_AUTOMATIC_DISCOVERY_RANGE"):
+            run_demo(tmp_path, case=6, log=lambda *_: None)
+    assert not (tmp_path / "logs").exists()  # nothing was started
