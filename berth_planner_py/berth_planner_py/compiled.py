@@ -27,7 +27,7 @@ from pathlib import Path
 import casadi as ca
 
 #: Optimisation flags: -O1 compiles the ~12 MB of a default NLP in about 55 s on this
-#: machine and runs within a few percent of -O2, which needs 2.5x longer to compile.
+#: machine; -O2 needed 141 s (its run time was not measured).
 CFLAGS = ("-O1", "-fPIC", "-shared")
 LOG = logging.getLogger(__name__)
 #: The oracle functions IPOPT's CasADi interface loads from a library.

@@ -289,13 +289,13 @@ class Planner:
         ubx = tr.layout.pack(Xhi, Ahi, tf_bounds[1], tr.a_scale)
         return lbx, ubx
 
-    def _solve(self, req, guess: Guess, P, a0, tf_bounds, max_iter: int | None = None):
+    def _solve(self, req, guess: Guess, P, a0, tf_bounds):
         tr = self.transcription
         lbx, ubx = self._bounds(req, a0, tf_bounds)
         x0 = tr.layout.pack(guess.X, guess.A, float(np.clip(guess.tf, *tf_bounds)), tr.a_scale)
         x0 = np.clip(x0, lbx, ubx)
         warm = guess.lam_g is not None and guess.lam_g.size == tr.lbg.size
-        solver = tr.solver(warm=warm, max_iter=max_iter)
+        solver = tr.solver(warm=warm)
         args = {"x0": x0, "p": P, "lbx": lbx, "ubx": ubx, "lbg": tr.lbg,
                 "ubg": self._ubg(req, float(np.clip(guess.tf, *tf_bounds)), guess.X)}
         if warm:

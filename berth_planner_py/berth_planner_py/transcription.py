@@ -194,16 +194,15 @@ class Transcription:
         self.lbg = np.concatenate(lbg)
         self.ubg = np.concatenate(ubg)
         self.nlp = {"x": V, "p": P, "f": J, "g": self.g}
-        self._solvers: dict[tuple, ca.Function] = {}
+        self._solvers: dict[str, ca.Function] = {}
         self._library: str | None = None  # compiled oracles ("" once compiling failed)
         self.n_params = n_p
         self.g_fn = ca.Function("g", [V, P], [self.g])
 
-    def solver(self, warm: bool, max_iter: int | None = None) -> ca.Function:
-        """IPOPT on this NLP: cold (linear guess) or warm (primal-dual start); ``max_iter``
-        overrides the options' iteration bound (short pre-solves). Solvers share the
-        compiled oracles and are cached per variant."""
-        key = ("warm" if warm else "cold", max_iter)
+    def solver(self, warm: bool) -> ca.Function:
+        """IPOPT on this NLP: cold (linear guess) or warm (primal-dual start). Both share
+        the compiled oracles."""
+        key = "warm" if warm else "cold"
         if key not in self._solvers:
             o = self.options
             opts = {
@@ -216,7 +215,7 @@ class Transcription:
                 "ipopt.acceptable_tol": 1e-4,
                 "ipopt.acceptable_constr_viol_tol": 1e-5,
                 "ipopt.acceptable_iter": 8,
-                "ipopt.max_iter": o.max_iter if max_iter is None else max_iter,
+                "ipopt.max_iter": o.max_iter,
                 "ipopt.max_wall_time": float(o.max_solve_time),
                 "ipopt.linear_solver": "mumps",
                 "ipopt.mu_strategy": "adaptive",
@@ -231,6 +230,6 @@ class Transcription:
                 opts |= {"ipopt.mu_init": 1e-2}
             if self.compiled and self._library is None:
                 self._library = oracle_library(self.nlp) or ""
-            self._solvers[key] = ca.nlpsol(f"berth_{key[0]}", "ipopt",
+            self._solvers[key] = ca.nlpsol(f"berth_{key}", "ipopt",
                                            self._library or self.nlp, opts)
         return self._solvers[key]

@@ -33,7 +33,7 @@ class SlsqpPlanner(Planner):
                          ca.Function("g", [V, P], [nlp["g"], ca.jacobian(nlp["g"], V)]))
         return self._fns
 
-    def _solve(self, req, guess, P, a0, tf_bounds, max_iter=None):
+    def _solve(self, req, guess, P, a0, tf_bounds):
         from scipy.optimize import minimize
 
         tr = self.transcription

@@ -7,7 +7,6 @@ import math
 import pytest
 from geometry_msgs.msg import PoseStamped
 from mcap_ros2.reader import read_ros2_messages
-from nav_msgs.msg import Odometry
 from std_msgs.msg import String
 
 from berth_planner_py import frames
@@ -42,7 +41,6 @@ def test_bag_round_trip(tmp_path):
     assert back.pose.pose.position.x == pytest.approx(odom.pose.pose.position.x)
     assert back.twist.twist.angular.z == pytest.approx(odom.twist.twist.angular.z)
     assert msgs[1].ros_msg.data == '{"k": 1}'
-    assert isinstance(Odometry(), Odometry)
 
 
 def test_berth_goal_is_converted_from_enu():

@@ -98,7 +98,6 @@ class _Monitor:
         self.t: list[float] = []
         self.states: list[tuple[float, ...]] = []
         self.plans: list[dict] = []
-        self.wind: tuple[float, float] | None = None
         for topic, dtype in TOPICS.items():
             bag.add_topic(topic, dtype)
         n = self.node
@@ -121,7 +120,6 @@ class _Monitor:
 
     def _wind(self, msg) -> None:
         self.bag.write("wind", msg)
-        self.wind = conv.wind_msg_to_mmg(msg)
 
     def _plan(self, msg) -> None:
         self.bag.write("plan", msg)
