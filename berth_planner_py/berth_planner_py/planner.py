@@ -173,13 +173,16 @@ class Planner:
             path = route if guess.init != "previous" else self._guess_path(guess, route)
             regions = corridor(self.port, path, CORRIDOR_SPACING, max_halfplanes=o.halfplanes)
         result = None
+        # one bound for the whole call, the corridor re-assignment included
+        tr.deadline.at = t_start + o.max_solve_time
         for attempt in range(2):
             P = self._parameters(req, guess, regions)
             V, lam_x, lam_g, stats = self._solve(req, guess, P, a0, tf_bounds)
             X, A, tf = tr.layout.unpack(V, tr.a_scale)
             result = self._finish(req, X, A, tf, V, P, lam_x, lam_g, stats, guess.init,
                                   t_start)
-            if result.ok or regions is None or attempt == 1:
+            out_of_time = time.perf_counter() > tr.deadline.at - 0.1 * o.max_solve_time
+            if result.ok or regions is None or attempt == 1 or out_of_time:
                 break
             # re-assign the corridor regions along the failed iterate and try once more
             guess = Guess(X, A, tf, guess.init + "+reassign", lam_x, lam_g)
@@ -343,6 +346,8 @@ class Planner:
         N = o.n_segments
         t = np.linspace(0.0, tf, N + 1)
         ret = stats.get("return_status", "unknown")
+        if ret == "User_Requested_Stop":  # the Deadline callback: max_solve_time reached
+            ret = "Maximum_Wall_Time_Exceeded"
         iters = int(stats.get("iter_count", 0))
         checks = verify(self.model, self.limits, self.port, self.dom, o.speed_band,
                         o.goal_tolerance, req, t, X, A, o.collision_avoidance)

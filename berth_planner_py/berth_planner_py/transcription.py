@@ -14,6 +14,8 @@ segment expanded to one SX function, the faster choice without a compiler).
 
 from __future__ import annotations
 
+import math
+import time
 from dataclasses import dataclass
 
 import casadi as ca
@@ -95,6 +97,36 @@ class Layout:
         X = V[: self.nx].reshape((6, self.N + 1), order="F") * STATE_SCALE[:, None]
         A = V[self.nx: self.nv - 1].reshape((self.na, self.N + 1), order="F") * a_scale[:, None]
         return X, A, float(V[-1] * TF_SCALE)
+
+
+class Deadline(ca.Callback):
+    """IPOPT iteration callback that stops the solve once ``time.perf_counter()`` passes
+    :attr:`at` (IPOPT then returns ``User_Requested_Stop``). IPOPT's own max_wall_time
+    restarts with every solve; this one bounds a whole :meth:`Planner.plan` call."""
+
+    def __init__(self, nx: int, ng: int, n_p: int) -> None:
+        ca.Callback.__init__(self)
+        self._n = {"x": nx, "lam_x": nx, "g": ng, "lam_g": ng, "lam_p": n_p, "f": 1}
+        self.at = math.inf
+        self.construct("deadline", {})
+
+    def get_n_in(self) -> int:
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_name_in(self, i: int) -> str:
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i: int) -> str:
+        return "stop"
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(self._n.get(ca.nlpsol_out(i), 0), 1)
+
+    def eval(self, arg):
+        return [1 if time.perf_counter() > self.at else 0]
 
 
 class Transcription:
@@ -198,6 +230,7 @@ class Transcription:
         self._library: str | None = None  # compiled oracles ("" once compiling failed)
         self.n_params = n_p
         self.g_fn = ca.Function("g", [V, P], [self.g])
+        self.deadline = Deadline(self.layout.nv, int(self.g.numel()), n_p)
 
     def solver(self, warm: bool) -> ca.Function:
         """IPOPT on this NLP: cold (linear guess) or warm (primal-dual start). Both share
@@ -220,6 +253,7 @@ class Transcription:
                 "ipopt.linear_solver": "mumps",
                 "ipopt.mu_strategy": "adaptive",
                 "ipopt.bound_relax_factor": 0.0,
+                "iteration_callback": self.deadline,
             }
             if warm:
                 opts |= {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-4,

@@ -125,3 +125,16 @@ def test_band_allowance_recovers_linearly_to_the_margin():
     np.testing.assert_allclose(a, [0.05, 0.02, -0.01, -0.01])
     # a start inside the band gets no allowance, only the margin
     np.testing.assert_allclose(band_allowance(-0.2, t, 0.01), -0.01)
+
+
+def test_max_solve_time_bounds_the_whole_call():
+    """The budget covers the corridor re-assignment too: a call that runs out of time
+    reports it and does not start a second solve."""
+    pl = Planner("A", options=PlannerOptions(n_segments=20, max_solve_time=0.05))
+    pl.prepare()
+    res = pl.plan(pl.request(START, wind_speed=0.5, wind_direction=math.radians(45)),
+                  warm=False)
+    assert not res.ok and "Maximum_Wall_Time_Exceeded" in res.reason, res.reason
+    assert "+reassign" not in res.stats["init"]
+    assert res.solve_time < 0.05 + 3.0  # the budget plus guess, corridor and verification
+    assert pl.last_valid_plan is None  # a timed-out iterate is not kept as a plan
