@@ -44,6 +44,11 @@ from .verify import Checks, verify
 CORRIDOR_SPACING = 4.0  # m between corridor seeds along the route
 ROUTE_MARGIN = 1.0  # m kept from land by the guide route (about the domain's half-width)
 GUESS_TURN_RADIUS = 6.0  # m, turning radius of the guessed path (ship A turns at ~4 m)
+#: Early stop (PlannerOptions.early_stop): (window [iterations], relative objective decrease
+#: over the window below which the objective counts as settled, minimum iterations), for
+#: cold and warm solves (decisions.md, "Early stop").
+EARLY_STOP_COLD = (25, 5e-4, 30)
+EARLY_STOP_WARM = (5, 1e-3, 3)
 
 
 @dataclass
@@ -174,14 +179,14 @@ class Planner:
             regions = corridor(self.port, path, CORRIDOR_SPACING, max_halfplanes=o.halfplanes)
         result = None
         # one bound for the whole call, the corridor re-assignment included
-        tr.deadline.at = t_start + o.max_solve_time
+        deadline = t_start + o.max_solve_time
         for attempt in range(2):
             P = self._parameters(req, guess, regions)
-            V, lam_x, lam_g, stats = self._solve(req, guess, P, a0, tf_bounds)
+            V, lam_x, lam_g, stats = self._solve(req, guess, P, a0, tf_bounds, deadline)
             X, A, tf = tr.layout.unpack(V, tr.a_scale)
             result = self._finish(req, X, A, tf, V, P, lam_x, lam_g, stats, guess.init,
                                   t_start)
-            out_of_time = time.perf_counter() > tr.deadline.at - 0.1 * o.max_solve_time
+            out_of_time = time.perf_counter() > deadline - 0.1 * o.max_solve_time
             if result.ok or regions is None or attempt == 1 or out_of_time:
                 break
             # re-assign the corridor regions along the failed iterate and try once more
@@ -292,24 +297,41 @@ class Planner:
         ubx = tr.layout.pack(Xhi, Ahi, tf_bounds[1], tr.a_scale)
         return lbx, ubx
 
-    def _solve(self, req, guess: Guess, P, a0, tf_bounds):
+    def _solve(self, req, guess: Guess, P, a0, tf_bounds, deadline: float = math.inf):
         tr = self.transcription
+        o = self.options
         lbx, ubx = self._bounds(req, a0, tf_bounds)
         x0 = tr.layout.pack(guess.X, guess.A, float(np.clip(guess.tf, *tf_bounds)), tr.a_scale)
         x0 = np.clip(x0, lbx, ubx)
         warm = guess.lam_g is not None and guess.lam_g.size == tr.lbg.size
         solver = tr.solver(warm=warm)
-        args = {"x0": x0, "p": P, "lbx": lbx, "ubx": ubx, "lbg": tr.lbg,
-                "ubg": self._ubg(req, float(np.clip(guess.tf, *tf_bounds)), guess.X)}
+        ubg = self._ubg(req, float(np.clip(guess.tf, *tf_bounds)), guess.X)
+        args = {"x0": x0, "p": P, "lbx": lbx, "ubx": ubx, "lbg": tr.lbg, "ubg": ubg}
         if warm:
             args |= {"lam_x0": guess.lam_x, "lam_g0": guess.lam_g}
+        accepted: list = []
+
+        def accept(x: np.ndarray) -> bool:
+            X, A, tf = tr.layout.unpack(x, tr.a_scale)
+            ch = verify(self.model, self.limits, self.port, self.dom, o.speed_band,
+                        o.goal_tolerance, req, np.linspace(0.0, tf, o.n_segments + 1), X, A,
+                        o.collision_avoidance)
+            accepted[:] = [x.copy(), ch]
+            return ch.passed
+
+        window, tol, min_iter = EARLY_STOP_WARM if warm else EARLY_STOP_COLD
+        tr.monitor.arm(deadline, accept if o.early_stop else None, tr.lbg, ubg,
+                       tf_bounds[1], window=window, tol=tol, min_iter=min_iter)
         t0 = time.perf_counter()
         sol = solver(**args)
         stats = dict(solver.stats())
         stats["wall"] = time.perf_counter() - t0
         stats["warm"] = warm
-        return (np.asarray(sol["x"]).ravel(), np.asarray(sol["lam_x"]).ravel(),
-                np.asarray(sol["lam_g"]).ravel(), stats)
+        stats["monitor"] = tr.monitor.reason
+        V = np.asarray(sol["x"]).ravel()
+        if tr.monitor.reason == "settled" and accepted and np.array_equal(accepted[0], V):
+            stats["checks"] = accepted[1]  # verified in the callback: not again
+        return V, np.asarray(sol["lam_x"]).ravel(), np.asarray(sol["lam_g"]).ravel(), stats
 
     def _ubg(self, req, tf: float, X: np.ndarray) -> np.ndarray:
         """Upper constraint bounds of this request: the band's upper limit lowered by the
@@ -346,15 +368,21 @@ class Planner:
         N = o.n_segments
         t = np.linspace(0.0, tf, N + 1)
         ret = stats.get("return_status", "unknown")
-        if ret == "User_Requested_Stop":  # the Deadline callback: max_solve_time reached
-            ret = "Maximum_Wall_Time_Exceeded"
+        if ret == "User_Requested_Stop" and stats.get("monitor") == "deadline":
+            ret = "Maximum_Wall_Time_Exceeded"  # max_solve_time of the whole call
+        elif ret == "User_Requested_Stop" and stats.get("monitor") == "settled":
+            ret = "Stopped_Early_Objective_Settled"
         iters = int(stats.get("iter_count", 0))
-        checks = verify(self.model, self.limits, self.port, self.dom, o.speed_band,
-                        o.goal_tolerance, req, t, X, A, o.collision_avoidance)
+        checks = stats.get("checks") or verify(
+            self.model, self.limits, self.port, self.dom, o.speed_band, o.goal_tolerance,
+            req, t, X, A, o.collision_avoidance)
         viol = self._violations(V, P, self._ubg(req, tf, X))
         worst = max(viol, key=viol.get)
         if ret == "Solve_Succeeded" and checks.passed:
             status, reason = "optimal", "converged; verification passed"
+        elif checks.passed and ret == "Stopped_Early_Objective_Settled":
+            status, reason = "feasible", ("stopped early: verified iterate, objective "
+                                          "settled; verification passed")
         elif checks.passed and ret in ("Solved_To_Acceptable_Level",
                                        "Maximum_Wall_Time_Exceeded",
                                        "Maximum_Iterations_Exceeded",
@@ -416,6 +444,7 @@ class Planner:
                         "collision_avoidance": o.collision_avoidance,
                         "max_solve_time": o.max_solve_time,
                         "terminal_hold": self.transcription.terminal_hold,
+                        "early_stop": o.early_stop,
                         "saturation_profile": self.model.params.saturation_profile},
         }
         return {

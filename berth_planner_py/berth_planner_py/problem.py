@@ -100,6 +100,7 @@ class PlannerOptions:
     collision_margin: float = 0.0
     saturation_profile: str | None = None
     codegen: str = "auto"  # "auto": compiled C oracles when a C compiler exists; "off": VM
+    early_stop: bool = True  # stop at a verified iterate once the objective has settled
 
     def validated(self) -> PlannerOptions:
         def bad(name: str, why: str) -> InputError:

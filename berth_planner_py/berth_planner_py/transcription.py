@@ -99,16 +99,35 @@ class Layout:
         return X, A, float(V[-1] * TF_SCALE)
 
 
-class Deadline(ca.Callback):
-    """IPOPT iteration callback that stops the solve once ``time.perf_counter()`` passes
-    :attr:`at` (IPOPT then returns ``User_Requested_Stop``). IPOPT's own max_wall_time
-    restarts with every solve; this one bounds a whole :meth:`Planner.plan` call."""
+class SolveMonitor(ca.Callback):
+    """IPOPT iteration callback (IPOPT returns ``User_Requested_Stop`` when it says stop).
+
+    - Deadline: stop once ``time.perf_counter()`` passes :attr:`at`. IPOPT's own
+      max_wall_time restarts with every solve; this bounds a whole ``Planner.plan`` call.
+    - Early stop (optional, :meth:`arm`): once the constraints hold to ``viol`` (NLP
+      units), the objective fell by less than ``tol`` (relative) over the last ``window``
+      iterations and tf is off its upper bound, the iterate is handed to ``accept`` (the
+      planner's verification); stop if it passes. Minimum-time solves spend most of their
+      iterations creeping the last few per cent of tf (decisions.md, "Early stop").
+    """
 
     def __init__(self, nx: int, ng: int, n_p: int) -> None:
         ca.Callback.__init__(self)
         self._n = {"x": nx, "lam_x": nx, "g": ng, "lam_g": ng, "lam_p": n_p, "f": 1}
         self.at = math.inf
-        self.construct("deadline", {})
+        self.reason = ""
+        self._accept = None
+        self.construct("solve_monitor", {})
+
+    def arm(self, at: float, accept=None, lbg=None, ubg=None, tf_max: float = math.inf,
+            window: int = 10, tol: float = 1e-3, viol: float = 1e-3,
+            min_iter: int = 0) -> None:
+        """Set up the next solve; ``accept(x) -> bool`` None disables the early stop."""
+        self.at, self.reason, self._accept = at, "", accept
+        self._lbg, self._ubg, self._tf_max = lbg, ubg, tf_max
+        self._window, self._tol, self._viol, self._min_iter = window, tol, viol, min_iter
+        self._f: list[float] = []
+        self._tried = -math.inf
 
     def get_n_in(self) -> int:
         return ca.nlpsol_n_out()
@@ -126,7 +145,28 @@ class Deadline(ca.Callback):
         return ca.Sparsity.dense(self._n.get(ca.nlpsol_out(i), 0), 1)
 
     def eval(self, arg):
-        return [1 if time.perf_counter() > self.at else 0]
+        if time.perf_counter() > self.at:
+            self.reason = "deadline"
+            return [1]
+        if self._accept is None:
+            return [0]
+        f = float(arg[1])
+        self._f.append(f)
+        k = len(self._f) - 1
+        if (k < max(self._min_iter, self._window) or k - self._tried < 5
+                or self._f[k - self._window] - f > self._tol * abs(f)):
+            return [0]
+        x = np.asarray(arg[0]).ravel()
+        if x[-1] * TF_SCALE > 0.98 * self._tf_max:
+            return [0]
+        g = np.asarray(arg[2]).ravel()
+        if max(np.max(g - self._ubg), np.max(self._lbg - g)) > self._viol:
+            return [0]
+        self._tried = k
+        if self._accept(x):
+            self.reason = "settled"
+            return [1]
+        return [0]
 
 
 class Transcription:
@@ -230,7 +270,7 @@ class Transcription:
         self._library: str | None = None  # compiled oracles ("" once compiling failed)
         self.n_params = n_p
         self.g_fn = ca.Function("g", [V, P], [self.g])
-        self.deadline = Deadline(self.layout.nv, int(self.g.numel()), n_p)
+        self.monitor = SolveMonitor(self.layout.nv, int(self.g.numel()), n_p)
 
     def solver(self, warm: bool) -> ca.Function:
         """IPOPT on this NLP: cold (linear guess) or warm (primal-dual start). Both share
@@ -253,7 +293,7 @@ class Transcription:
                 "ipopt.linear_solver": "mumps",
                 "ipopt.mu_strategy": "adaptive",
                 "ipopt.bound_relax_factor": 0.0,
-                "iteration_callback": self.deadline,
+                "iteration_callback": self.monitor,
             }
             if warm:
                 opts |= {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-4,

@@ -138,3 +138,17 @@ def test_max_solve_time_bounds_the_whole_call():
     assert "+reassign" not in res.stats["init"]
     assert res.solve_time < 0.05 + 3.0  # the budget plus guess, corridor and verification
     assert pl.last_valid_plan is None  # a timed-out iterate is not kept as a plan
+
+
+def test_early_stop_returns_a_verified_plan_close_to_the_converged_one(solved):
+    """The default early stop hands back a verified iterate; switched off, IPOPT runs to
+    its own convergence test and the early plan's tf is within a few per cent of it."""
+    req, res = solved
+    full = Planner("A", options=PlannerOptions(n_segments=20, max_solve_time=120,
+                                               early_stop=False)).plan(req, warm=False)
+    assert full.ok and full.stats["return_status"] in ("Solve_Succeeded",
+                                                        "Solved_To_Acceptable_Level")
+    assert res.ok and res.plan["checks"]["passed"] is True
+    if res.stats["return_status"] == "Stopped_Early_Objective_Settled":
+        assert res.status == "feasible" and "stopped early" in res.reason
+    assert full.tf * (1 - 1e-3) <= res.tf <= full.tf * 1.05

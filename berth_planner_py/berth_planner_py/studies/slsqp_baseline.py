@@ -5,6 +5,7 @@ analogue of the paper's MATLAB fmincon SQP. Only the solver differs from :class:
 
 from __future__ import annotations
 
+import math
 import time
 
 import casadi as ca
@@ -33,7 +34,7 @@ class SlsqpPlanner(Planner):
                          ca.Function("g", [V, P], [nlp["g"], ca.jacobian(nlp["g"], V)]))
         return self._fns
 
-    def _solve(self, req, guess, P, a0, tf_bounds):
+    def _solve(self, req, guess, P, a0, tf_bounds, deadline=math.inf):
         from scipy.optimize import minimize
 
         tr = self.transcription
