@@ -321,7 +321,8 @@ class Planner:
 
         window, tol, min_iter = EARLY_STOP_WARM if warm else EARLY_STOP_COLD
         tr.monitor.arm(deadline, accept if o.early_stop else None, tr.lbg, ubg,
-                       tf_bounds[1], window=window, tol=tol, min_iter=min_iter)
+                       tf_bounds[1], window=window, tol=tol, min_iter=min_iter,
+                       tf_ref=guess.tf if guess.init.startswith("previous") else math.inf)
         t0 = time.perf_counter()
         sol = solver(**args)
         stats = dict(solver.stats())

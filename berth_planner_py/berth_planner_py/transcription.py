@@ -106,7 +106,8 @@ class SolveMonitor(ca.Callback):
       max_wall_time restarts with every solve; this bounds a whole ``Planner.plan`` call.
     - Early stop (optional, :meth:`arm`): once the constraints hold to ``viol`` (NLP
       units), the objective fell by less than ``tol`` (relative) over the last ``window``
-      iterations and tf is off its upper bound, the iterate is handed to ``accept`` (the
+      iterations, tf is off its upper bound and not above ``tf_ref`` (warm starts: the
+      previous plan's remaining time, plus 5 %), the iterate is handed to ``accept`` (the
       planner's verification); stop if it passes. Minimum-time solves spend most of their
       iterations creeping the last few per cent of tf (decisions.md, "Early stop").
     """
@@ -121,10 +122,11 @@ class SolveMonitor(ca.Callback):
 
     def arm(self, at: float, accept=None, lbg=None, ubg=None, tf_max: float = math.inf,
             window: int = 10, tol: float = 1e-3, viol: float = 1e-3,
-            min_iter: int = 0) -> None:
+            min_iter: int = 0, tf_ref: float = math.inf) -> None:
         """Set up the next solve; ``accept(x) -> bool`` None disables the early stop."""
         self.at, self.reason, self._accept = at, "", accept
-        self._lbg, self._ubg, self._tf_max = lbg, ubg, tf_max
+        self._lbg, self._ubg = lbg, ubg
+        self._tf_max = min(0.98 * tf_max, 1.05 * tf_ref)
         self._window, self._tol, self._viol, self._min_iter = window, tol, viol, min_iter
         self._f: list[float] = []
         self._tried = -math.inf
@@ -157,7 +159,7 @@ class SolveMonitor(ca.Callback):
                 or self._f[k - self._window] - f > self._tol * abs(f)):
             return [0]
         x = np.asarray(arg[0]).ravel()
-        if x[-1] * TF_SCALE > 0.98 * self._tf_max:
+        if x[-1] * TF_SCALE > self._tf_max:
             return [0]
         g = np.asarray(arg[2]).ravel()
         if max(np.max(g - self._ubg), np.max(self._lbg - g)) > self._viol:

@@ -9,13 +9,20 @@ from mcap_ros2.reader import read_ros2_messages
 from berth_planner_ros.demo import TOPICS, run_demo
 
 
+def _why(s: dict, out) -> str:
+    """The summary and the planner's last log lines, for a failing assertion."""
+    log = out / "logs" / "planner.log"
+    tail = log.read_text().splitlines()[-15:] if log.exists() else []
+    return "\n".join([repr(s), *tail])
+
+
 @pytest.mark.parametrize(("case", "mismatch"), [(6, 1.0), (5, 1.0), (6, 1.1)],
                          ids=["case6", "case5", "case6-hull+10%"])
 def test_closed_loop_berths_over_ros(case, mismatch, tmp_path, ros_env):
     s = run_demo(tmp_path, case=case, model_mismatch=mismatch, max_time=400.0,
                  log=lambda *_: None)
-    assert s["berthed"], s
-    assert s["wall_time"] < 180.0, s  # the issue's bound on this 2-core machine
+    assert s["berthed"], _why(s, tmp_path)
+    assert s["wall_time"] < 180.0, _why(s, tmp_path)  # the issue's bound, 2-core machine
     assert s["replans"] >= 2  # it replanned while the ship moved
     assert s["min_clearance"] > 0.0  # the hull never touched land
     e, tol = s["final_error"], s["acceptance"]

@@ -15,6 +15,7 @@ import math
 import sys
 import threading
 import time
+from collections import deque
 from dataclasses import dataclass
 
 import shapely
@@ -70,7 +71,8 @@ class PlannerNode(Node):
                                "odometry older than this (node clock, s) is stale")
         self.lead_time = p("lead_time", -1.0,
                            "s ahead of the odometry stamp a plan starts (the ship follows "
-                           "its current plan meanwhile); < 0: 1.3 x the last solve time")
+                           "its current plan meanwhile); < 0: 1.3 x the longest of the "
+                           "last three successful solves")
         self.first_lead_time = p("first_lead_time", 0.0,
                                  "lead time of the first plan when lead_time < 0, s")
 
@@ -102,7 +104,7 @@ class PlannerNode(Node):
                             callback_group=self._solve_group)
         self._publish_markers()
         self._last_request = -math.inf
-        self._last_solve: float | None = None
+        self._solves: deque[float] = deque(maxlen=3)  # s, successful solves only
         if self.replan_period > 0.0:
             # poll often: plan as soon as odometry first arrives, then every period
             self.create_timer(min(0.5, float(self.replan_period)), self._on_timer,
@@ -200,8 +202,8 @@ class PlannerNode(Node):
             self.get_logger().error(f"planner raised: {exc!r}")
             res = PlanResult("failed", f"planner error: {exc}",
                              solve_time=time.perf_counter() - t0)
-        if res.status != "rejected":  # a rejection took no solve: keep the estimate
-            self._last_solve = time.perf_counter() - t0
+        if res.ok:  # a rejection took no solve, a timeout says nothing about the next one
+            self._solves.append(time.perf_counter() - t0)
         return self._publish_result(res)
 
     def _request(self, odom: OdomSample, wind):
@@ -209,10 +211,10 @@ class PlannerNode(Node):
         along the current plan (or with neutral actuators before the first plan)."""
         if self.lead_time >= 0.0:
             lead = float(self.lead_time)
-        elif self._last_solve is None:
+        elif not self._solves:
             lead = float(self.first_lead_time)
         else:
-            lead = min(max(1.3 * self._last_solve, 1.0), float(self.max_solve_time))
+            lead = min(max(1.3 * max(self._solves), 1.0), float(self.max_solve_time))
         if lead <= 0.0 or not all(math.isfinite(v) for v in odom.state):
             return self.planner.request(odom.state, wind[0], wind[1], stamp=odom.stamp)
         pl = self.planner
