@@ -5,6 +5,11 @@ true wind velocity in ENU); serves ``replan`` (std_srvs/Trigger, answer: JSON Pl
 ``response.message``); publishes ``plan`` (std_msgs/String JSON Plan, reliable +
 transient-local, depth 1), ``plan_path`` (nav_msgs/Path, ENU) and ``diagnostics``.
 
+A managed (lifecycle) node like Nav2's servers: ``configure`` builds the NLP, ``activate``
+opens ``replan`` and the publishers, ``deactivate``/``cleanup`` release them; ``autostart``
+(default true) walks it to active by itself. Transitions by label on
+``berth_planner/change_state`` (lifecycle_msgs/ChangeState).
+
 The solve runs in its own mutually exclusive callback group on a MultiThreadedExecutor, so
 odometry and wind keep being received while the NLP is being solved.
 """
@@ -22,9 +27,9 @@ import shapely
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from nav_msgs.msg import Odometry, Path
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from rclpy.node import Node
+from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
@@ -57,62 +62,146 @@ def latched_qos() -> QoSProfile:
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
-class PlannerNode(Node):
+class PlannerNode(LifecycleNode):
+    """Managed node: ``configure`` loads ship and port and builds the NLP (the slow part,
+    once), ``activate`` opens ``replan`` and the periodic timer and enables the publishers,
+    ``deactivate`` closes them, ``cleanup`` releases subscriptions, publishers and the NLP.
+    With ``autostart`` (default) the node walks itself to active when it starts spinning."""
+
     def __init__(self) -> None:
         super().__init__("berth_planner")
         p = self._declare
+        self.autostart = p("autostart", True, "configure and activate by itself at start")
         self.ship = p("ship", "A", "ship model: 'A' or 'B'")
-        self.n_segments = p("n_segments", 30, "number of shooting segments of the NLP")
-        self.max_solve_time = p("max_solve_time", 60.0, "wall-time bound of a solve, s")
+        self.n_segments = p("n_segments", 30, "number of shooting segments of the NLP",
+                            (2, 400))
+        self.max_solve_time = p("max_solve_time", 60.0,
+                                "wall-time bound of a whole plan call, s", (0.1, 3600.0))
         self.replan_period = p("replan_period", 0.0,
-                               "s between automatic replans; 0 = only on request")
+                               "s between automatic replans; 0 = only on request",
+                               (0.0, 3600.0))
         self.map_frame = p("map_frame", "map", "ENU frame of plan_path")
         self.stale_timeout = p("stale_odom_timeout", 2.0,
-                               "odometry older than this (node clock, s) is stale")
+                               "odometry older than this (node clock, s) is stale",
+                               (0.0, 3600.0))
         self.lead_time = p("lead_time", -1.0,
                            "s ahead of the odometry stamp a plan starts (the ship follows "
                            "its current plan meanwhile); < 0: 1.3 x the longest of the "
-                           "last three successful solves")
+                           "last three successful solves", (-1.0, 3600.0))
         self.first_lead_time = p("first_lead_time", 0.0,
-                                 "lead time of the first plan when lead_time < 0, s")
-
-        options = PlannerOptions(n_segments=int(self.n_segments),
-                                 max_solve_time=float(self.max_solve_time))
-        self.planner = Planner(ship=self.ship, options=options)
-        t = self.planner.prepare()
-        self.get_logger().info(f"NLP for ship {self.ship} with N={self.n_segments} "
-                               f"built in {t:.1f} s")
-
+                                 "lead time of the first plan when lead_time < 0, s",
+                                 (0.0, 3600.0))
+        self.planner: Planner | None = None
         self._lock = threading.Lock()
         self._odom: OdomSample | None = None
         self._wind: tuple[float, float] = (0.0, 0.0)
         self._wind_seen = False
         self.replans = 0
-
-        io = MutuallyExclusiveCallbackGroup()
-        self._solve_group = MutuallyExclusiveCallbackGroup()
-        self.create_subscription(Odometry, "odom", self._on_odom, 10, callback_group=io)
-        self.create_subscription(Vector3Stamped, "wind", self._on_wind, 10,
-                                 callback_group=io)
-        self.create_subscription(PoseStamped, "berth_goal", self._on_goal, 10,
-                                 callback_group=io)
-        self.markers_pub = self.create_publisher(MarkerArray, "port_markers", latched_qos())
-        self.plan_pub = self.create_publisher(String, "plan", latched_qos())
-        self.path_pub = self.create_publisher(Path, "plan_path", latched_qos())
-        self.diag_pub = self.create_publisher(DiagnosticArray, "diagnostics", 10)
-        self.create_service(Trigger, "replan", self._on_replan,
-                            callback_group=self._solve_group)
-        self._publish_markers()
         self._last_request = -math.inf
         self._solves: deque[float] = deque(maxlen=3)  # s, successful solves only
+        self._io = MutuallyExclusiveCallbackGroup()
+        self._solve_group = MutuallyExclusiveCallbackGroup()
+        self._subs: list = []
+        self._pubs: list = []
+        self._service = None
+        self._timer = None
+        if self.autostart:
+            self._boot = self.create_timer(0.0, self._autostart,
+                                           callback_group=self._solve_group)
+
+    def _declare(self, name, default, description, bounds=None):
+        desc = ParameterDescriptor(description=description)
+        if bounds is not None and isinstance(default, int) and not isinstance(default, bool):
+            desc.integer_range = [IntegerRange(from_value=bounds[0], to_value=bounds[1],
+                                               step=1)]
+        elif bounds is not None:
+            desc.floating_point_range = [FloatingPointRange(from_value=float(bounds[0]),
+                                                            to_value=float(bounds[1]))]
+        return self.declare_parameter(name, default, desc).value
+
+    # -- lifecycle ------------------------------------------------------------------
+    def _autostart(self) -> None:
+        self.destroy_timer(self._boot)
+        if self.trigger_configure() == TransitionCallbackReturn.SUCCESS:
+            self.trigger_activate()
+
+    def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
+        try:
+            options = PlannerOptions(n_segments=int(self.n_segments),
+                                     max_solve_time=float(self.max_solve_time))
+            planner = Planner(ship=self.ship, options=options)
+            t = planner.prepare()
+        except Exception as exc:  # a bad ship name or options: stay unconfigured, say why
+            self.get_logger().error(f"configure failed: {exc}")
+            return TransitionCallbackReturn.FAILURE
+        self.planner = planner
+        self.get_logger().info(f"NLP for ship {self.ship} with N={self.n_segments} "
+                               f"built in {t:.1f} s")
+        io = self._io
+        self._subs = [
+            self.create_subscription(Odometry, "odom", self._on_odom, 10, callback_group=io),
+            self.create_subscription(Vector3Stamped, "wind", self._on_wind, 10,
+                                     callback_group=io),
+            self.create_subscription(PoseStamped, "berth_goal", self._on_goal, 10,
+                                     callback_group=io),
+        ]
+        pub = self.create_lifecycle_publisher
+        self.markers_pub = pub(MarkerArray, "port_markers", latched_qos())
+        self.plan_pub = pub(String, "plan", latched_qos())
+        self.path_pub = pub(Path, "plan_path", latched_qos())
+        self.diag_pub = pub(DiagnosticArray, "diagnostics", 10)
+        self._pubs = [self.markers_pub, self.plan_pub, self.path_pub, self.diag_pub]
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        ret = super().on_activate(state)  # enables the lifecycle publishers
+        self._service = self.create_service(Trigger, "replan", self._on_replan,
+                                            callback_group=self._solve_group)
         if self.replan_period > 0.0:
             # poll often: plan as soon as odometry first arrives, then every period
-            self.create_timer(min(0.5, float(self.replan_period)), self._on_timer,
-                              callback_group=self._solve_group)
+            self._timer = self.create_timer(min(0.5, float(self.replan_period)),
+                                            self._on_timer,
+                                            callback_group=self._solve_group)
+        self._publish_markers()
+        last = self.planner.last_valid_plan
+        if last is not None:  # re-activated: the last valid plan is still the plan
+            self.plan_pub.publish(String(data=encode(from_dict(last, Plan))))
+        self.get_logger().info("active: serving 'replan'"
+                               + (f", replanning every {self.replan_period:g} s"
+                                  if self._timer is not None else ""))
+        return ret
 
-    def _declare(self, name, default, description):
-        desc = ParameterDescriptor(description=description)
-        return self.declare_parameter(name, default, desc).value
+    def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self._close_service()
+        self.get_logger().info("inactive: 'replan' closed")
+        return super().on_deactivate(state)
+
+    def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self._release()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self._close_service()
+        self._release()
+        return TransitionCallbackReturn.SUCCESS
+
+    def _close_service(self) -> None:
+        if self._timer is not None:
+            self.destroy_timer(self._timer)
+            self._timer = None
+        if self._service is not None:
+            self.destroy_service(self._service)
+            self._service = None
+
+    def _release(self) -> None:
+        for sub in self._subs:
+            self.destroy_subscription(sub)
+        for p in self._pubs:
+            self.destroy_lifecycle_publisher(p)
+        self._subs, self._pubs = [], []
+        with self._lock:
+            self._odom = None
+        self.planner = None  # the NLP and its solvers go with it
 
     # -- inputs -------------------------------------------------------------------
     def _now(self) -> float:
@@ -187,6 +276,8 @@ class PlannerNode(Node):
             odom, wind = self._odom, self._wind
         now = self._now()
         self.replans += 1
+        if self.planner is None:
+            return self._reject("the node is not configured")
         if odom is None:
             return self._reject("no odometry received yet on 'odom'")
         age = now - odom.received
@@ -252,6 +343,8 @@ class PlannerNode(Node):
         return st
 
     def _diagnose(self, st: PlanStatus) -> None:
+        if self.planner is None:  # cleaned up meanwhile: no publisher left
+            return
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
         d = DiagnosticStatus()

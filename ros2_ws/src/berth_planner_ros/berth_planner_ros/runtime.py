@@ -25,11 +25,17 @@ def run_node(make_node, threads: int = 1, args=None) -> int:
         SingleThreadedExecutor,
     )
 
+    from rclpy.exceptions import ParameterException
+
     default_to_localhost()
     rclpy.init(args=args if args is not None else sys.argv)
     node = None
     try:
-        node = make_node()
+        try:
+            node = make_node()
+        except ParameterException as exc:  # e.g. a value outside its declared range
+            print(f"error: bad parameter: {exc}", file=sys.stderr)
+            return 2
         executor = (MultiThreadedExecutor(num_threads=threads) if threads > 1
                     else SingleThreadedExecutor())
         executor.add_node(node)

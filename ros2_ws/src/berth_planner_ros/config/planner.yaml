@@ -1,13 +1,15 @@
 # Parameters of the berthing planner nodes (ros2 run ... --ros-args --params-file planner.yaml)
 berth_planner:
   ros__parameters:
+    autostart: true           # configure + activate by itself (managed node); false: wait
+                              # for lifecycle transitions on berth_planner/change_state
     ship: "A"
     n_segments: 30
     max_solve_time: 60.0
     replan_period: 0.0        # s; 0 = plan only when `replan` is called
     map_frame: "map"
     stale_odom_timeout: 2.0   # s (node clock) after which odometry counts as stale
-    lead_time: -1.0           # s a plan starts after its odometry; < 0: 1.3 x last solve time
+    lead_time: -1.0           # s a plan starts after its odometry; < 0: 1.3 x recent solves
     first_lead_time: 0.0      # s, lead of the first plan when lead_time < 0
 
 mock_ship:

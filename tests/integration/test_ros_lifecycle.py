@@ -1,0 +1,101 @@
+"""The planner node is a managed node: with autostart off it waits unconfigured, and the
+standard lifecycle services walk it through configure / activate / deactivate / cleanup,
+opening and closing ``replan`` as Nav2's servers do."""
+
+from __future__ import annotations
+
+import pytest
+from lifecycle_msgs.srv import ChangeState, GetState
+from rosgraph import Graph, wait_for
+
+from berth_msgs_json import PlanStatus, decode
+from berth_planner_py.planner import Planner
+from berth_planner_py.problem import PlannerOptions
+
+N_SEGMENTS = 20
+
+
+@pytest.fixture()
+def manual(ros_env, venv_bin, tmp_path):
+    if not (venv_bin / "berth-planner-node").exists():
+        pytest.skip("berth-planner-node not installed")
+    Planner("A", options=PlannerOptions(n_segments=N_SEGMENTS)).prepare()  # cache hit later
+    g = Graph(ros_env, venv_bin, tmp_path)
+    try:
+        g.start("planner", "berth-planner-node", f"n_segments:={N_SEGMENTS}",
+                "autostart:=false")
+        yield g
+    finally:
+        log = g.procs["planner"].output()[-3000:]
+        g.close()
+        print(f"----- planner log (tail) -----\n{log}")
+
+
+def _call(g: Graph, client, request, timeout: float = 60.0):
+    assert client.wait_for_service(timeout_sec=30.0), f"{client.srv_name} never appeared"
+    fut = client.call_async(request)
+    assert wait_for(fut.done, timeout), f"{client.srv_name} did not answer"
+    return fut.result()
+
+
+def _state(g: Graph, client) -> str:
+    return _call(g, client, GetState.Request()).current_state.label
+
+
+def _transition(g: Graph, client, label: str) -> bool:
+    req = ChangeState.Request()
+    req.transition.label = label
+    return _call(g, client, req).success
+
+
+def _serves_replan(g: Graph) -> bool:
+    names = g.node.get_service_names_and_types_by_node("berth_planner", "/")
+    return any(name == "/replan" for name, _ in names)
+
+
+def test_lifecycle_transitions_open_and_close_replan(manual):
+    g = manual
+    get = g.node.create_client(GetState, "berth_planner/get_state")
+    change = g.node.create_client(ChangeState, "berth_planner/change_state")
+    assert _state(g, get) == "unconfigured"
+    assert not g.client.wait_for_service(timeout_sec=1.0)  # no replan before activation
+
+    assert _transition(g, change, "configure")
+    assert _state(g, get) == "inactive"
+    assert "built in" in g.procs["planner"].output()  # configure built the NLP
+    assert not g.client.wait_for_service(timeout_sec=1.0)
+
+    assert _transition(g, change, "activate")
+    assert _state(g, get) == "active"
+    assert g.client.wait_for_service(timeout_sec=10.0) and _serves_replan(g)
+    resp, _ = g.replan(10.0)  # no odometry yet: a clear rejection, not a crash
+    st = decode(resp.message, PlanStatus)
+    assert st.status == "rejected" and "no odometry" in st.reason
+
+    assert _transition(g, change, "deactivate")
+    assert _state(g, get) == "inactive"
+    assert wait_for(lambda: not _serves_replan(g), 10.0), "replan still offered"
+    assert _transition(g, change, "cleanup")
+    assert _state(g, get) == "unconfigured"
+    assert not _transition(g, change, "activate")  # not allowed from unconfigured
+    assert g.procs["planner"].alive()
+
+
+def test_bad_parameters_give_a_clear_error_not_a_traceback(ros_env, venv_bin, tmp_path):
+    if not (venv_bin / "berth-planner-node").exists():
+        pytest.skip("berth-planner-node not installed")
+    import subprocess
+
+    run = subprocess.run([str(venv_bin / "berth-planner-node"), "--ros-args", "-p",
+                          "n_segments:=1"], env=ros_env, capture_output=True, text=True,
+                         timeout=60)
+    assert run.returncode == 2, run.stderr
+    assert "n_segments" in run.stderr and "Traceback" not in run.stderr, run.stderr
+
+    g = Graph(ros_env, venv_bin, tmp_path)
+    try:  # an unknown ship: configure fails, the node stays up and says why
+        proc = g.start("planner", "berth-planner-node", "ship:=Z")
+        assert wait_for(lambda: "configure failed" in proc.output(), 30.0), proc.output()
+        assert "ship" in proc.output() and proc.alive()
+    finally:
+        g.close()
