@@ -71,7 +71,9 @@ def _executable(name: str) -> str:
 
 
 def _param(name: str, value) -> list[str]:
-    if isinstance(value, (list, tuple)):
+    if isinstance(value, bool):
+        value = "true" if value else "false"
+    elif isinstance(value, (list, tuple)):
         value = "[" + ",".join(f"{float(v)!r}" for v in value) + "]"
     elif isinstance(value, float):
         value = repr(value)
@@ -193,6 +195,8 @@ def run_demo(out: Path, case: int = 6, ship: str = "A", replan_period: float = 1
         "discovery LOCALHOST)")
     wall0 = time.perf_counter()  # the run proper: from starting the nodes
     start, wind_dir_deg, wind_speed = PAPER_CASES[case]
+    # faster than real time: the mock ship is the clock (/clock), the planner follows it
+    sim_clock = time_scale != 1.0
     logs = out / "logs"
     logs.mkdir(exist_ok=True)
     procs: dict[str, subprocess.Popen] = {}
@@ -202,9 +206,11 @@ def run_demo(out: Path, case: int = 6, ship: str = "A", replan_period: float = 1
                       *_param("wind_speed", float(wind_speed)),
                       *_param("wind_direction", math.radians(wind_dir_deg)),
                       *_param("time_scale", float(time_scale)),
+                      *_param("publish_clock", sim_clock),
                       *_param("model_mismatch", float(model_mismatch))],
         "planner": [_executable("berth-planner-node"), "--ros-args", *_param("ship", ship),
                     *_param("n_segments", int(n_segments)),
+                    *_param("use_sim_time", sim_clock),
                     *_param("replan_period", float(replan_period))],
     }
     bag = BagWriter(out / "run.mcap")

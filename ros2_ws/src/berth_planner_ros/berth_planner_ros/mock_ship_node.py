@@ -5,7 +5,9 @@ physical actuator lag; the commands come from the latest Plan on ``plan`` by tim
 ``stamp`` is in this node's simulation time, which is what it stamps ``odom`` with) and the
 last command is held after the plan ends. Publishes ``odom`` (pose ENU, twist FLU) and
 ``wind`` (true wind velocity in ENU) at ``rate`` Hz; ``noise`` adds Gaussian measurement
-noise to the published odometry (the simulated ship itself is not disturbed).
+noise to the published odometry (the simulated ship itself is not disturbed). With
+``publish_clock`` it is the clock source (``/clock``, simulation time) for nodes running
+with ``use_sim_time``: then ``time_scale`` != 1 runs the whole graph faster than real time.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
 from berth_msgs_json import MessageError, Plan, decode
@@ -54,6 +57,9 @@ class MockShipNode(Node):
                                 "rad, where the wind comes FROM, clockwise from x0 (paper)")
         self.rate = p("rate", 10.0, "Hz of odom and wind")
         self.time_scale = p("time_scale", 1.0, "simulated seconds per wall-clock second")
+        self.publish_clock = p("publish_clock", False,
+                               "publish the simulation time on /clock (for nodes with "
+                               "use_sim_time; needed when time_scale != 1)")
         mismatch = p("model_mismatch", 1.0, "factor on the hull coefficients (1 = exact)")
         self.wait_for_plan = p("wait_for_plan", True,
                                "hold the initial state (and the clock) until the first plan")
@@ -83,6 +89,8 @@ class MockShipNode(Node):
         self.h = dt_sim / self.n_sub
         self.t_sim = self.get_clock().now().nanoseconds * 1e-9
 
+        self.clock_pub = (self.create_publisher(Clock, "/clock", 10)
+                          if self.publish_clock else None)
         self.odom_pub = self.create_publisher(Odometry, "odom", 10)
         self.wind_pub = self.create_publisher(Vector3Stamped, "wind", 10)
         self.create_subscription(String, "plan", self._on_plan, latched_qos())
@@ -152,6 +160,8 @@ class MockShipNode(Node):
         self.t_sim += self.h * self.n_sub
 
     def _publish(self) -> None:
+        if self.clock_pub is not None:
+            self.clock_pub.publish(Clock(clock=conv.sec_to_stamp(self.t_sim)))
         x = self.x
         if any(self.noise):
             x = measured_state(x, self.noise, self.noise_rng)

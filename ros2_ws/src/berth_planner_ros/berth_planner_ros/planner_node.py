@@ -29,6 +29,7 @@ from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from nav_msgs.msg import Odometry, Path
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.clock import Clock, ClockType
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
@@ -105,9 +106,13 @@ class PlannerNode(LifecycleNode):
         self._pubs: list = []
         self._service = None
         self._timer = None
+        # wall-clock timers: they must fire while a simulated clock (use_sim_time) is
+        # frozen, e.g. by a mock ship that waits for the first plan
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         if self.autostart:
             self._boot = self.create_timer(0.0, self._autostart,
-                                           callback_group=self._solve_group)
+                                           callback_group=self._solve_group,
+                                           clock=self._steady)
 
     def _declare(self, name, default, description, bounds=None):
         desc = ParameterDescriptor(description=description)
@@ -161,7 +166,8 @@ class PlannerNode(LifecycleNode):
             # poll often: plan as soon as odometry first arrives, then every period
             self._timer = self.create_timer(min(0.5, float(self.replan_period)),
                                             self._on_timer,
-                                            callback_group=self._solve_group)
+                                            callback_group=self._solve_group,
+                                            clock=self._steady)
         self._publish_markers()
         last = self.planner.last_valid_plan
         if last is not None:  # re-activated: the last valid plan is still the plan
@@ -294,7 +300,8 @@ class PlannerNode(LifecycleNode):
             res = PlanResult("failed", f"planner error: {exc}",
                              solve_time=time.perf_counter() - t0)
         if res.ok:  # a rejection took no solve, a timeout says nothing about the next one
-            self._solves.append(time.perf_counter() - t0)
+            # in node-clock seconds: what the ship moved on while solving (sim time too)
+            self._solves.append(max(self._now() - now, 0.0))
         return self._publish_result(res)
 
     def _request(self, odom: OdomSample, wind):

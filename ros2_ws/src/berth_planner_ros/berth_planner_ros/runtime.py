@@ -19,13 +19,12 @@ def run_node(make_node, threads: int = 1, args=None) -> int:
     import sys
 
     import rclpy
+    from rclpy.exceptions import ParameterException
     from rclpy.executors import (
         ExternalShutdownException,
         MultiThreadedExecutor,
         SingleThreadedExecutor,
     )
-
-    from rclpy.exceptions import ParameterException
 
     default_to_localhost()
     rclpy.init(args=args if args is not None else sys.argv)
