@@ -154,6 +154,11 @@ def cmd_demo(args) -> int:
 
     if args.case not in PAPER_CASES:
         raise InputError("case", f"expected 1..{len(PAPER_CASES)}")
+    try:
+        noise = [float(v) for v in args.noise.split(",")]
+    except ValueError:
+        raise InputError("noise", f"expected 4 comma-separated numbers, got {args.noise!r}") \
+            from None
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     if not args.no_ros:
@@ -167,7 +172,7 @@ def cmd_demo(args) -> int:
               f"{args.replan_period:g} s")
         try:
             s = run_demo(out, args.case, args.ship, args.replan_period, args.max_time,
-                         args.time_scale, args.model_mismatch)
+                         args.time_scale, args.model_mismatch, noise=noise)
         except RuntimeError as exc:  # a node process died: its log is named in the message
             print(f"berth-planner demo: {exc}", file=sys.stderr)
             return 1
@@ -308,6 +313,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="simulated seconds per wall second of the mock ship (ROS demo)")
     p.add_argument("--model-mismatch", type=float, default=1.0,
                    help="factor on the simulated ship's hull coefficients")
+    p.add_argument("--noise", default="0,0,0,0",
+                   help="odometry noise 1-sigma 'position,heading,speed,yaw_rate' "
+                        "[m, rad, m/s, rad/s] (ROS demo)")
     p.add_argument("--no-ros", action="store_true",
                    help="run the loop in this process instead of over ROS 2")
     p.add_argument("--out", required=True)

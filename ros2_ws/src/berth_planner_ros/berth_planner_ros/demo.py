@@ -172,8 +172,10 @@ def _stop(procs: dict[str, subprocess.Popen]) -> None:
 
 def run_demo(out: Path, case: int = 6, ship: str = "A", replan_period: float = 10.0,
              max_time: float = 600.0, time_scale: float = 1.0, model_mismatch: float = 1.0,
-             n_segments: int = 30, log=print) -> dict:
-    """Berth from a paper case over ROS; returns the summary (also in summary.json)."""
+             n_segments: int = 30, log=print, noise=(0.0, 0.0, 0.0, 0.0)) -> dict:
+    """Berth from a paper case over ROS; returns the summary (also in summary.json).
+    ``noise``: the mock ship's odometry 1-sigma (position m, heading rad, speed m/s, yaw
+    rate rad/s); ``time_scale`` != 1 runs the graph on the mock ship's /clock."""
     from .bag import BagWriter
 
     check_environment()
@@ -181,6 +183,9 @@ def run_demo(out: Path, case: int = 6, ship: str = "A", replan_period: float = 1
         raise InputError("case", f"expected 1..{len(PAPER_CASES)}")
     if not (time_scale > 0 and replan_period > 0 and max_time > 0):
         raise InputError("time_scale", "time_scale, replan_period and max_time must be > 0")
+    noise = [float(v) for v in noise]
+    if len(noise) != 4 or not all(math.isfinite(v) and v >= 0 for v in noise):
+        raise InputError("noise", "expected 4 finite 1-sigma values >= 0")
     os.environ.setdefault("ROS_DOMAIN_ID", str(random.randint(1, 100)))
     profile = fastdds_profile()
     if profile is not None:
@@ -206,7 +211,7 @@ def run_demo(out: Path, case: int = 6, ship: str = "A", replan_period: float = 1
                       *_param("wind_speed", float(wind_speed)),
                       *_param("wind_direction", math.radians(wind_dir_deg)),
                       *_param("time_scale", float(time_scale)),
-                      *_param("publish_clock", sim_clock),
+                      *_param("publish_clock", sim_clock), *_param("noise", noise),
                       *_param("model_mismatch", float(model_mismatch))],
         "planner": [_executable("berth-planner-node"), "--ros-args", *_param("ship", ship),
                     *_param("n_segments", int(n_segments)),
@@ -250,6 +255,7 @@ def run_demo(out: Path, case: int = 6, ship: str = "A", replan_period: float = 1
     summary = _summary(monitor, planner, reason, time.perf_counter() - wall0, out, case,
                        ship, model_mismatch, time_scale)
     summary["setup_time"] = round(setup, 2)  # NLP build (a compile on a fresh machine)
+    summary["odometry_noise"] = noise
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     _plot(monitor, planner, summary, out)
     log(f"{'berthed' if summary['berthed'] else 'NOT berthed'} after "
