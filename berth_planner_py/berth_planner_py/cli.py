@@ -215,11 +215,14 @@ def cmd_bench(args) -> int:
                     baseline_cap=args.baseline_cap)
     _write_json(args.out, doc)
     c, w = doc["planner"]["cold"], doc["planner"]["warm"]
-    print(f"{'':6} {'n':>3} {'success':>8} {'median':>8} {'p95':>8} {'max':>8}")
+    print(f"{'':7} {'n':>3} {'success':>8} {'median':>8} {'p95':>8} {'max':>8}")
     rows = [("cold", c), ("warm", w)] + [(k, v) for k, v in doc["baselines"].items()]
     for name, s in rows:
-        print(f"{name:6} {s['n']:3d} {s['success']:8.2f} {s['median']:8.2f} {s['p95']:8.2f} "
+        print(f"{name:7} {s['n']:3d} {s['success']:8.2f} {s['median']:8.2f} {s['p95']:8.2f} "
               f"{s['max']:8.2f}")
+    for r in doc["scaling"]:
+        print(f"N={r['n_segments']:<4d} {r['status']:9} {r['median']:8.2f} s "
+              f"{r['iterations']:5d} it {1e3 * r['time_per_iteration']:7.1f} ms/it")
     print(f"-> {args.out}")
     return 0
 

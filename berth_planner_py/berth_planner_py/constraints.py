@@ -13,8 +13,9 @@ The exact inside-port test (shapely) stays the verification (``verify.py``).
 from __future__ import annotations
 
 import casadi as ca
+import numpy as np
 
-from .domain import DomainParams, semi_axes
+from .domain import DomainParams, domain_vertices, semi_axes
 from .problem import SpeedBand
 from .ships.model import IPSI, IU, IV, IX, IY
 from .ships.smooth import EPS_SPEED, sigmoid
@@ -48,3 +49,31 @@ def domain_function(dom: DomainParams, m: int, margin: float = 0.0) -> ca.Functi
     g = A[:, 0] * x[IX] + A[:, 1] * x[IY] + h + margin - b
     return ca.Function("domain", [x, A, b], [g])
 
+
+
+def winding_function(dom: DomainParams, rings: list[np.ndarray]) -> ca.Function:
+    """The paper's literal test, kept as a benchmark baseline: wind(x) -> for each domain
+    vertex, the angle [rad] the water's boundary winds around it (exterior ring minus
+    holes; ``rings[0]`` the exterior, each an (n, 2) array of vertices). It is 2 pi inside
+    the water and 0 outside, piecewise constant: its gradient is zero wherever it is
+    defined (planner_notes §5), which is what the benchmark shows."""
+    x = ca.SX.sym("x", 6)
+    V = domain_vertices(dom, x[IX], x[IY], x[IPSI], x[IU], x[IV])  # (n_vertices x 2)
+
+    def angle_sum(ring: np.ndarray, px, py):
+        P = np.asarray(ring, float)
+        if np.allclose(P[0], P[-1]):
+            P = P[:-1]
+        Q = np.roll(P, -1, axis=0)
+        ax, ay = ca.DM(P[:, 0]) - px, ca.DM(P[:, 1]) - py
+        bx, by = ca.DM(Q[:, 0]) - px, ca.DM(Q[:, 1]) - py
+        return ca.sum1(ca.atan2(ax * by - ay * bx, ax * bx + ay * by))
+
+    out = []
+    for j in range(dom.n_vertices):
+        px, py = V[j, 0], V[j, 1]
+        w = angle_sum(rings[0], px, py)
+        for hole in rings[1:]:
+            w -= angle_sum(hole, px, py)
+        out.append(ca.fabs(w))  # orientation-free: 2 pi inside either way
+    return ca.Function("winding", [x], [ca.vertcat(*out)])

@@ -109,7 +109,10 @@ class Planner:
     def transcription(self) -> Transcription:
         if self._tr is None:
             t0 = time.perf_counter()
-            self._tr = Transcription(self.model, self.limits, self.dom, self.options)
+            w = self.port.water
+            rings = [np.asarray(w.exterior.coords)] + [np.asarray(h.coords)
+                                                       for h in w.interiors]
+            self._tr = Transcription(self.model, self.limits, self.dom, self.options, rings)
             self._tr.solver(warm=False)
             self.build_time = time.perf_counter() - t0
         return self._tr
@@ -173,7 +176,7 @@ class Planner:
                                                (req.wind_speed, req.wind_direction))
             guess.A[:, 0] = a0
         regions = None
-        if o.collision_avoidance:
+        if o.collision_avoidance and o.collision_formulation == "support":
             # corridor along the path the guess follows (the previous plan when warm)
             path = route if guess.init != "previous" else self._guess_path(guess, route)
             regions = corridor(self.port, path, CORRIDOR_SPACING, max_halfplanes=o.halfplanes)
@@ -446,6 +449,7 @@ class Planner:
                         "max_solve_time": o.max_solve_time,
                         "terminal_hold": self.transcription.terminal_hold,
                         "early_stop": o.early_stop,
+                        "collision_formulation": o.collision_formulation,
                         "saturation_profile": self.model.params.saturation_profile},
         }
         return {

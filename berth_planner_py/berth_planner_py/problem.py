@@ -18,6 +18,9 @@ from .port import DockingPose
 OBJECTIVES = ("min_time", "paper")
 SOLVERS = ("ipopt",)
 CODEGEN = ("auto", "off")
+#: Collision formulations: "support" (the planner's: domain inside convex free regions),
+#: "winding" (the paper's literal winding-number equality at the knots: a baseline).
+COLLISION_FORMULATIONS = ("support", "winding")
 
 
 @dataclass(frozen=True)
@@ -101,6 +104,7 @@ class PlannerOptions:
     saturation_profile: str | None = None
     codegen: str = "auto"  # "auto": compiled C oracles when a C compiler exists; "off": VM
     early_stop: bool = True  # stop at a verified iterate once the objective has settled
+    collision_formulation: str = "support"  # or "winding" (the literal baseline)
 
     def validated(self) -> PlannerOptions:
         def bad(name: str, why: str) -> InputError:
@@ -114,6 +118,9 @@ class PlannerOptions:
             raise bad("objective", f"expected one of {', '.join(OBJECTIVES)}")
         if self.codegen not in CODEGEN:
             raise bad("codegen", f"expected one of {', '.join(CODEGEN)}")
+        if self.collision_formulation not in COLLISION_FORMULATIONS:
+            raise bad("collision_formulation",
+                      f"expected one of {', '.join(COLLISION_FORMULATIONS)}")
         if self.solver not in SOLVERS:
             raise bad("solver", f"expected one of {', '.join(SOLVERS)}")
         for name in ("max_solve_time", "tf_min", "tf_max", "max_rk4_step"):

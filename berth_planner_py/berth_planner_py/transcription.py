@@ -23,7 +23,7 @@ import numpy as np
 
 from .actuators import ActuatorLimits
 from .compiled import find_compiler, oracle_library
-from .constraints import band_function, domain_function
+from .constraints import band_function, domain_function, winding_function
 from .domain import DomainParams
 from .problem import PlannerOptions
 from .ships.model import IPSI, IR, IU, IV, IX, IY, ShipModel
@@ -175,7 +175,9 @@ class Transcription:
     """The NLP of one planner configuration and its IPOPT solvers (cold and warm)."""
 
     def __init__(self, model: ShipModel, limits: ActuatorLimits, dom: DomainParams,
-                 options: PlannerOptions) -> None:
+                 options: PlannerOptions, rings: list[np.ndarray] | None = None) -> None:
+        """``rings``: the water polygon's exterior and holes (only for the literal
+        winding-number baseline, ``collision_formulation="winding"``)."""
         self.model = model
         self.limits = limits
         self.dom = dom
@@ -232,7 +234,13 @@ class Transcription:
             # the start is data (it may sit just outside the band after a disturbance)
             band = band_function(options.speed_band, L).map(self.S - 1, "serial")
             add("speed_band", 10.0 * band(Xsub, goal), -np.inf, 0.0)
-        if options.collision_avoidance:
+        if options.collision_avoidance and options.collision_formulation == "winding":
+            # the paper: every domain vertex at every knot after the start winds 2 pi. As
+            # an equality (10 per knot) IPOPT refuses it outright (more equalities than
+            # free variables), so the same test as an inequality: winding >= pi (inside)
+            wind_f = winding_function(dom, rings).map(N, "serial")
+            add("collision", np.pi - wind_f(X[:, 1:]), -np.inf, 0.0)
+        elif options.collision_avoidance:
             domf = domain_function(dom, self.m, options.collision_margin).map(self.S, "serial")
             add("collision", domf(samples, Ahp, bhp), -np.inf, 0.0)
         xN = X[:, N]

@@ -84,17 +84,43 @@ def run_bench(ship: str = "A", cases=tuple(PAPER_CASES), scaling=(25, 50),
                                                   "time_cap": baseline_cap}
         ratios["slsqp_cold_median_over_planner_cold_median"] = float(
             np.median(b_t) / np.median(p_t))
+        # the paper's literal collision test (winding number at the knots) in the same
+        # transcription, solver and verification: it has no gradient (planner_notes §5)
+        wp = Planner(ship, options=PlannerOptions(collision_formulation="winding",
+                                                  max_solve_time=baseline_cap))
+        wp.prepare()
+        w_t, w_ok = [], []
+        for c in baseline_cases:
+            res = wp.plan(case_request(wp, c), warm=False)
+            w_t.append(res.solve_time)
+            w_ok.append(res.ok)
+            log(f"case {c}: winding-number baseline {res.status} {res.solve_time:.1f} s "
+                f"({res.iterations} it): {res.reason[:120]}")
+        baselines["winding"] = stats(w_t, w_ok) | {"cases": list(baseline_cases),
+                                                    "time_cap": baseline_cap}
+        p_ok = [next(r["cold"]["status"] in ("optimal", "feasible") for r in rows
+                     if r["case"] == c) for c in baseline_cases]
+        ratios["planner_success_over_winding_success"] = (
+            float(np.mean(p_ok) / np.mean(w_ok)) if any(w_ok) else None)
     scale = []
     for n in scaling:
-        pl = Planner(ship, options=PlannerOptions(n_segments=n))
+        # a longer budget: the point is how the time grows, not the online bound
+        pl = Planner(ship, options=PlannerOptions(n_segments=n, max_solve_time=600.0))
+        t_build = pl.prepare()
         res = pl.plan(case_request(pl, scaling_case), warm=False)
+        nlp = res.stats.get("nlp_time", res.solve_time)
+        per_it = nlp / max(res.iterations, 1)
         scale.append({"n_segments": n, "median": res.solve_time, "status": res.status,
-                      "iterations": res.iterations})
-        log(f"N={n}: {res.status} {res.solve_time:.2f} s ({res.iterations} it)")
+                      "iterations": res.iterations, "nlp_time": nlp,
+                      "time_per_iteration": per_it, "tf": res.tf, "build_time": t_build})
+        log(f"N={n}: {res.status} {res.solve_time:.2f} s ({res.iterations} it, "
+            f"{1e3 * per_it:.1f} ms/it, tf {res.tf:.1f} s; build {t_build:.0f} s)")
     return {"machine": machine(), "ship": ship, "build_time": build,
             "planner": {"cold": stats(cold_t, cold_ok), "warm": stats(warm_t, warm_ok)},
             "baselines": baselines, "ratios": ratios, "cases": rows, "scaling": scale,
             "paper": {"solve_time_range": [69.0, 274.0]},
-            "notes": "SLSQP solves are capped at time_cap (a capped run counts as a "
-                     "failure unless its iterate passes verification); the literal "
-                     "winding-number baseline is not implemented"}
+            "notes": "SLSQP and winding-number solves are capped at time_cap (a capped run "
+                     "counts as a failure unless its iterate passes verification); the "
+                     "winding-number baseline is the paper's inside test at every knot as "
+                     "an inequality (as an equality IPOPT refuses it: more equalities "
+                     "than free variables)"}
