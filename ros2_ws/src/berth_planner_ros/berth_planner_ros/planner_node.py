@@ -267,6 +267,8 @@ class PlannerNode(LifecycleNode):
     def _on_timer(self) -> None:
         with self._lock:
             has_odom = self._odom is not None
+        if self.planner is None:  # cleaned up while the timer was due
+            return
         never = self.planner.last_valid_plan is None
         if not has_odom or (not never and self._now() - self._last_request
                             < self.replan_period):
