@@ -135,7 +135,9 @@ def plans(draw: st.DrawFn) -> Plan:
     t = [0.0, *accumulate(steps)]
     actuator_names = draw(st.lists(names, min_size=1, max_size=4, unique=True))
     problem = {key: draw(json_objects) for key in PROBLEM_KEYS}
-    problem.update(draw(st.dictionaries(texts, json_values, max_size=2)))
+    # extra keys may be anything but must not overwrite a required block with a non-object
+    extra = texts.filter(lambda k: k not in PROBLEM_KEYS)
+    problem.update(draw(st.dictionaries(extra, json_values, max_size=2)))
     return Plan(
         plan_id=draw(names),
         stamp=draw(finite),
