@@ -149,9 +149,11 @@ class Planner:
 
     # -- the call ---------------------------------------------------------------------
     def plan(self, req: PlanRequest, warm: bool | None = None,
-             previous: dict | None = None) -> PlanResult:
+             previous: dict | None = None, time_budget: float | None = None) -> PlanResult:
         """Plan from ``req``. ``warm``: None = warm-start when a previous solution exists;
-        ``previous``: a Plan dict to warm-start from (e.g. read from a file)."""
+        ``previous``: a Plan dict to warm-start from (e.g. read from a file);
+        ``time_budget`` [s]: a tighter wall-time bound than ``max_solve_time`` for this
+        call (e.g. an online replan while the ship follows its current plan)."""
         try:
             self._check(req)
         except InputError as exc:
@@ -182,14 +184,16 @@ class Planner:
             regions = corridor(self.port, path, CORRIDOR_SPACING, max_halfplanes=o.halfplanes)
         result = None
         # one bound for the whole call, the corridor re-assignment included
-        deadline = t_start + o.max_solve_time
+        budget = o.max_solve_time if time_budget is None else min(o.max_solve_time,
+                                                                   max(time_budget, 0.0))
+        deadline = t_start + budget
         for attempt in range(2):
             P = self._parameters(req, guess, regions)
             V, lam_x, lam_g, stats = self._solve(req, guess, P, a0, tf_bounds, deadline)
             X, A, tf = tr.layout.unpack(V, tr.a_scale)
             result = self._finish(req, X, A, tf, V, P, lam_x, lam_g, stats, guess.init,
                                   t_start)
-            out_of_time = time.perf_counter() > deadline - 0.1 * o.max_solve_time
+            out_of_time = time.perf_counter() > deadline - 0.1 * budget
             if result.ok or regions is None or attempt == 1 or out_of_time:
                 break
             # re-assign the corridor regions along the failed iterate and try once more

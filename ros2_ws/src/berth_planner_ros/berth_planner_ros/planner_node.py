@@ -77,7 +77,11 @@ class PlannerNode(LifecycleNode):
         self.n_segments = p("n_segments", 30, "number of shooting segments of the NLP",
                             (2, 400))
         self.max_solve_time = p("max_solve_time", 60.0,
-                                "wall-time bound of a whole plan call, s", (0.1, 3600.0))
+                                "wall-time bound of a plan call without a valid plan to "
+                                "follow (the first one), s", (0.1, 3600.0))
+        self.replan_solve_time = p("replan_solve_time", 15.0,
+                                   "wall-time bound of a replan while the ship follows a "
+                                   "valid plan, s", (0.1, 3600.0))
         self.replan_period = p("replan_period", 0.0,
                                "s between automatic replans; 0 = only on request",
                                (0.0, 3600.0))
@@ -88,7 +92,8 @@ class PlannerNode(LifecycleNode):
         self.lead_time = p("lead_time", -1.0,
                            "s ahead of the odometry stamp a plan starts (the ship follows "
                            "its current plan meanwhile); < 0: 1.3 x the longest of the "
-                           "last three successful solves", (-1.0, 3600.0))
+                           "last three successful replans, at most replan_solve_time",
+                           (-1.0, 3600.0))
         self.first_lead_time = p("first_lead_time", 0.0,
                                  "lead time of the first plan when lead_time < 0, s",
                                  (0.0, 3600.0))
@@ -99,7 +104,8 @@ class PlannerNode(LifecycleNode):
         self._wind_seen = False
         self.replans = 0
         self._last_request = -math.inf
-        self._solves: deque[float] = deque(maxlen=3)  # s, successful solves only
+        self._solves: deque[float] = deque(maxlen=3)  # s, successful replans only
+        self._first_solve: float | None = None  # s, the first (cold) plan
         self._io = MutuallyExclusiveCallbackGroup()
         self._solve_group = MutuallyExclusiveCallbackGroup()
         self._subs: list = []
@@ -294,16 +300,24 @@ class PlannerNode(LifecycleNode):
                                 f"(limit {self.stale_timeout:.1f} s)")
         self._last_request = now
         t0 = time.perf_counter()
+        following = self.planner.last is not None  # a plan to follow and warm-start from
         try:
             req = self._request(odom, wind)
-            res = self.planner.plan(req)
+            # while the ship follows a valid plan a replan gets the shorter budget: a long
+            # solve leaves the ship on an old plan in open loop
+            res = self.planner.plan(req, time_budget=(float(self.replan_solve_time)
+                                                      if following else None))
         except Exception as exc:  # the node must survive any solver failure
             self.get_logger().error(f"planner raised: {exc!r}")
             res = PlanResult("failed", f"planner error: {exc}",
                              solve_time=time.perf_counter() - t0)
         if res.ok:  # a rejection took no solve, a timeout says nothing about the next one
             # in node-clock seconds: what the ship moved on while solving (sim time too)
-            self._solves.append(max(self._now() - now, 0.0))
+            took = max(self._now() - now, 0.0)
+            if following:
+                self._solves.append(took)
+            else:
+                self._first_solve = took
         return self._publish_result(res)
 
     def _request(self, odom: OdomSample, wind):
@@ -311,10 +325,11 @@ class PlannerNode(LifecycleNode):
         along the current plan (or with neutral actuators before the first plan)."""
         if self.lead_time >= 0.0:
             lead = float(self.lead_time)
-        elif not self._solves:
-            lead = float(self.first_lead_time)
+        elif self._solves or self._first_solve is not None:
+            recent = max(self._solves) if self._solves else self._first_solve
+            lead = min(max(1.3 * recent, 1.0), float(self.replan_solve_time))
         else:
-            lead = min(max(1.3 * max(self._solves), 1.0), float(self.max_solve_time))
+            lead = float(self.first_lead_time)
         if lead <= 0.0 or not all(math.isfinite(v) for v in odom.state):
             return self.planner.request(odom.state, wind[0], wind[1], stamp=odom.stamp)
         pl = self.planner

@@ -5,7 +5,8 @@ berth_planner:
                               # for lifecycle transitions on berth_planner/change_state
     ship: "A"
     n_segments: 30
-    max_solve_time: 60.0
+    max_solve_time: 60.0      # s, bound of the first plan (nothing to follow yet)
+    replan_solve_time: 15.0   # s, bound of a replan while the ship follows a valid plan
     replan_period: 0.0        # s; 0 = plan only when `replan` is called
     map_frame: "map"
     stale_odom_timeout: 2.0   # s (node clock) after which odometry counts as stale
