@@ -349,9 +349,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scaling", default="25,50", help="N values, e.g. 25,50,100,200")
     p.add_argument("--cases", default="1,2,3,4,5,6", help="paper cases to time")
     p.add_argument("--baseline-cases", default="1,2,3,4,5,6",
-                   help="cases for the SLSQP baseline ('' = none)")
+                   help="cases for the SLSQP and winding-number baselines ('' = none)")
     p.add_argument("--baseline-cap", type=float, default=120.0,
-                   help="[s] per SLSQP solve")
+                   help="[s] per baseline solve")
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_bench)
     return ap

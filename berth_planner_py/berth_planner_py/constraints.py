@@ -50,7 +50,6 @@ def domain_function(dom: DomainParams, m: int, margin: float = 0.0) -> ca.Functi
     return ca.Function("domain", [x, A, b], [g])
 
 
-
 def winding_function(dom: DomainParams, rings: list[np.ndarray]) -> ca.Function:
     """The paper's literal test, kept as a benchmark baseline: wind(x) -> for each domain
     vertex, the angle [rad] the water's boundary winds around it (exterior ring minus

@@ -320,9 +320,7 @@ class Planner:
 
         def accept(x: np.ndarray) -> bool:
             X, A, tf = tr.layout.unpack(x, tr.a_scale)
-            ch = verify(self.model, self.limits, self.port, self.dom, o.speed_band,
-                        o.goal_tolerance, req, np.linspace(0.0, tf, o.n_segments + 1), X, A,
-                        o.collision_avoidance)
+            ch = self._verify(req, np.linspace(0.0, tf, o.n_segments + 1), X, A)
             accepted[:] = [x.copy(), ch]
             return ch.passed
 
@@ -340,6 +338,11 @@ class Planner:
         if tr.monitor.reason == "settled" and accepted and np.array_equal(accepted[0], V):
             stats["checks"] = accepted[1]  # verified in the callback: not again
         return V, np.asarray(sol["lam_x"]).ravel(), np.asarray(sol["lam_g"]).ravel(), stats
+
+    def _verify(self, req, t: np.ndarray, X: np.ndarray, A: np.ndarray) -> Checks:
+        o = self.options
+        return verify(self.model, self.limits, self.port, self.dom, o.speed_band,
+                      o.goal_tolerance, req, t, X, A, o.collision_avoidance)
 
     def _ubg(self, req, tf: float, X: np.ndarray) -> np.ndarray:
         """Upper constraint bounds of this request: the band's upper limit lowered by the
@@ -381,9 +384,7 @@ class Planner:
         elif ret == "User_Requested_Stop" and stats.get("monitor") == "settled":
             ret = "Stopped_Early_Objective_Settled"
         iters = int(stats.get("iter_count", 0))
-        checks = stats.get("checks") or verify(
-            self.model, self.limits, self.port, self.dom, o.speed_band, o.goal_tolerance,
-            req, t, X, A, o.collision_avoidance)
+        checks = stats.get("checks") or self._verify(req, t, X, A)
         viol = self._violations(V, P, self._ubg(req, tf, X))
         worst = max(viol, key=viol.get)
         if ret == "Solve_Succeeded" and checks.passed:

@@ -19,7 +19,8 @@ OBJECTIVES = ("min_time", "paper")
 SOLVERS = ("ipopt",)
 CODEGEN = ("auto", "off")
 #: Collision formulations: "support" (the planner's: domain inside convex free regions),
-#: "winding" (the paper's literal winding-number equality at the knots: a baseline).
+#: "winding" (the paper's literal winding-number test at the knots, as an inequality: a
+#: benchmark baseline).
 COLLISION_FORMULATIONS = ("support", "winding")
 
 

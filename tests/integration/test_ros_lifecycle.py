@@ -31,21 +31,21 @@ def manual(ros_env, venv_bin, tmp_path):
         print(f"----- planner log (tail) -----\n{log}")
 
 
-def _call(g: Graph, client, request, timeout: float = 60.0):
+def _call(client, request, timeout: float = 60.0):
     assert client.wait_for_service(timeout_sec=30.0), f"{client.srv_name} never appeared"
     fut = client.call_async(request)
     assert wait_for(fut.done, timeout), f"{client.srv_name} did not answer"
     return fut.result()
 
 
-def _state(g: Graph, client) -> str:
-    return _call(g, client, GetState.Request()).current_state.label
+def _state(client) -> str:
+    return _call(client, GetState.Request()).current_state.label
 
 
-def _transition(g: Graph, client, label: str) -> bool:
+def _transition(client, label: str) -> bool:
     req = ChangeState.Request()
     req.transition.label = label
-    return _call(g, client, req).success
+    return _call(client, req).success
 
 
 def _serves_replan(g: Graph) -> bool:
@@ -57,27 +57,27 @@ def test_lifecycle_transitions_open_and_close_replan(manual):
     g = manual
     get = g.node.create_client(GetState, "berth_planner/get_state")
     change = g.node.create_client(ChangeState, "berth_planner/change_state")
-    assert _state(g, get) == "unconfigured"
+    assert _state(get) == "unconfigured"
     assert not g.client.wait_for_service(timeout_sec=1.0)  # no replan before activation
 
-    assert _transition(g, change, "configure")
-    assert _state(g, get) == "inactive"
+    assert _transition(change, "configure")
+    assert _state(get) == "inactive"
     assert "built in" in g.procs["planner"].output()  # configure built the NLP
     assert not g.client.wait_for_service(timeout_sec=1.0)
 
-    assert _transition(g, change, "activate")
-    assert _state(g, get) == "active"
+    assert _transition(change, "activate")
+    assert _state(get) == "active"
     assert g.client.wait_for_service(timeout_sec=10.0) and _serves_replan(g)
     resp, _ = g.replan(10.0)  # no odometry yet: a clear rejection, not a crash
     st = decode(resp.message, PlanStatus)
     assert st.status == "rejected" and "no odometry" in st.reason
 
-    assert _transition(g, change, "deactivate")
-    assert _state(g, get) == "inactive"
+    assert _transition(change, "deactivate")
+    assert _state(get) == "inactive"
     assert wait_for(lambda: not _serves_replan(g), 10.0), "replan still offered"
-    assert _transition(g, change, "cleanup")
-    assert _state(g, get) == "unconfigured"
-    assert not _transition(g, change, "activate")  # not allowed from unconfigured
+    assert _transition(change, "cleanup")
+    assert _state(get) == "unconfigured"
+    assert not _transition(change, "activate")  # not allowed from unconfigured
     assert g.procs["planner"].alive()
 
 

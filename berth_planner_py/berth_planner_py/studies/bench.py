@@ -71,37 +71,29 @@ def run_bench(ship: str = "A", cases=tuple(PAPER_CASES), scaling=(25, 50),
     if baseline_cases:
         from .slsqp_baseline import SlsqpPlanner
 
-        sq = SlsqpPlanner(ship, time_cap=baseline_cap)
-        b_t, b_ok, p_t = [], [], []
-        for c in baseline_cases:
-            res = sq.plan(case_request(sq, c), warm=False)
-            b_t.append(res.solve_time)
-            b_ok.append(res.ok)
-            p_t.append(next(r["cold"]["time"] for r in rows if r["case"] == c))
-            log(f"case {c}: SLSQP {res.status} {res.solve_time:.1f} s ({res.iterations} it; "
-                f"{res.stats.get('return_status')})")
-        baselines["slsqp"] = stats(b_t, b_ok) | {"cases": list(baseline_cases),
-                                                  "time_cap": baseline_cap}
-        ratios["slsqp_cold_median_over_planner_cold_median"] = float(
-            np.median(b_t) / np.median(p_t))
-        # the paper's literal collision test (winding number at the knots) in the same
-        # transcription, solver and verification: it has no gradient (planner_notes §5)
+        cold = {r["case"]: r["cold"] for r in rows}
+        p_t = [cold[c]["time"] for c in baseline_cases]
+        p_ok = [cold[c]["status"] in ("optimal", "feasible") for c in baseline_cases]
+        # SLSQP on the same NLP, and the paper's literal collision test (winding number at
+        # the knots) in the same transcription, solver and verification (planner_notes §5)
         wp = Planner(ship, options=PlannerOptions(collision_formulation="winding",
                                                   max_solve_time=baseline_cap))
         wp.prepare()
-        w_t, w_ok = [], []
-        for c in baseline_cases:
-            res = wp.plan(case_request(wp, c), warm=False)
-            w_t.append(res.solve_time)
-            w_ok.append(res.ok)
-            log(f"case {c}: winding-number baseline {res.status} {res.solve_time:.1f} s "
-                f"({res.iterations} it): {res.reason[:120]}")
-        baselines["winding"] = stats(w_t, w_ok) | {"cases": list(baseline_cases),
-                                                    "time_cap": baseline_cap}
-        p_ok = [next(r["cold"]["status"] in ("optimal", "feasible") for r in rows
-                     if r["case"] == c) for c in baseline_cases]
-        ratios["planner_success_over_winding_success"] = (
-            float(np.mean(p_ok) / np.mean(w_ok)) if any(w_ok) else None)
+        for name, bp in (("slsqp", SlsqpPlanner(ship, time_cap=baseline_cap)),
+                         ("winding", wp)):
+            b_t, b_ok = [], []
+            for c in baseline_cases:
+                res = bp.plan(case_request(bp, c), warm=False)
+                b_t.append(res.solve_time)
+                b_ok.append(res.ok)
+                log(f"case {c}: {name} baseline {res.status} {res.solve_time:.1f} s "
+                    f"({res.iterations} it): {res.reason[:120]}")
+            baselines[name] = stats(b_t, b_ok) | {"cases": list(baseline_cases),
+                                                  "time_cap": baseline_cap}
+            ratios[f"{name}_cold_median_over_planner_cold_median"] = float(
+                np.median(b_t) / np.median(p_t))
+            ratios[f"planner_success_over_{name}_success"] = (
+                float(np.mean(p_ok) / np.mean(b_ok)) if any(b_ok) else None)
     scale = []
     for n in scaling:
         # a longer budget: the point is how the time grows, not the online bound

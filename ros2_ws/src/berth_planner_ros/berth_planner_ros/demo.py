@@ -177,15 +177,17 @@ def run_demo(out: Path, case: int = 6, ship: str = "A", replan_period: float = 1
     ``noise``: the mock ship's odometry 1-sigma (position m, heading rad, speed m/s, yaw
     rate rad/s); ``time_scale`` != 1 runs the graph on the mock ship's /clock."""
     from .bag import BagWriter
+    from .mock_ship_node import noise_sigmas
 
     check_environment()
     if case not in PAPER_CASES:
         raise InputError("case", f"expected 1..{len(PAPER_CASES)}")
     if not (time_scale > 0 and replan_period > 0 and max_time > 0):
         raise InputError("time_scale", "time_scale, replan_period and max_time must be > 0")
-    noise = [float(v) for v in noise]
-    if len(noise) != 4 or not all(math.isfinite(v) and v >= 0 for v in noise):
-        raise InputError("noise", "expected 4 finite 1-sigma values >= 0")
+    try:
+        noise = noise_sigmas(noise)
+    except (TypeError, ValueError) as exc:
+        raise InputError("noise", str(exc)) from None
     os.environ.setdefault("ROS_DOMAIN_ID", str(random.randint(1, 100)))
     profile = fastdds_profile()
     if profile is not None:

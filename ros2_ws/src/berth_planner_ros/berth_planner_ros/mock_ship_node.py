@@ -34,6 +34,16 @@ from .planner_node import latched_qos
 from .runtime import run_node
 
 DEFAULT_START = [14.0, 0.2, -2.0, 0.0, 3.14159, 0.0]
+MAX_SIM_STEP = 0.05  # s, RK4 step of the simulation
+
+
+def noise_sigmas(values) -> list[float]:
+    """Odometry noise 1-sigma (position m, heading rad, speed m/s, yaw rate rad/s),
+    checked: 4 finite values >= 0 (ValueError otherwise)."""
+    sigma = [float(v) for v in values]
+    if len(sigma) != 4 or not all(math.isfinite(v) and v >= 0 for v in sigma):
+        raise ValueError(f"noise must be 4 finite sigmas >= 0, got {list(values)}")
+    return sigma
 
 
 def measured_state(x, sigma, rng: np.random.Generator) -> np.ndarray:
@@ -42,7 +52,6 @@ def measured_state(x, sigma, rng: np.random.Generator) -> np.ndarray:
     sp, sh, sv, sr = (float(v) for v in sigma)
     scale = np.array([sp, sv, sp, sv, sh, sr])
     return np.asarray(x, float) + scale * rng.standard_normal(6)
-MAX_SIM_STEP = 0.05  # s, RK4 step of the simulation
 
 
 class MockShipNode(Node):
@@ -70,9 +79,7 @@ class MockShipNode(Node):
         self.base_frame = p("base_frame", "base_link", "FLU body frame of odom")
         if len(start) != 6 or not all(math.isfinite(s) for s in start):
             raise ValueError(f"initial_state must be 6 finite numbers, got {list(start)}")
-        if len(noise) != 4 or not all(math.isfinite(v) and v >= 0 for v in noise):
-            raise ValueError(f"noise must be 4 finite sigmas >= 0, got {list(noise)}")
-        self.noise = [float(v) for v in noise]
+        self.noise = noise_sigmas(noise)
         if self.rate <= 0.0 or self.time_scale <= 0.0:
             raise ValueError("rate and time_scale must be > 0")
 

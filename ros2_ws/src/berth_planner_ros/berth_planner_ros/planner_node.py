@@ -101,7 +101,6 @@ class PlannerNode(LifecycleNode):
         self._lock = threading.Lock()
         self._odom: OdomSample | None = None
         self._wind: tuple[float, float] = (0.0, 0.0)
-        self._wind_seen = False
         self.replans = 0
         self._last_request = -math.inf
         self._solves: deque[float] = deque(maxlen=3)  # s, successful replans only
@@ -232,7 +231,7 @@ class PlannerNode(LifecycleNode):
             self.get_logger().warning(f"ignoring wind with non-finite values: {wind}")
             return
         with self._lock:
-            self._wind, self._wind_seen = wind, True
+            self._wind = wind
 
     def _on_goal(self, msg) -> None:
         """A new docking pose (ENU): used by the next replan; the markers follow it. A pose

@@ -32,7 +32,7 @@ def run_node(make_node, threads: int = 1, args=None) -> int:
     try:
         try:
             node = make_node()
-        except ParameterException as exc:  # e.g. a value outside its declared range
+        except (ParameterException, ValueError) as exc:  # out of range, or a node's own check
             print(f"error: bad parameter: {exc}", file=sys.stderr)
             return 2
         executor = (MultiThreadedExecutor(num_threads=threads) if threads > 1
