@@ -92,7 +92,8 @@ class PlannerNode(LifecycleNode):
         self.lead_time = p("lead_time", -1.0,
                            "s ahead of the odometry stamp a plan starts (the ship follows "
                            "its current plan meanwhile); < 0: 1.3 x the longest of the "
-                           "last three successful replans, at most replan_solve_time",
+                           "last three successful replans, at most replan_solve_time "
+                           "(in node-clock seconds: x the clock rate under use_sim_time)",
                            (-1.0, 3600.0))
         self.first_lead_time = p("first_lead_time", 0.0,
                                  "lead time of the first plan when lead_time < 0, s",
@@ -105,6 +106,7 @@ class PlannerNode(LifecycleNode):
         self._last_request = -math.inf
         self._solves: deque[float] = deque(maxlen=3)  # s, successful replans only
         self._first_solve: float | None = None  # s, the first (cold) plan
+        self._clock_rate = 1.0  # node-clock s per wall s, measured over the last solve
         self._io = MutuallyExclusiveCallbackGroup()
         self._solve_group = MutuallyExclusiveCallbackGroup()
         self._subs: list = []
@@ -299,9 +301,10 @@ class PlannerNode(LifecycleNode):
                                 f"(limit {self.stale_timeout:.1f} s)")
         self._last_request = now
         t0 = time.perf_counter()
+        lead = 0.0
         following = self.planner.last is not None  # a plan to follow and warm-start from
         try:
-            req = self._request(odom, wind)
+            req, lead = self._request(odom, wind)
             # while the ship follows a valid plan a replan gets the shorter budget: a long
             # solve leaves the ship on an old plan in open loop
             res = self.planner.plan(req, time_budget=(float(self.replan_solve_time)
@@ -313,28 +316,45 @@ class PlannerNode(LifecycleNode):
         if res.ok:  # a rejection took no solve, a timeout says nothing about the next one
             # in node-clock seconds: what the ship moved on while solving (sim time too)
             took = max(self._now() - now, 0.0)
+            wall = time.perf_counter() - t0
+            if wall > 0.2:  # simulated time may run faster or slower than the wall clock
+                self._clock_rate = min(max(took / wall, 0.01), 100.0)
+            late = now + took - (odom.stamp + lead)
+            if lead > 0.0 and late > 0.0:  # the ship left the plan's start meanwhile
+                self.get_logger().warning(
+                    f"the plan starts {late:.1f} s in the past: the solve took {took:.1f} s "
+                    f"(node clock), the lead was {lead:.1f} s")
             if following:
                 self._solves.append(took)
             else:
                 self._first_solve = took
         return self._publish_result(res)
 
-    def _request(self, odom: OdomSample, wind):
-        """The request for ``lead`` seconds after the odometry stamp: the state predicted
-        along the current plan (or with neutral actuators before the first plan)."""
+    def lead(self) -> float:
+        """Node-clock seconds ahead of the odometry stamp the next plan starts. The cap
+        ``replan_solve_time`` is wall time (the solver's budget): under ``use_sim_time`` it
+        is converted with the clock rate measured over the last solve (a faster-than-real-
+        time clock moves the ship further while the same wall-time solve runs)."""
         if self.lead_time >= 0.0:
-            lead = float(self.lead_time)
-        elif self._solves or self._first_solve is not None:
+            return float(self.lead_time)
+        if self._solves or self._first_solve is not None:
             recent = max(self._solves) if self._solves else self._first_solve
-            lead = min(max(1.3 * recent, 1.0), float(self.replan_solve_time))
-        else:
-            lead = float(self.first_lead_time)
+            cap = float(self.replan_solve_time) * self._clock_rate
+            return min(max(1.3 * recent, 1.0), cap)
+        return float(self.first_lead_time)
+
+    def _request(self, odom: OdomSample, wind):
+        """The request for ``lead`` seconds after the odometry stamp (and that lead): the
+        state predicted along the current plan (or with neutral actuators before the first
+        plan)."""
+        lead = self.lead()
         if lead <= 0.0 or not all(math.isfinite(v) for v in odom.state):
-            return self.planner.request(odom.state, wind[0], wind[1], stamp=odom.stamp)
+            return self.planner.request(odom.state, wind[0], wind[1], stamp=odom.stamp), 0.0
         pl = self.planner
         x, a = predict(pl.model, pl.limits, odom.state, odom.stamp, lead, pl.last_valid_plan,
                        pl.limits.neutral(), wind)
-        return pl.request(x, wind[0], wind[1], stamp=odom.stamp + lead, start_actuators=a)
+        return pl.request(x, wind[0], wind[1], stamp=odom.stamp + lead,
+                          start_actuators=a), lead
 
     def _publish_result(self, res: PlanResult) -> PlanStatus:
         plan_id, tf, status, reason = "", None, res.status, res.reason
