@@ -44,18 +44,43 @@ def follow_plan(plan: dict, names, lag, t_abs: np.ndarray) -> np.ndarray:
     return plan_command(tk, A, lag, t_abs)
 
 
-def predict(model, lim, x0, t0: float, lead: float, plan: dict | None, hold, wind,
+def active_plan_index(stamps, t_abs) -> np.ndarray:
+    """For each time in ``t_abs``, the index of the plan a ship follows then: the latest
+    stamp (ascending ``stamps``) not after it, the first plan before all of them."""
+    return np.maximum(np.searchsorted(np.asarray(stamps, float), t_abs, side="right") - 1, 0)
+
+
+def follow_plans(plans: list[dict], names, lag, t_abs: np.ndarray) -> np.ndarray:
+    """Commands of a ship that switches to each plan (ascending ``stamp``) at its stamp."""
+    t_abs = np.atleast_1d(np.asarray(t_abs, float))
+    idx = active_plan_index([p["stamp"] for p in plans], t_abs)
+    C = np.empty((t_abs.size, len(names)))
+    for i in np.unique(idx):
+        C[idx == i] = follow_plan(plans[i], names, lag, t_abs[idx == i])
+    return C
+
+
+def schedule(plans: list[dict], plan: dict) -> list[dict]:
+    """The plans a ship will follow after receiving ``plan``: those that start before it
+    (each followed until the next one starts), then ``plan``; the ones it supersedes (that
+    start at or after its stamp) are dropped. Stamps ascend."""
+    return [p for p in plans if p["stamp"] < plan["stamp"]] + [plan]
+
+
+def predict(model, lim, x0, t0: float, lead: float, plans: list[dict], hold, wind,
             dt: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
     """State and actuator positions ``lead`` seconds after ``t0`` [s, the plans' clock] of
-    a ship at ``x0`` that follows ``plan`` (or holds the commands ``hold``). A planner
+    a ship at ``x0`` that follows ``plans`` (ascending stamps; each from its stamp on, as
+    the mock ship does), or holds the commands ``hold`` when there is none. A planner
     requests its plan for that future instant, so the solve time is not lost (the ship
     keeps following its current plan meanwhile)."""
     n = max(1, round(lead / dt))
     t = t0 + dt * np.arange(n)
-    if plan is not None:
-        C = follow_plan(plan, lim.names, lim.lag, t)
-        tk = np.asarray(plan["t"]) + plan["stamp"]
-        a0 = np.array([np.interp(t0, tk, plan["actuators"][nm]) for nm in lim.names])
+    if plans:
+        C = follow_plans(plans, lim.names, lim.lag, t)
+        p = plans[int(active_plan_index([q["stamp"] for q in plans], [t0])[0])]
+        tk = np.asarray(p["t"]) + p["stamp"]
+        a0 = np.array([np.interp(t0, tk, p["actuators"][nm]) for nm in lim.names])
     else:
         C = np.tile(np.asarray(hold, float), (n, 1))
         a0 = np.asarray(hold, float)

@@ -32,10 +32,13 @@ from .port import DockingPose, Port, default_goal, default_port, ship_outline
 from .problem import (
     BAND_MARGIN,
     BAND_RECOVERY_TIME,
+    DOMAIN_RECOVERY_HOLD,
+    DOMAIN_RECOVERY_TIME,
     PlannerOptions,
     PlanRequest,
     band_allowance,
     check_request,
+    domain_allowance,
 )
 from .ships.model import IPSI, IU, IV, IX, IY, STATE_NAMES, build_model
 from .transcription import Transcription
@@ -189,10 +192,12 @@ class Planner:
         deadline = t_start + budget
         for attempt in range(2):
             P = self._parameters(req, guess, regions)
-            V, lam_x, lam_g, stats = self._solve(req, guess, P, a0, tf_bounds, deadline)
+            excess = self._domain_excess(req, P)
+            V, lam_x, lam_g, stats = self._solve(req, guess, P, a0, tf_bounds, deadline,
+                                                 excess)
             X, A, tf = tr.layout.unpack(V, tr.a_scale)
             result = self._finish(req, X, A, tf, V, P, lam_x, lam_g, stats, guess.init,
-                                  t_start)
+                                  t_start, excess)
             out_of_time = time.perf_counter() > deadline - 0.1 * budget
             if result.ok or regions is None or attempt == 1 or out_of_time:
                 break
@@ -281,6 +286,18 @@ class Planner:
         head = [g.x, g.y, psi_goal, req.wind_speed, req.wind_direction]
         return np.concatenate([head, Amat.ravel(order="F"), bhp.ravel()])
 
+    def _domain_excess(self, req: PlanRequest, P: np.ndarray) -> float:
+        """How far [m] the start's ship domain reaches past the free region of the first
+        collision sample (0 when inside): the recovery allowance of this request."""
+        tr = self.transcription
+        if tr.domain_f is None:
+            return 0.0
+        m, S = tr.m, tr.S
+        Amat = P[5: 5 + 2 * S * m].reshape((m, 2 * S), order="F")
+        b = P[5 + 2 * S * m:].reshape((m, S), order="F")
+        g = np.asarray(tr.domain_f(np.array(req.start), Amat[:, 2:4], b[:, 1])).ravel()
+        return max(float(np.max(g)), 0.0)
+
     def _bounds(self, req: PlanRequest, a0: np.ndarray, tf_bounds) -> tuple:
         tr = self.transcription
         N = tr.N
@@ -304,7 +321,8 @@ class Planner:
         ubx = tr.layout.pack(Xhi, Ahi, tf_bounds[1], tr.a_scale)
         return lbx, ubx
 
-    def _solve(self, req, guess: Guess, P, a0, tf_bounds, deadline: float = math.inf):
+    def _solve(self, req, guess: Guess, P, a0, tf_bounds, deadline: float = math.inf,
+               excess: float = 0.0):
         tr = self.transcription
         o = self.options
         lbx, ubx = self._bounds(req, a0, tf_bounds)
@@ -312,7 +330,7 @@ class Planner:
         x0 = np.clip(x0, lbx, ubx)
         warm = guess.lam_g is not None and guess.lam_g.size == tr.lbg.size
         solver = tr.solver(warm=warm)
-        ubg = self._ubg(req, float(np.clip(guess.tf, *tf_bounds)), guess.X)
+        ubg = self._ubg(req, float(np.clip(guess.tf, *tf_bounds)), guess.X, excess)
         args = {"x0": x0, "p": P, "lbx": lbx, "ubx": ubx, "lbg": tr.lbg, "ubg": ubg}
         if warm:
             args |= {"lam_x0": guess.lam_x, "lam_g0": guess.lam_g}
@@ -320,7 +338,7 @@ class Planner:
 
         def accept(x: np.ndarray) -> bool:
             X, A, tf = tr.layout.unpack(x, tr.a_scale)
-            ch = self._verify(req, np.linspace(0.0, tf, o.n_segments + 1), X, A)
+            ch = self._verify(req, np.linspace(0.0, tf, o.n_segments + 1), X, A, excess)
             accepted[:] = [x.copy(), ch]
             return ch.passed
 
@@ -339,18 +357,24 @@ class Planner:
             stats["checks"] = accepted[1]  # verified in the callback: not again
         return V, np.asarray(sol["lam_x"]).ravel(), np.asarray(sol["lam_g"]).ravel(), stats
 
-    def _verify(self, req, t: np.ndarray, X: np.ndarray, A: np.ndarray) -> Checks:
+    def _verify(self, req, t: np.ndarray, X: np.ndarray, A: np.ndarray,
+                excess: float = 0.0) -> Checks:
         o = self.options
         return verify(self.model, self.limits, self.port, self.dom, o.speed_band,
-                      o.goal_tolerance, req, t, X, A, o.collision_avoidance)
+                      o.goal_tolerance, req, t, X, A, o.collision_avoidance, excess)
 
-    def _ubg(self, req, tf: float, X: np.ndarray) -> np.ndarray:
+    def _ubg(self, req, tf: float, X: np.ndarray, excess: float = 0.0) -> np.ndarray:
         """Upper constraint bounds of this request: the band's upper limit lowered by the
         planning margin (a fraction of the limit along the trajectory X (6, N+1) over
         [0, tf], the guess or the solution); both limits relaxed near the start when the
-        ship starts outside the band."""
+        ship starts outside the band; the ship domain allowed ``excess`` [m] past the water
+        near the start (``domain_allowance``) when the start's domain is already past it."""
         tr = self.transcription
         ubg = tr.ubg.copy()
+        if excess > 0.0 and "collision" in tr.g_index:
+            a, b = tr.g_index["collision"]
+            ts = tf * np.arange(tr.S) / (tr.S - 1)  # sample-major, m half-planes each
+            ubg[a:b] = np.repeat(domain_allowance(excess, ts), tr.m)
         band = self.options.speed_band
         if "speed_band" not in tr.g_index:
             return ubg
@@ -374,7 +398,8 @@ class Planner:
             out[name] = float(np.max(v)) if v.size else 0.0
         return out
 
-    def _finish(self, req, X, A, tf, V, P, lam_x, lam_g, stats, init, t_start) -> PlanResult:
+    def _finish(self, req, X, A, tf, V, P, lam_x, lam_g, stats, init, t_start,
+                excess: float = 0.0) -> PlanResult:
         o = self.options
         N = o.n_segments
         t = np.linspace(0.0, tf, N + 1)
@@ -384,8 +409,8 @@ class Planner:
         elif ret == "User_Requested_Stop" and stats.get("monitor") == "settled":
             ret = "Stopped_Early_Objective_Settled"
         iters = int(stats.get("iter_count", 0))
-        checks = stats.get("checks") or self._verify(req, t, X, A)
-        viol = self._violations(V, P, self._ubg(req, tf, X))
+        checks = stats.get("checks") or self._verify(req, t, X, A, excess)
+        viol = self._violations(V, P, self._ubg(req, tf, X, excess))
         worst = max(viol, key=viol.get)
         if ret == "Solve_Succeeded" and checks.passed:
             status, reason = "optimal", "converged; verification passed"
@@ -407,7 +432,7 @@ class Planner:
             reason = f"{ret}; {why}; most violated constraint: {worst} ({viol[worst]:.3g})"
         solve_time = time.perf_counter() - t_start
         plan = self._plan_dict(req, t, X, A, tf, status, reason, checks, iters, solve_time,
-                               viol[worst], init)
+                               viol[worst], init, excess)
         res = PlanResult(status, reason, plan, checks, solve_time, iters, tf,
                          {"return_status": ret, "violations": viol, "init": init,
                           "nlp_time": stats.get("wall", 0.0), "warm": stats.get("warm")})
@@ -417,7 +442,7 @@ class Planner:
         return res
 
     def _plan_dict(self, req, t, X, A, tf, status, reason, checks, iters, solve_time,
-                   max_violation, init) -> dict:
+                   max_violation, init, excess: float = 0.0) -> dict:
         o = self.options
         names = self.limits.names
         g = req.goal
@@ -442,7 +467,12 @@ class Planner:
                            "recovery": "a start outside the band may return to it linearly "
                                        "over recovery_time [s]"},
             "ship_domain": {"lambda": self.dom.lam, "W": self.dom.W, "U_min": self.dom.U_min,
-                            "U_max": self.dom.U_max, "n_vertices": self.dom.n_vertices},
+                            "U_max": self.dom.U_max, "n_vertices": self.dom.n_vertices,
+                            "recovery": {"excess0": excess, "hold": DOMAIN_RECOVERY_HOLD,
+                                         "time": DOMAIN_RECOVERY_TIME,
+                                         "rule": "the domain may reach past the water by "
+                                                 "excess0 [m] until hold [s], then linearly "
+                                                 "less, by 0 at time [s]"}},
             "actuator_limits": {n: {"min": float(self.limits.lo[i]),
                                     "max": float(self.limits.hi[i]),
                                     "rate": float(self.limits.plan_rate[i])}

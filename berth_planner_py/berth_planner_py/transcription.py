@@ -190,6 +190,7 @@ class Transcription:
         self.layout = Layout(N, na)
         self.a_scale = np.maximum(np.maximum(np.abs(limits.lo), np.abs(limits.hi)), 1e-3)
         self.free = np.array([f is None for f in limits.fixed])
+        self.domain_f: ca.Function | None = None  # one sample's ship-domain constraints
         L = model.params["principal"]["L"]
 
         V = ca.MX.sym("V", self.layout.nv)
@@ -241,7 +242,8 @@ class Transcription:
             wind_f = winding_function(dom, rings).map(N, "serial")
             add("collision", np.pi - wind_f(X[:, 1:]), -np.inf, 0.0)
         elif options.collision_avoidance:
-            domf = domain_function(dom, self.m, options.collision_margin).map(self.S, "serial")
+            self.domain_f = domain_function(dom, self.m, options.collision_margin)
+            domf = self.domain_f.map(self.S, "serial")
             add("collision", domf(samples, Ahp, bhp), -np.inf, 0.0)
         xN = X[:, N]
         tol = options.goal_tolerance

@@ -12,7 +12,7 @@ from .actuators import ActuatorLimits, plan_command
 from .domain import DomainParams, domain_vertices
 from .frames import wrap_angle
 from .port import Port, ship_outline
-from .problem import GoalTolerance, PlanRequest, SpeedBand, band_allowance
+from .problem import GoalTolerance, PlanRequest, SpeedBand, band_allowance, domain_allowance
 from .ships.model import IPSI, IR, IU, IV, IX, IY, ShipModel
 from .simulate import replay, simulate
 
@@ -21,6 +21,8 @@ FINE_DT = 0.25
 BAND_TOL = 2e-3
 #: A plan passes when each re-simulated segment ends within this of the next knot [m].
 DEFECT_TOL = 0.01
+#: Tolerance of the ship-domain recovery check [m] (domain_allowance).
+RECOVERY_TOL = 1e-3
 #: Steps of the re-simulations [s] (exact ramps; lagged physical actuators).
 SIM_DT = 0.05
 LAG_DT = 0.05
@@ -80,8 +82,13 @@ class Checks:
 
 def verify(model: ShipModel, limits: ActuatorLimits, port: Port, dom: DomainParams,
            band: SpeedBand, tol: GoalTolerance, req: PlanRequest, t: np.ndarray,
-           X: np.ndarray, A: np.ndarray, collision: bool = True) -> Checks:
-    """Check a plan (knot times t (N+1,), states X (6, N+1), actuators A (n_act, N+1))."""
+           X: np.ndarray, A: np.ndarray, collision: bool = True,
+           domain_excess: float = 0.0) -> Checks:
+    """Check a plan (knot times t (N+1,), states X (6, N+1), actuators A (n_act, N+1)).
+    ``domain_excess`` [m]: the plan's recovery allowance (a start whose domain reaches past
+    the water may keep doing so, less and less, for ``DOMAIN_RECOVERY_TIME``); a domain
+    polygon then passes when none of its vertices is farther than the allowance from the
+    water."""
     finite = bool(np.all(np.isfinite(X)) and np.all(np.isfinite(A)) and np.isfinite(t[-1]))
     if not finite:
         return Checks(np.inf, np.inf, np.inf, False, np.inf, False, False, -np.inf, {}, False,
@@ -131,11 +138,20 @@ def verify(model: ShipModel, limits: ActuatorLimits, port: Port, dom: DomainPara
         dom, G[:, IX], G[:, IY], G[:, IPSI], G[:, IU], G[:, IV])]
     hulls = [shapely.Polygon(ship_outline(g[IX], g[IY], g[IPSI], L, B)) for g in G]
     water = port.water
-    inside = bool(np.all(shapely.contains(water, polys)))
+    contained = shapely.contains(water, polys)
+    inside = bool(np.all(contained))
     hull_inside = bool(np.all(shapely.contains(water, hulls)))
     dist = shapely.distance(water.boundary, polys)
-    sign = np.where(shapely.contains(water, polys), 1.0, -1.0)
+    sign = np.where(contained, 1.0, -1.0)
     min_clear = float(np.min(dist * sign))
+    if not inside and domain_excess > 0.0:
+        tg = np.concatenate(times)
+        out = np.flatnonzero(~contained)
+        verts = [np.asarray(polys[i].exterior.coords) for i in out]
+        reach = np.array([np.max(shapely.distance(water, shapely.points(v))) for v in verts])
+        inside = bool(np.all(reach <= domain_allowance(domain_excess, tg[out])
+                             + RECOVERY_TOL))
+        min_clear = min(min_clear, -float(np.max(reach)))
     end = G[-1]
     err = {"position": float(np.hypot(end[IX] - req.goal.x, end[IY] - req.goal.y)),
            "heading": float(abs(wrap_angle(end[IPSI] - req.goal.psi))),

@@ -25,7 +25,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
 from berth_msgs_json import MessageError, Plan, decode
-from berth_planner_py.closed_loop import follow_plan
+from berth_planner_py.closed_loop import follow_plan, schedule
 from berth_planner_py.ships import build_model
 from berth_planner_py.simulate import limits, simulate
 
@@ -90,7 +90,8 @@ class MockShipNode(Node):
         self.a = self.lim.neutral()
         self.hold = self.a.copy()
         self.plan: dict | None = None
-        self.pending: dict | None = None  # next plan, followed from its stamp on
+        # plans that start later (ascending stamps), each followed from its stamp on
+        self.pending: list[dict] = []
         dt_sim = self.time_scale / self.rate
         self.n_sub = max(1, math.ceil(dt_sim / MAX_SIM_STEP))
         self.h = dt_sim / self.n_sub
@@ -127,28 +128,30 @@ class MockShipNode(Node):
             return
         doc = json.loads(msg.data)
         if doc["stamp"] > self.t_sim:  # planned for a future instant: switch then
-            self.pending = doc
+            # a pending plan that starts earlier is still followed until this one starts:
+            # the planner predicted this plan's start state along it
+            self.pending = schedule(self.pending, doc)
             self.get_logger().info(f"plan {plan.plan_id} starts in "
                                    f"{doc['stamp'] - self.t_sim:.1f} s (tf={plan.tf:.1f} s)")
         else:
-            self.plan, self.pending = doc, None
+            self.plan, self.pending = doc, []
             self.get_logger().info(f"following plan {plan.plan_id} (tf={plan.tf:.1f} s)")
 
     def _step(self) -> None:
-        if self.wait_for_plan and self.plan is None and self.pending is None:
+        if self.wait_for_plan and self.plan is None and not self.pending:
             self._publish()  # frozen: same state, same stamp, until a plan arrives
             return
         try:
             self._advance()
         except Exception as exc:  # keep publishing whatever goes wrong with one plan
             self.get_logger().error(f"simulation step failed ({exc!r}); dropping the plan")
-            self.plan = self.pending = None
+            self.plan, self.pending = None, []
             self.t_sim += self.h * self.n_sub
         self._publish()
 
     def _advance(self) -> None:
-        if self.pending is not None and self.t_sim >= self.pending["stamp"]:
-            self.plan, self.pending = self.pending, None
+        while self.pending and self.t_sim >= self.pending[0]["stamp"]:
+            self.plan = self.pending.pop(0)
             self.get_logger().info(f"following plan {self.plan['plan_id']} "
                                    f"(tf={self.plan['tf']:.1f} s)")
         t = self.t_sim + self.h * np.arange(self.n_sub)

@@ -37,7 +37,7 @@ from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
 from berth_msgs_json import MessageError, Plan, PlanStatus, encode, from_dict
-from berth_planner_py.closed_loop import predict
+from berth_planner_py.closed_loop import active_plan_index, predict, schedule
 from berth_planner_py.domain import domain_vertices
 from berth_planner_py.planner import Planner, PlanResult
 from berth_planner_py.port import DockingPose
@@ -99,14 +99,17 @@ class PlannerNode(LifecycleNode):
                                  "lead time of the first plan when lead_time < 0, s",
                                  (0.0, 3600.0))
         self.planner: Planner | None = None
+        # the plans published, as a follower switches between them (closed_loop.schedule)
+        self._published: list[dict] = []
         self._lock = threading.Lock()
         self._odom: OdomSample | None = None
         self._wind: tuple[float, float] = (0.0, 0.0)
         self.replans = 0
         self._last_request = -math.inf
-        self._solves: deque[float] = deque(maxlen=3)  # s, successful replans only
-        self._first_solve: float | None = None  # s, the first (cold) plan
-        self._clock_rate = 1.0  # node-clock s per wall s, measured over the last solve
+        self._solves: deque[float] = deque(maxlen=3)  # wall s, successful replans only
+        self._first_solve: float | None = None  # wall s, the first (cold) plan
+        # (wall s, stamp s) of recent odometry: the rate of the ship's clock (use_sim_time)
+        self._odom_times: deque[tuple[float, float]] = deque(maxlen=50)
         self._io = MutuallyExclusiveCallbackGroup()
         self._solve_group = MutuallyExclusiveCallbackGroup()
         self._subs: list = []
@@ -226,6 +229,7 @@ class PlannerNode(LifecycleNode):
         sample = OdomSample(conv.odom_to_state(msg), stamp if stamp > 0.0 else now, now)
         with self._lock:
             self._odom = sample
+            self._odom_times.append((time.monotonic(), sample.stamp))
 
     def _on_wind(self, msg) -> None:
         wind = conv.wind_msg_to_mmg(msg)
@@ -314,33 +318,40 @@ class PlannerNode(LifecycleNode):
             res = PlanResult("failed", f"planner error: {exc}",
                              solve_time=time.perf_counter() - t0)
         if res.ok:  # a rejection took no solve, a timeout says nothing about the next one
-            # in node-clock seconds: what the ship moved on while solving (sim time too)
-            took = max(self._now() - now, 0.0)
-            wall = time.perf_counter() - t0
-            if wall > 0.2:  # simulated time may run faster or slower than the wall clock
-                self._clock_rate = min(max(took / wall, 0.01), 100.0)
-            late = now + took - (odom.stamp + lead)
+            wall = time.perf_counter() - t0  # the solver's cost; the lead scales it
+            late = self._now() - (odom.stamp + lead)  # node clock: what the ship lived
             if lead > 0.0 and late > 0.0:  # the ship left the plan's start meanwhile
                 self.get_logger().warning(
-                    f"the plan starts {late:.1f} s in the past: the solve took {took:.1f} s "
-                    f"(node clock), the lead was {lead:.1f} s")
+                    f"the plan starts {late:.1f} s in the past: the solve took {wall:.1f} s "
+                    f"(wall), the lead was {lead:.1f} s (node clock)")
             if following:
-                self._solves.append(took)
+                self._solves.append(wall)
             else:
-                self._first_solve = took
+                self._first_solve = wall
         return self._publish_result(res)
 
+    def clock_rate(self) -> float:
+        """Seconds of the odometry's clock per wall second over the recent messages (1 in
+        real time; the time scale of a simulated clock; 1 until 1 s of odometry exists)."""
+        with self._lock:
+            if len(self._odom_times) < 2:
+                return 1.0
+            (w0, s0), (w1, s1) = self._odom_times[0], self._odom_times[-1]
+        if w1 - w0 < 1.0:
+            return 1.0
+        return min(max((s1 - s0) / (w1 - w0), 0.01), 100.0)
+
     def lead(self) -> float:
-        """Node-clock seconds ahead of the odometry stamp the next plan starts. The cap
-        ``replan_solve_time`` is wall time (the solver's budget): under ``use_sim_time`` it
-        is converted with the clock rate measured over the last solve (a faster-than-real-
-        time clock moves the ship further while the same wall-time solve runs)."""
+        """Node-clock seconds ahead of the odometry stamp the next plan starts. Solve
+        durations and their cap ``replan_solve_time`` are wall time (what the solver costs);
+        the lead is that time on the ship's clock (x the clock rate: a faster-than-real-time
+        /clock moves the ship further while the same solve runs)."""
         if self.lead_time >= 0.0:
             return float(self.lead_time)
         if self._solves or self._first_solve is not None:
             recent = max(self._solves) if self._solves else self._first_solve
-            cap = float(self.replan_solve_time) * self._clock_rate
-            return min(max(1.3 * recent, 1.0), cap)
+            wall = min(max(1.3 * recent, 1.0), float(self.replan_solve_time))
+            return wall * self.clock_rate()
         return float(self.first_lead_time)
 
     def _request(self, odom: OdomSample, wind):
@@ -351,7 +362,11 @@ class PlannerNode(LifecycleNode):
         if lead <= 0.0 or not all(math.isfinite(v) for v in odom.state):
             return self.planner.request(odom.state, wind[0], wind[1], stamp=odom.stamp), 0.0
         pl = self.planner
-        x, a = predict(pl.model, pl.limits, odom.state, odom.stamp, lead, pl.last_valid_plan,
+        plans = self._published
+        if plans:  # from the one followed at the odometry stamp on
+            plans = plans[int(active_plan_index([p["stamp"] for p in plans],
+                                                [odom.stamp])[0]):]
+        x, a = predict(pl.model, pl.limits, odom.state, odom.stamp, lead, plans,
                        pl.limits.neutral(), wind)
         return pl.request(x, wind[0], wind[1], stamp=odom.stamp + lead,
                           start_actuators=a), lead
@@ -365,6 +380,7 @@ class PlannerNode(LifecycleNode):
                 status, reason = "failed", f"plan did not validate: {exc}"
             else:
                 self.plan_pub.publish(String(data=text))
+                self._published = schedule(self._published[-3:], res.plan)
                 self.path_pub.publish(conv.plan_to_path(res.plan, self.map_frame))
                 plan_id, tf = res.plan["plan_id"], float(res.tf)
         init = res.stats.get("init") if res.stats else None

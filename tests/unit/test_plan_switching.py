@@ -1,0 +1,45 @@
+"""A follower switches plans at their stamps; the planner predicts a request's start state
+along the same sequence (a plan that has not started yet is still followed until the next
+one starts: dropping it made the ship leave the predicted start by metres)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from berth_planner_py.closed_loop import follow_plans, predict, schedule
+from berth_planner_py.ships.model import build_model
+from berth_planner_py.simulate import limits, simulate
+
+
+def const_plan(lim, stamp: float, value: dict, tf: float = 60.0) -> dict:
+    """A plan holding every actuator at ``value`` (neutral for the others)."""
+    a = dict(zip(lim.names, lim.neutral(), strict=True)) | value
+    return {"stamp": stamp, "tf": tf, "t": [0.0, tf],
+            "actuators": {n: [float(a[n])] * 2 for n in lim.names}}
+
+
+def test_schedule_keeps_earlier_plans_and_drops_superseded_ones():
+    p = [{"stamp": s} for s in (0.0, 10.0, 20.0)]
+    assert [q["stamp"] for q in schedule(p, {"stamp": 15.0})] == [0.0, 10.0, 15.0]
+    assert [q["stamp"] for q in schedule(p, {"stamp": 25.0})] == [0.0, 10.0, 20.0, 25.0]
+
+
+def test_prediction_follows_each_plan_from_its_stamp():
+    model = build_model("A")
+    lim = limits(model)
+    n = lim.names.index("n_bt")
+    hi = float(lim.hi[n])
+    plans = [const_plan(lim, 0.0, {}), const_plan(lim, 5.0, {"n_bt": hi})]
+    t = np.array([0.0, 4.9, 5.0 - lim.lag[n] + 0.01, 30.0])
+    C = follow_plans(plans, lim.names, lim.lag, t)
+    assert C[0, n] == 0.0 and C[1, n] == 0.0 and C[3, n] == hi
+    x0 = np.array([10.0, 0.2, 0.0, 0.0, np.pi, 0.0])
+    wind = (0.0, 0.0)
+    x, _ = predict(model, lim, x0, 0.0, 20.0, plans, lim.neutral(), wind)
+    # the same by hand: 5 s of the first plan, 15 s of the second
+    dt = 0.1
+    C = follow_plans(plans, lim.names, lim.lag, dt * np.arange(200))
+    ref = simulate(model, x0, lim.neutral(), C, dt, wind).states[-1]
+    assert np.allclose(x, ref)
+    only_second, _ = predict(model, lim, x0, 0.0, 20.0, plans[1:], lim.neutral(), wind)
+    assert abs(only_second[4] - x[4]) > 0.02  # heading: the thruster pushed 5 s longer
