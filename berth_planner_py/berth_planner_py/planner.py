@@ -33,6 +33,7 @@ from .problem import (
     BAND_MARGIN,
     BAND_RECOVERY_TIME,
     DOMAIN_RECOVERY_HOLD,
+    DOMAIN_RECOVERY_SLACK,
     DOMAIN_RECOVERY_TIME,
     PlannerOptions,
     PlanRequest,
@@ -470,9 +471,10 @@ class Planner:
                             "U_max": self.dom.U_max, "n_vertices": self.dom.n_vertices,
                             "recovery": {"excess0": excess, "hold": DOMAIN_RECOVERY_HOLD,
                                          "time": DOMAIN_RECOVERY_TIME,
-                                         "rule": "the domain may reach past the water by "
-                                                 "excess0 [m] until hold [s], then linearly "
-                                                 "less, by 0 at time [s]"}},
+                                         "slack": DOMAIN_RECOVERY_SLACK,
+                                         "rule": "when excess0 > 0 the domain may reach past "
+                                                 "the water by excess0 + slack [m] until hold"
+                                                 " [s], then linearly less, 0 at time [s]"}},
             "actuator_limits": {n: {"min": float(self.limits.lo[i]),
                                     "max": float(self.limits.hi[i]),
                                     "rate": float(self.limits.plan_rate[i])}

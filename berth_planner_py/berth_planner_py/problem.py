@@ -68,10 +68,12 @@ def band_allowance(excess0: float, t, margin=0.0):
 
 
 #: A start whose ship domain reaches over land (a gust or a tracking error near the quay;
-#: the hull itself must be in the water) may keep that excess [m] for the first
-#: DOMAIN_RECOVERY_HOLD s, and must bring it to zero linearly by DOMAIN_RECOVERY_TIME s.
-#: Without it, a domain outside the water at the start makes every replan infeasible and
+#: the hull itself must be in the water) may exceed by that much plus
+#: DOMAIN_RECOVERY_SLACK [m] (a ship drifting toward the quay needs time to stop) for the
+#: first DOMAIN_RECOVERY_HOLD s, and by linearly less down to zero at DOMAIN_RECOVERY_TIME
+#: s. Without it, a domain outside the water at the start makes every replan infeasible and
 #: the ship keeps following an old plan toward the quay.
+DOMAIN_RECOVERY_SLACK = 0.05
 DOMAIN_RECOVERY_HOLD = 5.0
 DOMAIN_RECOVERY_TIME = 25.0
 
@@ -79,10 +81,12 @@ DOMAIN_RECOVERY_TIME = 25.0
 def domain_allowance(excess0: float, t):
     """Allowed excess [m] of the ship domain over the water's edge at times ``t`` [s] after
     the start, for a start that exceeds by ``excess0`` [m] (0 when the start is inside)."""
+    if excess0 <= 0.0:
+        return np.zeros_like(np.asarray(t, float))
     t = np.asarray(t, float)
     ramp = np.clip((DOMAIN_RECOVERY_TIME - t) / (DOMAIN_RECOVERY_TIME - DOMAIN_RECOVERY_HOLD),
                    0.0, 1.0)
-    return max(excess0, 0.0) * ramp
+    return (excess0 + DOMAIN_RECOVERY_SLACK) * ramp
 
 
 @dataclass(frozen=True)

@@ -46,6 +46,11 @@ from berth_planner_py.problem import PlannerOptions
 from . import conversions as conv
 from .runtime import run_node
 
+#: Node-clock seconds between periodic replans after one that failed (replan_period else).
+RETRY_PERIOD = 2.0
+#: A replan whose plan would start more than this many wall seconds (x the clock rate) in
+#: the past is discarded: the ship followed its old plan meanwhile, away from that start.
+MAX_LATE = 3.0
 STATUS_LEVELS = {"optimal": 0, "feasible": 1, "infeasible": 2, "failed": 2, "rejected": 1}
 
 
@@ -83,7 +88,8 @@ class PlannerNode(LifecycleNode):
                                    "wall-time bound of a replan while the ship follows a "
                                    "valid plan, s", (0.1, 3600.0))
         self.replan_period = p("replan_period", 0.0,
-                               "s between automatic replans; 0 = only on request",
+                               "s between automatic replans (at most RETRY_PERIOD = 2 s "
+                               "after one that failed); 0 = only on request",
                                (0.0, 3600.0))
         self.map_frame = p("map_frame", "map", "ENU frame of plan_path")
         self.stale_timeout = p("stale_odom_timeout", 2.0,
@@ -106,6 +112,7 @@ class PlannerNode(LifecycleNode):
         self._wind: tuple[float, float] = (0.0, 0.0)
         self.replans = 0
         self._last_request = -math.inf
+        self._last_failed = False  # the last periodic replan found no valid plan
         self._solves: deque[float] = deque(maxlen=3)  # wall s, successful replans only
         self._first_solve: float | None = None  # wall s, the first (cold) plan
         # (wall s, stamp s) of recent odometry: the rate of the ship's clock (use_sim_time)
@@ -281,13 +288,17 @@ class PlannerNode(LifecycleNode):
         if self.planner is None:  # cleaned up while the timer was due
             return
         never = self.planner.last_valid_plan is None
-        if not has_odom or (not never and self._now() - self._last_request
-                            < self.replan_period):
+        # after a failed replan the ship follows an ageing plan: try again soon
+        period = (min(self.replan_period, RETRY_PERIOD) if self._last_failed
+                  else self.replan_period)
+        if not has_odom or (not never and self._now() - self._last_request < period):
             return
         try:
-            self.replan()
+            st = self.replan()
         except Exception as exc:
             self.get_logger().error(f"periodic replan failed: {exc!r}")
+        else:
+            self._last_failed = st.status not in ("optimal", "feasible")
 
     def replan(self) -> PlanStatus:
         """Plan from the latest odometry with the wind frozen now; never raises."""
@@ -307,6 +318,7 @@ class PlannerNode(LifecycleNode):
         t0 = time.perf_counter()
         lead = 0.0
         following = self.planner.last is not None  # a plan to follow and warm-start from
+        kept = self.planner.last_valid_plan
         try:
             req, lead = self._request(odom, wind)
             # while the ship follows a valid plan a replan gets the shorter budget: a long
@@ -320,14 +332,24 @@ class PlannerNode(LifecycleNode):
         if res.ok:  # a rejection took no solve, a timeout says nothing about the next one
             wall = time.perf_counter() - t0  # the solver's cost; the lead scales it
             late = self._now() - (odom.stamp + lead)  # node clock: what the ship lived
-            if lead > 0.0 and late > 0.0:  # the ship left the plan's start meanwhile
+            if following:
+                self._solves.append(wall)  # a late plan too: the next lead grows
+            else:
+                self._first_solve = wall
+            if following and late > MAX_LATE * self.clock_rate():
+                # the ship has followed its plan past this one's start for too long: its
+                # state is no longer the start this plan was made for. Keep the plan it
+                # follows (the solution still warm-starts the retry, RETRY_PERIOD later)
+                self.planner.last_valid_plan = kept
+                res = PlanResult("failed", f"discarded: the plan would start {late:.1f} s "
+                                 f"in the past (limit {MAX_LATE:g} s x clock rate; solve "
+                                 f"{wall:.1f} s, lead {lead:.1f} s); the ship keeps its plan",
+                                 solve_time=res.solve_time, iterations=res.iterations,
+                                 stats=res.stats)
+            elif lead > 0.0 and late > 0.0:
                 self.get_logger().warning(
                     f"the plan starts {late:.1f} s in the past: the solve took {wall:.1f} s "
                     f"(wall), the lead was {lead:.1f} s (node clock)")
-            if following:
-                self._solves.append(wall)
-            else:
-                self._first_solve = wall
         return self._publish_result(res)
 
     def clock_rate(self) -> float:
