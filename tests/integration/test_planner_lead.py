@@ -16,7 +16,8 @@ def test_lead_covers_a_replan_on_a_fast_simulated_clock():
         assert node.lead() == 0.0  # first plan: first_lead_time
         node._solves.append(9.5)  # a replan that took 9.5 s of wall time ...
         assert node.lead() == pytest.approx(1.3 * 9.5)  # ... in real time
-        node._odom_times.extend([(100.0, 50.0), (103.0, 56.0)])  # a 2x simulated clock
+        # a simulated clock held for 2 s (the mock ship waits for the first plan), then 2x
+        node._odom_times.extend([(98.0, 50.0), (100.0, 50.0), (103.0, 56.0)])
         assert node.clock_rate() == 2.0
         assert node.lead() == pytest.approx(2.0 * 1.3 * 9.5)  # 19 ship-clock s
         node._solves.append(40.0)  # the wall budget bounds the lead

@@ -23,6 +23,7 @@ import time
 from collections import deque
 from dataclasses import dataclass
 
+import numpy as np
 import shapely
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
@@ -353,15 +354,17 @@ class PlannerNode(LifecycleNode):
         return self._publish_result(res)
 
     def clock_rate(self) -> float:
-        """Seconds of the odometry's clock per wall second over the recent messages (1 in
-        real time; the time scale of a simulated clock; 1 until 1 s of odometry exists)."""
+        """Seconds of the odometry's clock per wall second over the recent messages while
+        that clock runs (1 in real time; the time scale of a simulated clock; 1 until 1 s of
+        running odometry exists). Messages with a repeated stamp (a mock ship holding its
+        clock until the first plan) do not count."""
         with self._lock:
-            if len(self._odom_times) < 2:
-                return 1.0
-            (w0, s0), (w1, s1) = self._odom_times[0], self._odom_times[-1]
-        if w1 - w0 < 1.0:
+            T = np.array(self._odom_times, float).reshape(-1, 2)
+        dw, ds = np.diff(T[:, 0]), np.diff(T[:, 1])
+        running = ds > 0.0
+        if dw[running].sum() < 1.0:
             return 1.0
-        return min(max((s1 - s0) / (w1 - w0), 0.01), 100.0)
+        return float(np.clip(ds[running].sum() / dw[running].sum(), 0.01, 100.0))
 
     def lead(self) -> float:
         """Node-clock seconds ahead of the odometry stamp the next plan starts. Solve
