@@ -193,7 +193,7 @@ class Planner:
         deadline = t_start + budget
         for attempt in range(2):
             P = self._parameters(req, guess, regions)
-            excess = self._domain_excess(req, P)
+            excess = self._domain_excess(req, P, float(np.clip(guess.tf, *tf_bounds)))
             V, lam_x, lam_g, stats = self._solve(req, guess, P, a0, tf_bounds, deadline,
                                                  excess)
             X, A, tf = tr.layout.unpack(V, tr.a_scale)
@@ -287,16 +287,20 @@ class Planner:
         head = [g.x, g.y, psi_goal, req.wind_speed, req.wind_direction]
         return np.concatenate([head, Amat.ravel(order="F"), bhp.ravel()])
 
-    def _domain_excess(self, req: PlanRequest, P: np.ndarray) -> float:
-        """How far [m] the start's ship domain reaches past the free region of the first
-        collision sample (0 when inside): the recovery allowance of this request."""
+    def _domain_excess(self, req: PlanRequest, P: np.ndarray, tf: float) -> float:
+        """How far [m] the start's ship domain reaches past the free regions of the
+        collision samples of the first DOMAIN_RECOVERY_HOLD s (of a plan lasting ``tf``;
+        0 when inside): the recovery allowance of this request."""
         tr = self.transcription
         if tr.domain_f is None:
             return 0.0
         m, S = tr.m, tr.S
         Amat = P[5: 5 + 2 * S * m].reshape((m, 2 * S), order="F")
         b = P[5 + 2 * S * m:].reshape((m, S), order="F")
-        g = np.asarray(tr.domain_f(np.array(req.start), Amat[:, 2:4], b[:, 1])).ravel()
+        n = int(np.clip(DOMAIN_RECOVERY_HOLD / (tf / (S - 1)), 1, S - 1))
+        x0 = np.array(req.start)
+        g = [np.asarray(tr.domain_f(x0, Amat[:, 2 * s: 2 * s + 2], b[:, s])).ravel()
+             for s in range(1, n + 1)]
         return max(float(np.max(g)), 0.0)
 
     def _bounds(self, req: PlanRequest, a0: np.ndarray, tf_bounds) -> tuple:

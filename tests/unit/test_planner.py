@@ -19,6 +19,8 @@ from berth_planner_py.problem import PlannerOptions
 from berth_planner_py.verify import verify
 
 START = (14.0, 0.2, -2.0, 0.0, math.pi, 0.0)  # 17 m from the default docking pose
+#: At rest 2 m off the berth, 0.55 m toward the pier: the domain reaches over it, the hull not
+RECOVERY_START = (-1.0, 0.0, -0.45, 0.0, math.pi, 0.0)
 
 
 @pytest.fixture(scope="module")
@@ -152,3 +154,40 @@ def test_early_stop_returns_a_verified_plan_close_to_the_converged_one(solved):
     if res.stats["return_status"] == "Stopped_Early_Objective_Settled":
         assert res.status == "feasible" and "stopped early" in res.reason
     assert full.tf * (1 - 1e-3) <= res.tf <= full.tf * 1.05
+
+
+def test_domain_allowance_holds_then_ramps_to_zero():
+    from berth_planner_py.problem import (
+        DOMAIN_RECOVERY_HOLD,
+        DOMAIN_RECOVERY_SLACK,
+        DOMAIN_RECOVERY_TIME,
+        domain_allowance,
+    )
+
+    t = np.array([0.0, DOMAIN_RECOVERY_HOLD, 0.5 * (DOMAIN_RECOVERY_HOLD + DOMAIN_RECOVERY_TIME),
+                  DOMAIN_RECOVERY_TIME, 2 * DOMAIN_RECOVERY_TIME])
+    e = 0.1 + DOMAIN_RECOVERY_SLACK
+    np.testing.assert_allclose(domain_allowance(0.1, t), [e, e, 0.5 * e, 0.0, 0.0])
+    np.testing.assert_allclose(domain_allowance(0.0, t), 0.0)  # a start inside: none
+
+
+def test_a_start_with_the_domain_over_the_pier_gets_a_recovering_plan(planner):
+    """The hull is in the water but the ship domain reaches over the pier: the plan may
+    keep the excess near the start and must be back inside after the recovery time
+    (without the allowance every such request was infeasible at its first sample)."""
+    from berth_planner_py.problem import DOMAIN_RECOVERY_TIME
+
+    start = RECOVERY_START
+    dom0 = shapely.Polygon(domain_vertices(planner.dom, start[0], start[2], start[4], 0, 0))
+    assert not planner.port.water.contains(dom0)  # the premise
+    res = planner.plan(planner.request(start, wind_speed=0.5,
+                                       wind_direction=math.radians(45)), warm=False)
+    assert res.ok, res.reason
+    rec = res.plan["problem"]["ship_domain"]["recovery"]
+    assert rec["excess0"] > 0.05
+    t, X, _ = arrays(res.plan, planner.limits.names)
+    for k in np.flatnonzero(t >= DOMAIN_RECOVERY_TIME):
+        poly = shapely.Polygon(domain_vertices(planner.dom, X[0, k], X[2, k], X[4, k],
+                                               X[1, k], X[3, k]))
+        assert planner.port.water.contains(poly), k
+    assert res.plan["checks"]["hull_inside"] is True
