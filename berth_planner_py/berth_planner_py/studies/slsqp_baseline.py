@@ -34,14 +34,15 @@ class SlsqpPlanner(Planner):
                          ca.Function("g", [V, P], [nlp["g"], ca.jacobian(nlp["g"], V)]))
         return self._fns
 
-    def _solve(self, req, guess, P, a0, tf_bounds, deadline=math.inf):
+    def _solve(self, req, guess, P, a0, tf_bounds, deadline=math.inf, excess=0.0):
         from scipy.optimize import minimize
 
         tr = self.transcription
         lbx, ubx = self._bounds(req, a0, tf_bounds)
         x0 = np.clip(tr.layout.pack(guess.X, guess.A, float(np.clip(guess.tf, *tf_bounds)),
                                     tr.a_scale), lbx, ubx)
-        lbg, ubg = tr.lbg, self._ubg(req, float(np.clip(guess.tf, *tf_bounds)), guess.X)
+        lbg, ubg = tr.lbg, self._ubg(req, float(np.clip(guess.tf, *tf_bounds)), guess.X,
+                                     excess)
         fg, gj = self._functions()
         eq = np.isfinite(lbg) & (lbg == ubg)
         up = np.isfinite(ubg) & ~eq

@@ -1,11 +1,13 @@
 """ROS 2 node ``mock_ship``: a simulated ship that follows the latest valid plan.
 
 Integrates the planner's ship model (optionally with scaled hull coefficients) with the
-physical actuator lag; the commands come from the latest Plan on ``plan`` by time (the plan's
-``stamp`` is in this node's simulation time, which is what it stamps ``odom`` with) and the
-last command is held after the plan ends. Publishes ``odom`` (pose ENU, twist FLU) and
-``wind`` (true wind velocity in ENU) at ``rate`` Hz; ``noise`` adds Gaussian measurement
-noise to the published odometry (the simulated ship itself is not disturbed). With
+physical actuator lag; the commands come from the plans on ``plan`` by time: each plan is
+followed from its ``stamp`` (this node's simulation time, which is what it stamps ``odom``
+with) until the next one starts (``closed_loop.schedule``: a plan that has not started yet
+is kept until then), and the last command is held after a plan ends. Publishes ``odom``
+(pose ENU, twist FLU) and ``wind`` (true wind velocity in ENU) at ``rate`` Hz; ``noise``
+adds Gaussian measurement noise to the published odometry (the ship itself is not
+disturbed). With
 ``publish_clock`` it is the clock source (``/clock``, simulation time) for nodes running
 with ``use_sim_time``: then ``time_scale`` != 1 runs the whole graph faster than real time.
 """
