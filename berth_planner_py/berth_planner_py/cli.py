@@ -76,6 +76,8 @@ def _options(args):
         kw["speed_band"] = SpeedBand(enabled=False)
     if getattr(args, "no_collision", False):
         kw["collision_avoidance"] = False
+    if getattr(args, "hessian", None) is not None:
+        kw["hessian"] = args.hessian
     return PlannerOptions(**kw).validated()
 
 
@@ -212,11 +214,15 @@ def cmd_bench(args) -> int:
     if not set(cases) | set(bcases) <= set(range(1, 7)) or not set(bcases) <= set(cases):
         raise InputError("baseline_cases", "expected paper cases 1-6, a subset of --cases")
     doc = run_bench(args.ship, cases=cases, scaling=scaling, baseline_cases=bcases,
-                    baseline_cap=args.baseline_cap)
+                    baseline_cap=args.baseline_cap, hessian=args.hessian or "limited-memory",
+                    exact_reference=not args.no_exact_reference)
     _write_json(args.out, doc)
     c, w = doc["planner"]["cold"], doc["planner"]["warm"]
     print(f"{'':7} {'n':>3} {'success':>8} {'median':>8} {'p95':>8} {'max':>8}")
-    rows = [("cold", c), ("warm", w)] + [(k, v) for k, v in doc["baselines"].items()]
+    rows = [("cold", c), ("warm", w)]
+    if "cold_exact_hessian" in doc["planner"]:
+        rows.append(("exact-H", doc["planner"]["cold_exact_hessian"]))
+    rows += [(k, v) for k, v in doc["baselines"].items()]
     for name, s in rows:
         print(f"{name:7} {s['n']:3d} {s['success']:8.2f} {s['median']:8.2f} {s['p95']:8.2f} "
               f"{s['max']:8.2f}")
@@ -233,6 +239,12 @@ def _add_planner_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-solve-time", type=float, help="[s]")
     p.add_argument("--objective", choices=["min_time", "paper"])
     p.add_argument("--saturation-profile", help="actuator saturation profile of the ship file")
+    _add_hessian(p)
+
+
+def _add_hessian(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--hessian", choices=["limited-memory", "exact"],
+                   help="IPOPT's Hessian: L-BFGS (default) or exact second derivatives")
 
 
 def cmd_feasibility(args) -> int:
@@ -352,6 +364,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="cases for the SLSQP and winding-number baselines ('' = none)")
     p.add_argument("--baseline-cap", type=float, default=120.0,
                    help="[s] per baseline solve")
+    _add_hessian(p)
+    p.add_argument("--no-exact-reference", action="store_true",
+                   help="skip the cold solves with the exact Hessian (comparison)")
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_bench)
     return ap

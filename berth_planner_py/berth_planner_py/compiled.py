@@ -30,8 +30,10 @@ import casadi as ca
 #: machine; -O2 needed 141 s (its run time was not measured).
 CFLAGS = ("-O1", "-fPIC", "-shared")
 LOG = logging.getLogger(__name__)
-#: The oracle functions IPOPT's CasADi interface loads from a library.
-ORACLES = ("nlp_f", "nlp_g", "nlp_grad", "nlp_grad_f", "nlp_hess_l", "nlp_jac_g")
+#: The oracle functions IPOPT's CasADi interface loads from a library (the Hessian of the
+#: Lagrangian, most of the code, only for the exact Hessian).
+ORACLES = ("nlp_f", "nlp_g", "nlp_grad", "nlp_grad_f", "nlp_jac_g")
+HESSIAN_ORACLE = "nlp_hess_l"
 
 
 class CompileError(RuntimeError):
@@ -54,12 +56,13 @@ def cache_dir() -> Path:
     return Path(base) / "berth_planner"
 
 
-def generate_source(solver: ca.Function) -> str:
-    """C source of an nlpsol's oracle functions (deterministic for a given NLP graph)."""
+def generate_source(solver: ca.Function, hessian: bool = True) -> str:
+    """C source of an nlpsol's oracle functions (deterministic for a given NLP graph);
+    ``hessian``: include the Hessian of the Lagrangian."""
     with tempfile.TemporaryDirectory() as tmp:
         cg = ca.CodeGenerator("oracles.c", {"with_header": False})
         cg.add(solver.oracle())  # "nlp": (x, p) -> (f, g), which nlpsol looks up first
-        for name in ORACLES:
+        for name in ORACLES + ((HESSIAN_ORACLE,) if hessian else ()):
             cg.add(solver.get_function(name))
         cg.generate(tmp + os.sep)
         return Path(tmp, "oracles.c").read_text()
@@ -93,16 +96,16 @@ def compiled_library(source: str, compiler: str) -> Path:
     return lib
 
 
-def oracle_library(nlp: dict, plugin: str = "ipopt") -> str | None:
+def oracle_library(nlp: dict, plugin: str = "ipopt", hessian: bool = True) -> str | None:
     """Path of the compiled oracle library of ``nlp`` (built or from the cache), or None
     (the caller then uses the virtual machine) when no C compiler is available, the cache
-    is not writable or compilation fails."""
+    is not writable or compilation fails. ``hessian``: with the exact Hessian's code."""
     compiler = find_compiler()
     if compiler is None:
         return None
     reference = ca.nlpsol("reference", plugin, nlp, {"print_time": False})
     try:
-        return str(compiled_library(generate_source(reference), compiler))
+        return str(compiled_library(generate_source(reference, hessian), compiler))
     except (OSError, CompileError) as exc:
         LOG.warning("compiled NLP oracles unavailable, using CasADi's VM: %s", exc)
         return None

@@ -491,6 +491,7 @@ class Planner:
                         "terminal_hold": self.transcription.terminal_hold,
                         "early_stop": o.early_stop,
                         "collision_formulation": o.collision_formulation,
+                        "hessian": o.hessian,
                         "saturation_profile": self.model.params.saturation_profile},
         }
         return {

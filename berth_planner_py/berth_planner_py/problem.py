@@ -22,6 +22,9 @@ CODEGEN = ("auto", "off")
 #: "winding" (the paper's literal winding-number test at the knots, as an inequality: a
 #: benchmark baseline).
 COLLISION_FORMULATIONS = ("support", "winding")
+#: IPOPT's Hessian of the Lagrangian: L-BFGS (default, measured faster and more robust,
+#: decisions.md "Hessian") or the exact one through CasADi's second-order AD.
+HESSIANS = ("limited-memory", "exact")
 
 
 @dataclass(frozen=True)
@@ -128,6 +131,7 @@ class PlannerOptions:
     codegen: str = "auto"  # "auto": compiled C oracles when a C compiler exists; "off": VM
     early_stop: bool = True  # stop at a verified iterate once the objective has settled
     collision_formulation: str = "support"  # or "winding" (the literal baseline)
+    hessian: str = "limited-memory"  # or "exact" (HESSIANS)
 
     def validated(self) -> PlannerOptions:
         def bad(name: str, why: str) -> InputError:
@@ -144,6 +148,8 @@ class PlannerOptions:
         if self.collision_formulation not in COLLISION_FORMULATIONS:
             raise bad("collision_formulation",
                       f"expected one of {', '.join(COLLISION_FORMULATIONS)}")
+        if self.hessian not in HESSIANS:
+            raise bad("hessian", f"expected one of {', '.join(HESSIANS)}")
         if self.solver not in SOLVERS:
             raise bad("solver", f"expected one of {', '.join(SOLVERS)}")
         for name in ("max_solve_time", "tf_min", "tf_max", "max_rk4_step"):

@@ -305,6 +305,7 @@ class Transcription:
                 "ipopt.linear_solver": "mumps",
                 "ipopt.mu_strategy": "adaptive",
                 "ipopt.bound_relax_factor": 0.0,
+                "ipopt.hessian_approximation": o.hessian,
                 "iteration_callback": self.monitor,
             }
             if warm:
@@ -315,7 +316,8 @@ class Transcription:
             else:
                 opts |= {"ipopt.mu_init": 1e-2}
             if self.compiled and self._library is None:
-                self._library = oracle_library(self.nlp) or ""
+                self._library = oracle_library(self.nlp,
+                                               hessian=o.hessian == "exact") or ""
             self._solvers[key] = ca.nlpsol(f"berth_{key}", "ipopt",
                                            self._library or self.nlp, opts)
         return self._solvers[key]

@@ -36,11 +36,16 @@ def machine() -> dict:
 
 def run_bench(ship: str = "A", cases=tuple(PAPER_CASES), scaling=(25, 50),
               scaling_case: int = 6, seed: int = 0, baseline_cases=tuple(PAPER_CASES),
-              baseline_cap: float = 120.0, log=print) -> dict:
-    """Cold and warm solves on every case, the SLSQP baseline (same NLP, capped at
+              baseline_cap: float = 120.0, hessian: str = "limited-memory",
+              exact_reference: bool = True, log=print) -> dict:
+    """Cold and warm solves on every case (and, with ``exact_reference``, cold solves with
+    IPOPT's exact Hessian for comparison), the SLSQP baseline (same NLP, capped at
     ``baseline_cap`` s per solve) on ``baseline_cases``, then solve time against N."""
     rng = np.random.default_rng(seed)
-    planner = Planner(ship)
+    planner = Planner(ship, options=PlannerOptions(hessian=hessian))
+    exact = (Planner(ship, options=PlannerOptions(hessian="exact"))
+             if exact_reference and hessian != "exact" else None)
+    ex_t, ex_ok = [], []
     t0 = time.perf_counter()
     planner.prepare()
     build = time.perf_counter() - t0
@@ -63,6 +68,13 @@ def run_bench(ship: str = "A", cases=tuple(PAPER_CASES), scaling=(25, 50),
             warm_ok.append(r2.ok)
             row["warm"] = {"status": r2.status, "time": r2.solve_time,
                            "iterations": r2.iterations}
+        if exact is not None:
+            rx = exact.plan(case_request(exact, c), warm=False)
+            ex_t.append(rx.solve_time)
+            ex_ok.append(rx.ok)
+            row["cold_exact_hessian"] = {"status": rx.status, "time": rx.solve_time,
+                                         "iterations": rx.iterations, "tf": rx.tf}
+        row["cold"]["tf"] = res.tf
         rows.append(row)
         log(f"case {c}: cold {res.status} {res.solve_time:.2f} s ({res.iterations} it)"
             + (f", warm {row['warm']['status']} {row['warm']['time']:.2f} s "
@@ -77,7 +89,8 @@ def run_bench(ship: str = "A", cases=tuple(PAPER_CASES), scaling=(25, 50),
         # SLSQP on the same NLP, and the paper's literal collision test (winding number at
         # the knots) in the same transcription, solver and verification (planner_notes §5)
         wp = Planner(ship, options=PlannerOptions(collision_formulation="winding",
-                                                  max_solve_time=baseline_cap))
+                                                  max_solve_time=baseline_cap,
+                                                  hessian=hessian))
         wp.prepare()
         for name, bp in (("slsqp", SlsqpPlanner(ship, time_cap=baseline_cap)),
                          ("winding", wp)):
@@ -97,7 +110,8 @@ def run_bench(ship: str = "A", cases=tuple(PAPER_CASES), scaling=(25, 50),
     scale = []
     for n in scaling:
         # a longer budget: the point is how the time grows, not the online bound
-        pl = Planner(ship, options=PlannerOptions(n_segments=n, max_solve_time=600.0))
+        pl = Planner(ship, options=PlannerOptions(n_segments=n, max_solve_time=600.0,
+                                                  hessian=hessian))
         t_build = pl.prepare()
         res = pl.plan(case_request(pl, scaling_case), warm=False)
         nlp = res.stats.get("nlp_time", res.solve_time)
@@ -107,8 +121,11 @@ def run_bench(ship: str = "A", cases=tuple(PAPER_CASES), scaling=(25, 50),
                       "time_per_iteration": per_it, "tf": res.tf, "build_time": t_build})
         log(f"N={n}: {res.status} {res.solve_time:.2f} s ({res.iterations} it, "
             f"{1e3 * per_it:.1f} ms/it, tf {res.tf:.1f} s; build {t_build:.0f} s)")
-    return {"machine": machine(), "ship": ship, "build_time": build,
-            "planner": {"cold": stats(cold_t, cold_ok), "warm": stats(warm_t, warm_ok)},
+    planner_stats = {"cold": stats(cold_t, cold_ok), "warm": stats(warm_t, warm_ok)}
+    if exact is not None:
+        planner_stats["cold_exact_hessian"] = stats(ex_t, ex_ok)
+    return {"machine": machine(), "ship": ship, "build_time": build, "hessian": hessian,
+            "planner": planner_stats,
             "baselines": baselines, "ratios": ratios, "cases": rows, "scaling": scale,
             "paper": {"solve_time_range": [69.0, 274.0]},
             "notes": "SLSQP and winding-number solves are capped at time_cap (a capped run "
