@@ -51,7 +51,7 @@ GUESS_TURN_RADIUS = 6.0  # m, turning radius of the guessed path (ship A turns a
 #: Early stop (PlannerOptions.early_stop): (window [iterations], relative objective decrease
 #: over the window below which the objective counts as settled, minimum iterations), for
 #: cold and warm solves (decisions.md, "Early stop").
-EARLY_STOP_COLD = (25, 5e-4, 30)
+EARLY_STOP_COLD = (40, 5e-4, 50)  # L-BFGS plateaus for ~25 iterations (decisions.md)
 EARLY_STOP_WARM = (5, 1e-3, 3)
 
 

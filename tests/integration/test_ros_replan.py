@@ -113,9 +113,19 @@ def test_replan_plans_while_odometry_flows(graph):
         time.sleep(0.5)
     assert resp.success and st.status in ("optimal", "feasible"), st
     assert st.tf is not None and st.tf > 0 and st.plan_id
-    rate = (n1 - n0) / duration
-    assert duration > 1.0  # a real solve, so the rate is meaningful
-    assert rate >= 8.0, f"odometry at {rate:.1f} Hz during a {duration:.1f} s solve"
+    # solves take well under a second: measure over replans until 3 s of solving
+    received, solving = n1 - n0, duration
+    for _ in range(20):
+        if solving >= 3.0:
+            break
+        n0 = graph.odom_count()
+        resp, duration = graph.replan(SOLVE_TIMEOUT)
+        received, solving = received + graph.odom_count() - n0, solving + duration
+        if _status(resp).status in ("optimal", "feasible"):
+            st = _status(resp)  # the plan on 'plan' is the last successful one
+    rate = received / solving
+    assert solving >= 3.0, f"only {solving:.1f} s of solving to measure over"
+    assert rate >= 8.0, f"odometry at {rate:.1f} Hz during {solving:.1f} s of solves"
 
     assert wait_for(lambda: bool(graph.plans), 10.0), "no Plan arrived on 'plan'"
     with graph.lock:

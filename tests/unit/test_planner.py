@@ -132,22 +132,24 @@ def test_band_allowance_recovers_linearly_to_the_margin():
 def test_max_solve_time_bounds_the_whole_call():
     """The budget covers the corridor re-assignment too: a call that runs out of time
     reports it and does not start a second solve."""
-    pl = Planner("A", options=PlannerOptions(n_segments=20, max_solve_time=0.05))
+    pl = Planner("A", options=PlannerOptions(n_segments=20, max_solve_time=0.005))
     pl.prepare()
     res = pl.plan(pl.request(START, wind_speed=0.5, wind_direction=math.radians(45)),
                   warm=False)
     assert not res.ok and "Maximum_Wall_Time_Exceeded" in res.reason, res.reason
     assert "+reassign" not in res.stats["init"]
-    assert res.solve_time < 0.05 + 3.0  # the budget plus guess, corridor and verification
+    assert res.solve_time < 0.005 + 3.0  # the budget plus guess, corridor, verification
     assert pl.last_valid_plan is None  # a timed-out iterate is not kept as a plan
 
 
 def test_early_stop_returns_a_verified_plan_close_to_the_converged_one(solved):
-    """The default early stop hands back a verified iterate; switched off, IPOPT runs to
-    its own convergence test and the early plan's tf is within a few per cent of it."""
+    """The default early stop hands back a verified iterate; its tf is within a few per
+    cent of the converged optimum (IPOPT with the exact Hessian, without early stop: with
+    L-BFGS IPOPT's own convergence test rarely fires before max_iter)."""
     req, res = solved
     full = Planner("A", options=PlannerOptions(n_segments=20, max_solve_time=120,
-                                               early_stop=False)).plan(req, warm=False)
+                                               early_stop=False, hessian="exact")
+                   ).plan(req, warm=False)
     assert full.ok and full.stats["return_status"] in ("Solve_Succeeded",
                                                         "Solved_To_Acceptable_Level")
     assert res.ok and res.plan["checks"]["passed"] is True
