@@ -381,8 +381,8 @@ class PlannerNode(LifecycleNode):
 
     def _request(self, odom: OdomSample, wind):
         """The request for ``lead`` seconds after the odometry stamp (and that lead): the
-        state predicted along the current plan (or with neutral actuators before the first
-        plan)."""
+        state predicted along the plans the ship follows meanwhile (or with neutral
+        actuators before the first plan)."""
         lead = self.lead()
         if lead <= 0.0 or not all(math.isfinite(v) for v in odom.state):
             return self.planner.request(odom.state, wind[0], wind[1], stamp=odom.stamp), 0.0
