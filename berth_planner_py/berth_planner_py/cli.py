@@ -275,7 +275,8 @@ def cmd_validate(args) -> int:
 
     if not args.time_cap > 0:
         raise InputError("time_cap", "expected a positive number of seconds")
-    rep = run_validation(args.ship, Path(args.out), args.time_cap, args.seed)
+    rep = run_validation(args.ship, Path(args.out), args.time_cap, args.seed,
+                         n_segments=args.n_segments)
     print(f"CMA-ES cost {rep['cmaes']['cost']:.1f} in {rep['cmaes']['time']:.0f} s; planner "
           f"(linear guess) {rep['planner_linear']['cost']:.1f} in "
           f"{rep['planner_linear']['time']:.1f} s; from CMA-ES "
@@ -353,6 +354,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ship", default="A")
     p.add_argument("--time-cap", type=float, default=120.0, help="CMA-ES wall time [s]")
     p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--n-segments", type=int, default=30, help="the planner's N")
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_validate)
 

@@ -127,9 +127,10 @@ def _plan_from_knots(planner: Planner, req, tf: float, A: np.ndarray, sc: Scored
 
 
 def run_validation(ship: str, out: Path, time_cap: float = 120.0, seed: int = 1,
-                   log=print) -> dict:
-    """CMA-ES vs the planner (linear guess, and started from CMA-ES), one figure + JSON."""
-    opts = PlannerOptions(speed_band=SpeedBand(enabled=False))
+                   log=print, n_segments: int = 30) -> dict:
+    """CMA-ES vs the planner (linear guess, and started from CMA-ES), one figure + JSON;
+    ``n_segments``: the planner's N (ship B needs 40 for its longer manoeuvres)."""
+    opts = PlannerOptions(speed_band=SpeedBand(enabled=False), n_segments=n_segments).validated()
     planner = Planner(ship, options=opts)
     planner.prepare()
     req = case_request(planner, VALIDATION_CASE)
@@ -161,14 +162,17 @@ def run_validation(ship: str, out: Path, time_cap: float = 120.0, seed: int = 1,
         p2 = np.stack([np.interp(t, sc_warm.t / sc_warm.t[-1], sc_warm.states[:, i])
                        for i in (IX, IY)])
         diff = float(np.max(np.hypot(*(p1 - p2))))
-    best_ours = min(lin["time"] if lin["cost"] < math.inf else math.inf, warm["time"])
+    # a speed-up only counts for a verified plan of ours (a failed run is no result)
+    ok = [r for r in (lin, warm) if r["status"] in ("optimal", "feasible")]
+    best_ours = min((r["time"] for r in ok), default=math.inf)
     rep = {"ship": ship, "case": VALIDATION_CASE, "speed_band": False, "seed": seed,
            "cmaes": {"cost": sc_cm.cost, "tf": sc_cm.tf, "penalty": sc_cm.penalty,
                      "time": cm["time"], "evaluations": cm["evaluations"],
                      "time_cap": time_cap},
            "planner_linear": lin, "planner_from_cmaes": warm,
            "max_position_difference": diff,
-           "speedup": cm["time"] / best_ours if best_ours > 0 else None,
+           "speedup": cm["time"] / best_ours if 0 < best_ours < math.inf else None,
+           "planner_cost_not_above_cmaes": any(r["cost"] <= sc_cm.cost for r in ok),
            "score": "tf + penalties of the re-simulated actuator knots (validate.score)"}
     (out / "report.json").write_text(json.dumps(rep, indent=1, default=float))
     _figure(planner, [("CMA-ES", sc_cm), ("planner (linear guess)", sc_lin),

@@ -1,0 +1,18 @@
+"""The CMA-ES validation: same case, same score for both; the speed-up is measured against
+a verified plan of ours (a failed run gives none)."""
+
+from __future__ import annotations
+
+import json
+
+from berth_planner_py.studies.validate import run_validation
+
+
+def test_planner_beats_a_time_capped_cmaes_and_reports_a_speedup(tmp_path):
+    rep = run_validation("A", tmp_path, time_cap=3.0, seed=1, log=lambda *_: None)
+    assert rep["planner_linear"]["status"] in ("optimal", "feasible"), rep["planner_linear"]
+    assert rep["planner_linear"]["cost"] <= rep["cmaes"]["cost"]
+    assert rep["planner_cost_not_above_cmaes"] is True
+    assert rep["speedup"] is not None and rep["speedup"] > 0
+    assert json.loads((tmp_path / "report.json").read_text())["case"] == rep["case"]
+    assert (tmp_path / "validation.png").stat().st_size > 0
