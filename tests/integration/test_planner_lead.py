@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 import rclpy
 
-from berth_planner_ros.planner_node import PlannerNode
+from berth_planner_ros.planner_node import OdomSample, PlannerNode
 
 
 def test_lead_covers_a_replan_on_a_fast_simulated_clock():
@@ -22,6 +22,21 @@ def test_lead_covers_a_replan_on_a_fast_simulated_clock():
         assert node.lead() == pytest.approx(2.0 * 1.3 * 9.5)  # 19 ship-clock s
         node._solves.append(40.0)  # the wall budget bounds the lead
         assert node.lead() == 2.0 * 15.0
+        node.destroy_node()
+    finally:
+        rclpy.shutdown()
+
+
+def test_lateness_is_measured_on_the_ships_clock():
+    """Odometry stamps 40 s behind the node clock (a mock ship that held its clock for the
+    first plan): a plan that starts 1 s after the latest stamp is not late."""
+    rclpy.init(args=["--ros-args", "-p", "autostart:=false"])
+    try:
+        node = PlannerNode()
+        now = node._now()
+        node._odom = OdomSample((0.0,) * 6, stamp=now - 40.0, received=now)
+        assert -1.01 < node.lateness(now - 40.0 + 1.0) < -0.9  # starts in a second
+        assert 1.9 < node.lateness(now - 40.0 - 2.0) < 2.1  # started 2 s ago
         node.destroy_node()
     finally:
         rclpy.shutdown()

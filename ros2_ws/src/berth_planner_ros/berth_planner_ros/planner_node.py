@@ -332,7 +332,7 @@ class PlannerNode(LifecycleNode):
                              solve_time=time.perf_counter() - t0)
         if res.ok:  # a rejection took no solve, a timeout says nothing about the next one
             wall = time.perf_counter() - t0  # the solver's cost; the lead scales it
-            late = self._now() - (odom.stamp + lead)  # node clock: what the ship lived
+            late = self.lateness(odom.stamp + lead)
             if following:
                 self._solves.append(wall)  # a late plan too: the next lead grows
             else:
@@ -352,6 +352,17 @@ class PlannerNode(LifecycleNode):
                     f"the plan starts {late:.1f} s in the past: the solve took {wall:.1f} s "
                     f"(wall), the lead was {lead:.1f} s (node clock)")
         return self._publish_result(res)
+
+    def lateness(self, start: float) -> float:
+        """How long ago [s, the ship's clock] a plan starting at ``start`` (odometry stamp
+        time) started: the ship's clock now is the latest odometry stamp plus the time since
+        it arrived. Stamps may be offset from the node clock (a mock ship's clock stands
+        still until the first plan), so the node clock is not compared with stamps."""
+        with self._lock:
+            latest = self._odom
+        if latest is None:
+            return 0.0
+        return latest.stamp + (self._now() - latest.received) - start
 
     def clock_rate(self) -> float:
         """Seconds of the odometry's clock per wall second over the recent messages while
