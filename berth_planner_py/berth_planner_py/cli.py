@@ -200,6 +200,7 @@ def cmd_demo(args) -> int:
 
 
 def cmd_bench(args) -> int:
+    from .problem import PlannerOptions
     from .studies.bench import run_bench
 
     try:
@@ -214,7 +215,8 @@ def cmd_bench(args) -> int:
     if not set(cases) | set(bcases) <= set(range(1, 7)) or not set(bcases) <= set(cases):
         raise InputError("baseline_cases", "expected paper cases 1-6, a subset of --cases")
     doc = run_bench(args.ship, cases=cases, scaling=scaling, baseline_cases=bcases,
-                    baseline_cap=args.baseline_cap, hessian=args.hessian or "limited-memory",
+                    baseline_cap=args.baseline_cap,
+                    hessian=args.hessian or PlannerOptions.hessian,
                     exact_reference=not args.no_exact_reference)
     _write_json(args.out, doc)
     c, w = doc["planner"]["cold"], doc["planner"]["warm"]
@@ -243,7 +245,9 @@ def _add_planner_options(p: argparse.ArgumentParser) -> None:
 
 
 def _add_hessian(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--hessian", choices=["limited-memory", "exact"],
+    from .problem import HESSIANS
+
+    p.add_argument("--hessian", choices=HESSIANS,
                    help="IPOPT's Hessian: L-BFGS (default) or exact second derivatives")
 
 

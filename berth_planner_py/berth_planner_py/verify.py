@@ -107,6 +107,7 @@ def verify(model: ShipModel, limits: ActuatorLimits, port: Port, dom: DomainPara
         times.append(t[k] + tt[step::step])
     max_defect = float(np.max(defects))
     G = np.concatenate(pieces)  # fine grid, the start itself (data, not a decision) skipped
+    tg = np.concatenate(times)  # its times [s]
     if not np.all(np.isfinite(G)):
         return Checks(np.inf, np.inf, np.inf, False, np.inf, False, False, -np.inf, {}, False,
                       False, collision)
@@ -129,7 +130,6 @@ def verify(model: ShipModel, limits: ActuatorLimits, port: Port, dom: DomainPara
         # a start outside the band (data) may recover over BAND_RECOVERY_TIME (problem.py)
         s0 = req.start
         lo0, hi0 = band.limits(np.hypot(s0[IX] - req.goal.x, s0[IY] - req.goal.y), L)
-        tg = np.concatenate(times)
         viol = float(max(np.max(G[:, IU] - hi - band_allowance(s0[IU] - hi0, tg)),
                          np.max(lo - G[:, IU] - band_allowance(lo0 - s0[IU], tg)), 0.0))
     else:
@@ -145,7 +145,6 @@ def verify(model: ShipModel, limits: ActuatorLimits, port: Port, dom: DomainPara
     sign = np.where(contained, 1.0, -1.0)
     min_clear = float(np.min(dist * sign))
     if not inside and domain_excess > 0.0:
-        tg = np.concatenate(times)
         out = np.flatnonzero(~contained)
         verts = [np.asarray(polys[i].exterior.coords) for i in out]
         reach = np.array([np.max(shapely.distance(water, shapely.points(v))) for v in verts])

@@ -49,6 +49,8 @@ def run_bench(ship: str = "A", cases=tuple(PAPER_CASES), scaling=(25, 50),
     t0 = time.perf_counter()
     planner.prepare()
     build = time.perf_counter() - t0
+    if exact is not None:
+        exact.prepare()  # its build (or cache load) is not a solve time
     cold_t, cold_ok, warm_t, warm_ok, rows = [], [], [], [], []
     for c in cases:
         req = case_request(planner, c)
