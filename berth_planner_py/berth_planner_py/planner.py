@@ -43,7 +43,7 @@ from .problem import (
 )
 from .ships.model import IPSI, IU, IV, IX, IY, STATE_NAMES, build_model
 from .transcription import Transcription
-from .verify import Checks, verify
+from .verify import Checks, open_loop_drifts, verify
 
 CORRIDOR_SPACING = 4.0  # m between corridor seeds along the route
 ROUTE_MARGIN = 1.0  # m kept from land by the guide route (about the domain's half-width)
@@ -343,7 +343,8 @@ class Planner:
 
         def accept(x: np.ndarray) -> bool:
             X, A, tf = tr.layout.unpack(x, tr.a_scale)
-            ch = self._verify(req, np.linspace(0.0, tf, o.n_segments + 1), X, A, excess)
+            ch = self._verify(req, np.linspace(0.0, tf, o.n_segments + 1), X, A, excess,
+                              drifts=False)
             accepted[:] = [x.copy(), ch]
             return ch.passed
 
@@ -363,10 +364,10 @@ class Planner:
         return V, np.asarray(sol["lam_x"]).ravel(), np.asarray(sol["lam_g"]).ravel(), stats
 
     def _verify(self, req, t: np.ndarray, X: np.ndarray, A: np.ndarray,
-                excess: float = 0.0) -> Checks:
+                excess: float = 0.0, drifts: bool = True) -> Checks:
         o = self.options
         return verify(self.model, self.limits, self.port, self.dom, o.speed_band,
-                      o.goal_tolerance, req, t, X, A, o.collision_avoidance, excess)
+                      o.goal_tolerance, req, t, X, A, o.collision_avoidance, excess, drifts)
 
     def _ubg(self, req, tf: float, X: np.ndarray, excess: float = 0.0) -> np.ndarray:
         """Upper constraint bounds of this request: the band's upper limit lowered by the
@@ -414,7 +415,12 @@ class Planner:
         elif ret == "User_Requested_Stop" and stats.get("monitor") == "settled":
             ret = "Stopped_Early_Objective_Settled"
         iters = int(stats.get("iter_count", 0))
-        checks = stats.get("checks") or self._verify(req, t, X, A, excess)
+        checks = stats.get("checks")
+        if checks is None:
+            checks = self._verify(req, t, X, A, excess)
+        else:  # verified during the solve, without the (reported-only) drifts
+            checks.open_loop_drift, checks.open_loop_drift_lagged = open_loop_drifts(
+                self.model, self.limits, req, t, X, A)
         viol = self._violations(V, P, self._ubg(req, tf, X, excess))
         worst = max(viol, key=viol.get)
         if ret == "Solve_Succeeded" and checks.passed:

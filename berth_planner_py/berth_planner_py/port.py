@@ -226,16 +226,18 @@ def default_goal() -> DockingPose:
 # --- exact tests ----------------------------------------------------------------------------
 
 
-def ship_outline(x0: float, y0: float, psi: float, L: float, B: float) -> np.ndarray:
-    """The lab's "simple_ship" outline (ship_model.md §9) in the earth frame, (5, 2) [m].
+def ship_outline(x0, y0, psi, L: float, B: float) -> np.ndarray:
+    """The lab's "simple_ship" outline (ship_model.md §9) in the earth frame, (5, 2) [m]
+    (inputs of shape S broadcast: S + (5, 2)).
 
     Body vertices (x/L, y/B): (-0.5,-0.5), (0.3,-0.5), (0.5,0), (0.3,0.5), (-0.5,0.5),
     rotated by psi (clockwise from x0) and translated to midship (x0, y0).
     """
     body = np.array([(-0.5, -0.5), (0.3, -0.5), (0.5, 0.0), (0.3, 0.5), (-0.5, 0.5)])
     xb, yb = body[:, 0] * L, body[:, 1] * B
-    c, s = math.cos(psi), math.sin(psi)
-    return np.column_stack([x0 + xb * c - yb * s, y0 + xb * s + yb * c])
+    x0, y0, psi = (np.asarray(a, float)[..., None] for a in (x0, y0, psi))
+    c, s = np.cos(psi), np.sin(psi)
+    return np.stack([x0 + xb * c - yb * s, y0 + xb * s + yb * c], axis=-1)
 
 
 def _as_geometry(geom: BaseGeometry | Sequence[Sequence[float]] | np.ndarray) -> BaseGeometry:

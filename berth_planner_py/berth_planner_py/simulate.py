@@ -1,6 +1,8 @@
 """Forward simulation of a ship: the CasADi model plus the physical actuator lag, RK4 with a
-fixed step, evaluated in chunks with ``mapaccum`` (the step function is built once per
-model and step count; no Python loop per step).
+fixed step. The step functions are built once per model, accumulated over a few fixed
+numbers of steps with ``mapaccum`` and compiled to C when a compiler exists
+(``compiled.compiled_functions``; about 5x faster than CasADi's VM, same results), so a run
+is a handful of calls, never a Python loop per step.
 """
 
 from __future__ import annotations
@@ -12,9 +14,12 @@ import casadi as ca
 import numpy as np
 
 from .actuators import ActuatorLimits, lag_rate
+from .compiled import compiled_functions
 from .ships.model import ShipModel
 
-CHUNK = 400  # steps per mapaccum call
+#: Steps per integrator call: a run is cut into calls of the largest size; the remainder
+#: goes to the smallest size that holds it (the extra steps are computed and dropped).
+CHUNKS = (1, 8, 64, 512)
 
 
 @dataclass
@@ -32,17 +37,19 @@ def limits(model: ShipModel) -> ActuatorLimits:
     return ActuatorLimits.from_specs(model.params.actuators)
 
 
-@lru_cache(maxsize=32)
-def _step_function(model: ShipModel, n_steps: int) -> ca.Function:
-    """z_{k+1} = RK4 step of [x; a] under command c, wind w, step dt; accumulated n times."""
+def step_functions(model: ShipModel) -> tuple[ca.Function, ca.Function]:
+    """One RK4 step of ``model`` (SX):
+
+    - ``sim_step``: (z = [x; a], command c, wind w (2), dt) -> z: states and physical
+      (lagged, rate-limited) actuator positions;
+    - ``ramp_step``: (x, a0, a1, w, dt, reset, xr) -> x: actuator positions ramp linearly
+      from a0 to a1 over the step; with reset = 1 the step starts from xr instead of x.
+    """
     lim = limits(model)
     na = model.n_act
-    z = ca.SX.sym("z", 6 + na)
-    c = ca.SX.sym("c", na)
-    w = ca.SX.sym("w", 2)
-    dt = ca.SX.sym("dt")
-    rate = ca.DM(lim.rate)
-    lag = ca.DM(lim.lag)
+    sym = ca.SX.sym
+    z, c, w, dt = sym("z", 6 + na), sym("c", na), sym("w", 2), sym("dt")
+    rate, lag = ca.DM(lim.rate), ca.DM(lim.lag)
 
     def zdot(zz):
         return ca.vertcat(model.f(zz[:6], zz[6:], w), lag_rate(zz[6:], c, rate, lag))
@@ -51,9 +58,55 @@ def _step_function(model: ShipModel, n_steps: int) -> ca.Function:
     k2 = zdot(z + dt / 2 * k1)
     k3 = zdot(z + dt / 2 * k2)
     k4 = zdot(z + dt * k3)
-    znext = z + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    step = ca.Function("step", [z, c, w, dt], [znext]).expand()
-    return step.mapaccum("sim", n_steps)
+    sim = ca.Function("sim_step", [z, c, w, dt],
+                      [z + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)]).expand()
+    x, a0, a1 = sym("x", 6), sym("a0", na), sym("a1", na)
+    reset, xr = sym("reset"), sym("xr", 6)
+    xi = x + reset * (xr - x)
+    am = 0.5 * (a0 + a1)
+    k1 = model.f(xi, a0, w)
+    k2 = model.f(xi + dt / 2 * k1, am, w)
+    k3 = model.f(xi + dt / 2 * k2, am, w)
+    k4 = model.f(xi + dt * k3, a1, w)
+    ramp = ca.Function("ramp_step", [x, a0, a1, w, dt, reset, xr],
+                       [xi + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)]).expand()
+    return sim, ramp
+
+
+def accumulated(model: ShipModel) -> list[ca.Function]:
+    """The step functions accumulated over each size K of CHUNKS (``sim_K``, ``ramp_K``):
+    inputs after the state are one column per step; outputs the state after each step."""
+    return [f.mapaccum(f"{f.name().split('_')[0]}_{K}", K) for f in step_functions(model)
+            for K in CHUNKS]
+
+
+@lru_cache(maxsize=32)
+def _integrators(model: ShipModel) -> dict[str, ca.Function]:
+    """:func:`accumulated`, compiled when possible, by name."""
+    funcs = accumulated(model)
+    return compiled_functions(funcs, "sim") or {f.name(): f for f in funcs}
+
+
+def _run(model: ShipModel, kind: str, z0: np.ndarray, per_step: list[np.ndarray]) -> np.ndarray:
+    """Accumulate integrator ``kind`` ("sim" or "ramp") from ``z0`` over the columns of
+    ``per_step`` (its inputs after the state, each (rows, n)); returns the state after each
+    step (n, nz)."""
+    funcs = _integrators(model)
+    n = per_step[0].shape[1]
+    out = np.empty((n, z0.size))
+    z = z0
+    k = 0
+    while k < n:
+        m = min(CHUNKS[-1], n - k)
+        K = next(c for c in CHUNKS if c >= m)
+        args = [a[:, k:k + m] for a in per_step]
+        if K > m:  # pad by repeating the last step; the extra columns are dropped
+            args = [np.hstack([a, np.repeat(a[:, -1:], K - m, axis=1)]) for a in args]
+        Z = np.asarray(funcs[f"{kind}_{K}"](z, *args))
+        out[k:k + m] = Z[:, :m].T
+        z = Z[:, m - 1]
+        k += m
+    return out
 
 
 def simulate(model: ShipModel, x0, a0, commands: np.ndarray, dt: float,
@@ -63,64 +116,44 @@ def simulate(model: ShipModel, x0, a0, commands: np.ndarray, dt: float,
     commands = np.atleast_2d(np.asarray(commands, dtype=float))
     n = commands.shape[0]
     z = np.concatenate([np.asarray(x0, float), np.asarray(a0, float)])
-    w = np.asarray(wind, float)
-    out = np.empty((n + 1, z.size))
-    out[0] = z
-    k = 0
-    while k < n:
-        m = min(CHUNK, n - k)
-        F = _step_function(model, m)
-        Z = np.asarray(F(z, commands[k:k + m].T, w, dt))
-        out[k + 1:k + m + 1] = Z.T
-        z = Z[:, -1]
-        k += m
+    w = np.repeat(np.asarray(wind, float)[:, None], n, axis=1)
+    out = np.vstack([z, _run(model, "sim", z, [commands.T, w, np.full((1, n), float(dt))])])
     t = dt * np.arange(n + 1)
     return SimResult(t, out[:, :6], out[:, 6:], commands)
 
 
-@lru_cache(maxsize=32)
-def _replay_function(model: ShipModel, n_steps: int) -> ca.Function:
-    """x_{k+1} = RK4 step with actuator positions ramping linearly from a0 to a1."""
-    na = model.n_act
-    x = ca.SX.sym("x", 6)
-    a0 = ca.SX.sym("a0", na)
-    a1 = ca.SX.sym("a1", na)
-    w = ca.SX.sym("w", 2)
-    dt = ca.SX.sym("dt")
-    am = 0.5 * (a0 + a1)
-    k1 = model.f(x, a0, w)
-    k2 = model.f(x + dt / 2 * k1, am, w)
-    k3 = model.f(x + dt / 2 * k2, am, w)
-    k4 = model.f(x + dt * k3, a1, w)
-    step = ca.Function("replay_step", [x, a0, a1, w, dt],
-                       [x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)]).expand()
-    return step.mapaccum("replay", n_steps)
-
-
-def replay_function(model: ShipModel, n_steps: int) -> ca.Function:
-    """(x0, A0 (n_act, n), A1 (n_act, n), w, dt) -> states (6, n): n RK4 steps with
-    actuators ramping from A0[:, k] to A1[:, k] in step k (fixed size: fast to reuse)."""
-    return _replay_function(model, n_steps)
+def knot_steps(t_knots: np.ndarray, dt: float) -> np.ndarray:
+    """Number of equal RK4 steps in each knot interval: the fewest with a step <= dt."""
+    return np.maximum(1, np.ceil(np.diff(np.asarray(t_knots, float)) / dt - 1e-9)).astype(int)
 
 
 def replay(model: ShipModel, x0, t_knots: np.ndarray, a_knots: np.ndarray, dt: float,
-           wind=(0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
-    """Integrate the planned actuator positions (linear between knots, (N+1, n_act)) exactly
-    as planned, with a fine fixed step close to ``dt``. Returns (t (n+1,), states (n+1, 6))."""
-    T = float(t_knots[-1])
-    n = max(1, int(np.ceil(T / dt)))
-    t = np.linspace(0.0, T, n + 1)
-    A = np.stack([np.interp(t, t_knots, a_knots[:, j]) for j in range(a_knots.shape[1])], 1)
-    out = np.empty((n + 1, 6))
-    out[0] = x = np.asarray(x0, float)
-    w = np.asarray(wind, float)
-    h = T / n
-    k = 0
-    while k < n:
-        m = min(CHUNK, n - k)
-        F = _replay_function(model, m)
-        Z = np.asarray(F(x, A[k:k + m].T, A[k + 1:k + m + 1].T, w, h))
-        out[k + 1:k + m + 1] = Z.T
-        x = Z[:, -1]
-        k += m
-    return t, out
+           wind=(0.0, 0.0), restarts: np.ndarray | None = None
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """Integrate the planned actuator positions (linear between the knots, ``a_knots``
+    (N+1, n_act)) exactly as planned: each knot interval in :func:`knot_steps` equal RK4
+    steps (step ends on the knots, so no actuator kink falls inside a step). ``restarts``
+    (6, N+1): start every interval k from ``restarts[:, k]`` (the continuity check of
+    multiple shooting) instead of from where the previous one ended. Returns (t (n+1,),
+    states (n+1, 6)): the start, then the state after each step."""
+    t_knots = np.asarray(t_knots, float)
+    a_knots = np.asarray(a_knots, float)
+    n_k = knot_steps(t_knots, dt)
+    n = int(n_k.sum())
+    seg = np.repeat(np.arange(n_k.size), n_k)  # knot interval of each step
+    j = np.arange(n) - np.repeat(np.cumsum(n_k) - n_k, n_k)  # step index inside it
+    h = np.diff(t_knots)[seg] / n_k[seg]
+    t = np.concatenate([[t_knots[0]], t_knots[seg] + (j + 1) * h])
+    f0, f1 = j / n_k[seg], (j + 1) / n_k[seg]
+    a_lo, a_hi = a_knots[seg], a_knots[seg + 1]
+    A0 = (a_lo + (a_hi - a_lo) * f0[:, None]).T
+    A1 = (a_lo + (a_hi - a_lo) * f1[:, None]).T
+    w = np.repeat(np.asarray(wind, float)[:, None], n, axis=1)
+    x0 = np.asarray(x0 if restarts is None else restarts[:, 0], float)
+    if restarts is None:
+        reset, xr = np.zeros((1, n)), np.zeros((6, n))
+    else:
+        reset = (j == 0).astype(float)[None, :]
+        xr = np.asarray(restarts, float)[:, seg]
+    states = _run(model, "ramp", x0, [A0, A1, w, h[None, :], reset, xr])
+    return t, np.vstack([x0, states])

@@ -14,17 +14,20 @@ from .frames import wrap_angle
 from .port import Port, ship_outline
 from .problem import GoalTolerance, PlanRequest, SpeedBand, band_allowance, domain_allowance
 from .ships.model import IPSI, IR, IU, IV, IX, IY, ShipModel
-from .simulate import replay, simulate
+from .simulate import knot_steps, replay, simulate
 
-#: Fine grid of the checks [s] and the tolerance of the band check [m/s].
+#: Largest spacing of the checks' fine time grid [s] and the tolerance of the band check
+#: [m/s].
 FINE_DT = 0.25
 BAND_TOL = 2e-3
 #: A plan passes when each re-simulated segment ends within this of the next knot [m].
 DEFECT_TOL = 0.01
 #: Tolerance of the ship-domain recovery check [m] (domain_allowance).
 RECOVERY_TOL = 1e-3
-#: Steps of the re-simulations [s] (exact ramps; lagged physical actuators).
-SIM_DT = 0.05
+#: Steps of the re-simulations [s]: exact ramps (knot-aligned; 16x finer than the NLP's RK4
+#: sub-steps: halving it changes the defects by < 1e-7 m), lagged physical actuators (the
+#: 0.1 s actuator lag needs the finer step).
+SIM_DT = 0.1
 LAG_DT = 0.05
 
 
@@ -83,12 +86,13 @@ class Checks:
 def verify(model: ShipModel, limits: ActuatorLimits, port: Port, dom: DomainParams,
            band: SpeedBand, tol: GoalTolerance, req: PlanRequest, t: np.ndarray,
            X: np.ndarray, A: np.ndarray, collision: bool = True,
-           domain_excess: float = 0.0) -> Checks:
+           domain_excess: float = 0.0, drifts: bool = True) -> Checks:
     """Check a plan (knot times t (N+1,), states X (6, N+1), actuators A (n_act, N+1)).
     ``domain_excess`` [m]: the plan's recovery allowance (a start whose domain reaches past
     the water may keep doing so, less and less, for ``DOMAIN_RECOVERY_TIME``); a domain
     polygon then passes when none of its vertices is farther than the allowance from the
-    water."""
+    water. ``drifts``: also the open-loop drifts (:func:`open_loop_drifts`, reported, not
+    pass criteria; NaN when skipped)."""
     finite = bool(np.all(np.isfinite(X)) and np.all(np.isfinite(A)) and np.isfinite(t[-1]))
     if not finite:
         return Checks(np.inf, np.inf, np.inf, False, np.inf, False, False, -np.inf, {}, False,
@@ -96,32 +100,20 @@ def verify(model: ShipModel, limits: ActuatorLimits, port: Port, dom: DomainPara
     wind = (req.wind_speed, req.wind_direction)
     # 1. the plan against the simulator, segment by segment: each segment re-integrated
     #    from its knot with a fine step (the multiple-shooting continuity defect)
-    N = X.shape[1] - 1
-    pieces, times, defects = [], [], []
-    for k in range(N):
-        tt, Xs = replay(model, X[:, k], np.array([0.0, t[k + 1] - t[k]]), A[:, k:k + 2].T,
-                        SIM_DT, wind)
-        defects.append(np.hypot(Xs[-1, IX] - X[IX, k + 1], Xs[-1, IY] - X[IY, k + 1]))
-        step = max(1, round(FINE_DT / max(tt[1] - tt[0], 1e-9)))
-        pieces.append(Xs[step::step])
-        times.append(t[k] + tt[step::step])
-    max_defect = float(np.max(defects))
-    G = np.concatenate(pieces)  # fine grid, the start itself (data, not a decision) skipped
-    tg = np.concatenate(times)  # its times [s]
+    n_k = knot_steps(t, SIM_DT)
+    ends = np.cumsum(n_k)  # index of each segment's last step in the replay
+    tt, Xs = replay(model, X[:, 0], t, A.T, SIM_DT, wind, restarts=X)
+    max_defect = float(np.max(np.hypot(Xs[ends, IX] - X[IX, 1:], Xs[ends, IY] - X[IY, 1:])))
+    # fine grid: every few steps inside each segment and its end, the start (data) skipped
+    local = np.arange(1, ends[-1] + 1) - np.repeat(ends - n_k, n_k)  # 1..n_k per segment
+    stride = np.maximum(1, np.floor(FINE_DT / np.repeat(np.diff(t) / n_k, n_k))).astype(int)
+    fine = np.flatnonzero((local % stride == 0) | (local == np.repeat(n_k, n_k))) + 1
+    G, tg = Xs[fine], tt[fine]  # fine grid states and times [s]
     if not np.all(np.isfinite(G)):
         return Checks(np.inf, np.inf, np.inf, False, np.inf, False, False, -np.inf, {}, False,
                       False, collision)
-    # 2. open loop from the start state over the whole horizon: exact ramps, then the
-    #    physical (lagged) actuators driven by the lead command. Reported, not a pass
-    #    criterion: the ship's weak yaw stability amplifies tiny differences over minutes.
-    tt, Xf = replay(model, X[:, 0], t, A.T, SIM_DT, wind)
-    Xk = np.stack([np.interp(t, tt, Xf[:, i]) for i in range(6)])
-    drift = float(np.max(np.hypot(Xk[IX] - X[IX], Xk[IY] - X[IY])))
-    n = max(1, int(np.ceil(t[-1] / LAG_DT)))
-    C = plan_command(t, A.T, limits.lag, LAG_DT * np.arange(n))
-    sim = simulate(model, X[:, 0], A[:, 0], C, LAG_DT, wind)
-    Xl = np.stack([np.interp(t, sim.t, sim.states[:, i]) for i in range(6)])
-    drift_lagged = float(np.max(np.hypot(Xl[IX] - X[IX], Xl[IY] - X[IY])))
+    drift, drift_lagged = (open_loop_drifts(model, limits, req, t, X, A) if drifts
+                           else (np.nan, np.nan))
     L = model.params["principal"]["L"]
     B = model.params["principal"]["B"]
     if band.enabled:
@@ -134,9 +126,9 @@ def verify(model: ShipModel, limits: ActuatorLimits, port: Port, dom: DomainPara
                          np.max(lo - G[:, IU] - band_allowance(lo0 - s0[IU], tg)), 0.0))
     else:
         viol = 0.0
-    polys = [shapely.Polygon(p) for p in domain_vertices(
-        dom, G[:, IX], G[:, IY], G[:, IPSI], G[:, IU], G[:, IV])]
-    hulls = [shapely.Polygon(ship_outline(g[IX], g[IY], g[IPSI], L, B)) for g in G]
+    polys = shapely.polygons(domain_vertices(dom, G[:, IX], G[:, IY], G[:, IPSI], G[:, IU],
+                                             G[:, IV]))
+    hulls = shapely.polygons(ship_outline(G[:, IX], G[:, IY], G[:, IPSI], L, B))
     water = port.water
     contained = shapely.contains(water, polys)
     inside = bool(np.all(contained))
@@ -160,3 +152,20 @@ def verify(model: ShipModel, limits: ActuatorLimits, port: Port, dom: DomainPara
                and err["speed"] <= np.sqrt(2) * tol.speed + 1e-3)
     return Checks(max_defect, drift, drift_lagged, viol <= BAND_TOL, viol, inside, hull_inside,
                   min_clear, err, bool(term_ok), True, collision)
+
+
+def open_loop_drifts(model: ShipModel, limits: ActuatorLimits, req: PlanRequest,
+                     t: np.ndarray, X: np.ndarray, A: np.ndarray) -> tuple[float, float]:
+    """Largest distance [m] of the knots from the plan's actuators integrated open loop from
+    the start over the whole horizon: with the exact ramps, and with the physical (lagged)
+    actuators driven by the lead command. Reported, not pass criteria: the ship's weak yaw
+    stability amplifies tiny differences over minutes."""
+    wind = (req.wind_speed, req.wind_direction)
+    _, Xf = replay(model, X[:, 0], t, A.T, SIM_DT, wind)
+    Xk = Xf[np.concatenate([[0], np.cumsum(knot_steps(t, SIM_DT))])].T
+    drift = float(np.max(np.hypot(Xk[IX] - X[IX], Xk[IY] - X[IY])))
+    n = max(1, int(np.ceil(t[-1] / LAG_DT)))
+    C = plan_command(t, A.T, limits.lag, LAG_DT * np.arange(n))
+    sim = simulate(model, X[:, 0], A[:, 0], C, LAG_DT, wind)
+    Xl = np.stack([np.interp(t, sim.t, sim.states[:, i]) for i in range(6)])
+    return drift, float(np.max(np.hypot(Xl[IX] - X[IX], Xl[IY] - X[IY])))

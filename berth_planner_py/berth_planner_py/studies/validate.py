@@ -24,7 +24,7 @@ from ..frames import wrap_angle
 from ..planner import Planner
 from ..problem import PlannerOptions, SpeedBand
 from ..ships.model import IPSI, IR, IU, IV, IX, IY, STATE_NAMES
-from ..simulate import replay_function
+from ..simulate import replay
 from .cases import case_request
 
 #: Validation start: paper case 6 (wind included), band off (paper: speed reduction excluded).
@@ -50,12 +50,8 @@ def score(planner: Planner, req, tf: float, A: np.ndarray) -> Scored:
     by re-simulating them exactly (linear ramps, RK4)."""
     lim = planner.limits
     tk = np.linspace(0.0, tf, A.shape[1])
-    t = np.linspace(0.0, tf, N_STEPS + 1)
-    Ag = np.stack([np.interp(t, tk, A[j]) for j in range(A.shape[0])])
-    F = replay_function(planner.model, N_STEPS)
-    X = np.asarray(F(np.array(req.start), Ag[:, :-1], Ag[:, 1:],
-                     np.array([req.wind_speed, req.wind_direction]), tf / N_STEPS)).T
-    X = np.vstack([np.array(req.start)[None, :], X])
+    t, X = replay(planner.model, req.start, tk, A.T, tf / N_STEPS,
+                  (req.wind_speed, req.wind_direction))
     if not np.all(np.isfinite(X)):
         return Scored(1e6, tf, 1e6, t, X)
     g = req.goal
