@@ -14,15 +14,19 @@ from .ships.model import IPSI, IR, IU, IX, IY
 
 @dataclass
 class Guess:
-    """Knot values (X (6, N+1) lab order, A (n_act, N+1)), tf [s], how it was made, and the
-    solver multipliers to warm-start with (or None)."""
+    """Knot values (X (6, N+1) lab order, A (n_act, N+1)), tf [s] and how it was made
+    (``linear``/``route``: the linear guess; ``previous``: a plan shifted in time; a
+    ``+reassign`` suffix: a failed iterate retried in a re-assigned corridor)."""
 
     X: np.ndarray
     A: np.ndarray
     tf: float
     init: str
-    lam_x: np.ndarray | None = None
-    lam_g: np.ndarray | None = None
+
+    @property
+    def warm(self) -> bool:
+        """Close to a solution (a previous plan, or an iterate): the warm-start solver."""
+        return self.init.startswith("previous") or self.init.endswith("+reassign")
 
 
 def _speed_profile(D: np.ndarray, u0: float, band: SpeedBand, L: float) -> np.ndarray:
@@ -82,8 +86,7 @@ def linear_guess(req: PlanRequest, route: np.ndarray, N: int, neutral: np.ndarra
 
 
 def shifted_guess(prev_t: np.ndarray, prev_X: np.ndarray, prev_A: np.ndarray, dt: float,
-                  req: PlanRequest, a0: np.ndarray, tf_bounds: tuple[float, float],
-                  lam_x=None, lam_g=None) -> Guess:
+                  req: PlanRequest, a0: np.ndarray, tf_bounds: tuple[float, float]) -> Guess:
     """The previous plan (knot times prev_t from its own stamp) shifted by dt [s] to the new
     request time, re-sampled on a uniform grid; knot 0 replaced by the current state."""
     N = prev_X.shape[1] - 1
@@ -96,7 +99,7 @@ def shifted_guess(prev_t: np.ndarray, prev_X: np.ndarray, prev_A: np.ndarray, dt
     X[IPSI] += np.round((req.start[IPSI] - X[IPSI, 0]) / (2 * np.pi)) * 2 * np.pi
     X[:, 0] = req.start
     A[:, 0] = a0
-    return Guess(X, A, tf, "previous", lam_x, lam_g)
+    return Guess(X, A, tf, "previous")
 
 
 def surge_balanced_actuators(model, limits, X: np.ndarray, tf: float, wind) -> np.ndarray:

@@ -48,6 +48,8 @@ from .verify import Checks, open_loop_drifts, verify
 CORRIDOR_SPACING = 4.0  # m between corridor seeds along the route
 ROUTE_MARGIN = 1.0  # m kept from land by the guide route (about the domain's half-width)
 GUESS_TURN_RADIUS = 6.0  # m, turning radius of the guessed path (ship A turns at ~4 m)
+#: A warm start keeps the previous corridor while its guess fits it to this [m].
+CORRIDOR_REUSE_TOL = 0.02
 #: Early stop (PlannerOptions.early_stop): (window [iterations], relative objective decrease
 #: over the window below which the objective counts as settled, minimum iterations), for
 #: cold and warm solves (decisions.md, "Early stop").
@@ -79,8 +81,7 @@ class _Solution:
     X: np.ndarray
     A: np.ndarray
     stamp: float
-    lam_x: np.ndarray
-    lam_g: np.ndarray
+    regions: list | None = None  # the corridor it was solved in
 
 
 def domain_params(model) -> DomainParams:
@@ -174,39 +175,65 @@ class Planner:
         prev = self._previous(previous)
         if (warm is None or warm) and prev is not None:
             guess = shifted_guess(prev.t, prev.X, prev.A, req.stamp - prev.stamp, req, a0,
-                                  tf_bounds, prev.lam_x, prev.lam_g)
+                                  tf_bounds)
         if guess is None:
             guess = linear_guess(req, route, N, self._neutral(a0), o.speed_band, self.L,
                                  tf_bounds, 0.5 * o.goal_tolerance.position)
             guess.A = surge_balanced_actuators(self.model, self.limits, guess.X, guess.tf,
                                                (req.wind_speed, req.wind_direction))
             guess.A[:, 0] = a0
-        regions = None
+        regions = assignment = None
         if o.collision_avoidance and o.collision_formulation == "support":
-            # corridor along the path the guess follows (the previous plan when warm)
-            path = route if guess.init != "previous" else self._guess_path(guess, route)
-            regions = corridor(self.port, path, CORRIDOR_SPACING, max_halfplanes=o.halfplanes)
+            regions, assignment = self._corridor(guess, route, prev)
         result = None
         # one bound for the whole call, the corridor re-assignment included
         budget = o.max_solve_time if time_budget is None else min(o.max_solve_time,
                                                                    max(time_budget, 0.0))
         deadline = t_start + budget
         for attempt in range(2):
-            P = self._parameters(req, guess, regions)
+            P = self._parameters(req, guess, regions, assignment)
+            assignment = None  # a retry re-assigns along the failed iterate
             excess = self._domain_excess(req, P, float(np.clip(guess.tf, *tf_bounds)))
-            V, lam_x, lam_g, stats = self._solve(req, guess, P, a0, tf_bounds, deadline,
-                                                 excess)
+            V, stats = self._solve(req, guess, P, a0, tf_bounds, deadline, excess)
             X, A, tf = tr.layout.unpack(V, tr.a_scale)
-            result = self._finish(req, X, A, tf, V, P, lam_x, lam_g, stats, guess.init,
-                                  t_start, excess)
+            result = self._finish(req, X, A, tf, V, P, stats, guess.init, t_start, excess,
+                                  regions)
             out_of_time = time.perf_counter() > deadline - 0.1 * budget
             if result.ok or regions is None or attempt == 1 or out_of_time:
                 break
             # re-assign the corridor regions along the failed iterate and try once more
-            guess = Guess(X, A, tf, guess.init + "+reassign", lam_x, lam_g)
+            guess = Guess(X, A, tf, guess.init + "+reassign")
         return result
 
     # -- helpers --------------------------------------------------------------------------
+    def _corridor(self, guess: Guess, route: np.ndarray, prev: _Solution | None):
+        """Convex free regions along the path the guess follows, and the guess's samples'
+        region assignment (None: assign later). A warm start keeps the previous plan's
+        corridor while the shifted guess still fits it (every sample's domain within
+        CORRIDOR_REUSE_TOL of its region): growing a corridor costs ~60 ms."""
+        o = self.options
+        warm = guess.init == "previous"
+        if warm and prev is not None and prev.regions is not None:
+            idx, fit = self._assign(prev.regions, guess)
+            if fit <= CORRIDOR_REUSE_TOL:
+                return prev.regions, idx
+        path = self._guess_path(guess, route) if warm else route
+        return corridor(self.port, path, CORRIDOR_SPACING, max_halfplanes=o.halfplanes), None
+
+    def _assign(self, regions, guess: Guess) -> tuple[list[int], float]:
+        """Region of each collision sample of the guess (monotone along the corridor) and
+        the worst excess [m] of a sample's domain over its region (the start excluded)."""
+        tr = self.transcription
+        ts = np.linspace(0.0, guess.tf, tr.S)
+        tk = np.linspace(0.0, guess.tf, tr.N + 1)
+        Xs = [np.interp(ts, tk, guess.X[i]) for i in range(6)]
+        shapes = domain_vertices(self.dom, Xs[IX], Xs[IY], Xs[IPSI], Xs[IU], Xs[IV])
+        idx = assign_regions(regions, shapes, pin_ends=False)
+        ia = np.asarray(idx)
+        fit = max(float(np.max(regions[i].signed_distance(shapes[1:][ia[1:] == i])))
+                  for i in np.unique(ia[1:]))
+        return idx, fit
+
     def _guess_path(self, guess: Guess, route: np.ndarray) -> np.ndarray:
         """The guess's knot positions as a polyline, or the route where it leaves the water."""
         path = np.column_stack([guess.X[IX], guess.X[IY]])
@@ -260,19 +287,18 @@ class Planner:
             A = np.stack([np.asarray(plan["actuators"][n], float) for n in self.limits.names])
             if X.shape[1] != self.options.n_segments + 1 or A.shape[1] != X.shape[1]:
                 return None
-            return _Solution(t, X, A, float(plan.get("stamp", 0.0)), None, None)
+            return _Solution(t, X, A, float(plan.get("stamp", 0.0)))
         except (KeyError, TypeError, ValueError):
             return None
 
-    def _parameters(self, req: PlanRequest, guess: Guess, regions) -> np.ndarray:
+    def _parameters(self, req: PlanRequest, guess: Guess, regions,
+                    assignment: list[int] | None = None) -> np.ndarray:
+        """NLP parameters: goal, wind, and each collision sample's half-planes (its region
+        from ``assignment``, or assigned along the guess here)."""
         tr = self.transcription
         m, S = tr.m, tr.S
         if regions is not None:
-            ts = np.linspace(0.0, guess.tf, S)
-            tk = np.linspace(0.0, guess.tf, tr.N + 1)
-            Xs = [np.interp(ts, tk, guess.X[i]) for i in range(6)]
-            shapes = domain_vertices(self.dom, Xs[IX], Xs[IY], Xs[IPSI], Xs[IU], Xs[IV])
-            idx = assign_regions(regions, shapes, pin_ends=False)
+            idx = assignment if assignment is not None else self._assign(regions, guess)[0]
             Ahp, bhp = stacked_halfplanes(regions, idx, m)  # (S, m, 2), (S, m)
             Ahp, bhp = Ahp.copy(), bhp.copy()
             Ahp[0] = [1.0, 0.0]  # the start is data: no constraint on it
@@ -333,12 +359,10 @@ class Planner:
         lbx, ubx = self._bounds(req, a0, tf_bounds)
         x0 = tr.layout.pack(guess.X, guess.A, float(np.clip(guess.tf, *tf_bounds)), tr.a_scale)
         x0 = np.clip(x0, lbx, ubx)
-        warm = guess.lam_g is not None and guess.lam_g.size == tr.lbg.size
+        warm = guess.warm
         solver = tr.solver(warm=warm)
         ubg = self._ubg(req, float(np.clip(guess.tf, *tf_bounds)), guess.X, excess)
         args = {"x0": x0, "p": P, "lbx": lbx, "ubx": ubx, "lbg": tr.lbg, "ubg": ubg}
-        if warm:
-            args |= {"lam_x0": guess.lam_x, "lam_g0": guess.lam_g}
         accepted: list = []
 
         def accept(x: np.ndarray) -> bool:
@@ -361,7 +385,7 @@ class Planner:
         V = np.asarray(sol["x"]).ravel()
         if tr.monitor.reason == "settled" and accepted and np.array_equal(accepted[0], V):
             stats["checks"] = accepted[1]  # verified in the callback: not again
-        return V, np.asarray(sol["lam_x"]).ravel(), np.asarray(sol["lam_g"]).ravel(), stats
+        return V, stats
 
     def _verify(self, req, t: np.ndarray, X: np.ndarray, A: np.ndarray,
                 excess: float = 0.0, drifts: bool = True) -> Checks:
@@ -404,8 +428,8 @@ class Planner:
             out[name] = float(np.max(v)) if v.size else 0.0
         return out
 
-    def _finish(self, req, X, A, tf, V, P, lam_x, lam_g, stats, init, t_start,
-                excess: float = 0.0) -> PlanResult:
+    def _finish(self, req, X, A, tf, V, P, stats, init, t_start,
+                excess: float = 0.0, regions: list | None = None) -> PlanResult:
         o = self.options
         N = o.n_segments
         t = np.linspace(0.0, tf, N + 1)
@@ -448,7 +472,7 @@ class Planner:
                          {"return_status": ret, "violations": viol, "init": init,
                           "nlp_time": stats.get("wall", 0.0), "warm": stats.get("warm")})
         if res.ok:
-            self.last = _Solution(t, X, A, req.stamp, lam_x, lam_g)
+            self.last = _Solution(t, X, A, req.stamp, regions)
             self.last_valid_plan = plan
         return res
 

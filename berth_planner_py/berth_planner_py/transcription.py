@@ -285,8 +285,8 @@ class Transcription:
         self.monitor = SolveMonitor(self.layout.nv, int(self.g.numel()), n_p)
 
     def solver(self, warm: bool) -> ca.Function:
-        """IPOPT on this NLP: cold (linear guess) or warm (primal-dual start). Both share
-        the compiled oracles."""
+        """IPOPT on this NLP: cold (linear guess) or warm (a guess close to a solution, e.g.
+        the previous plan shifted in time). Both share the compiled oracles."""
         key = "warm" if warm else "cold"
         if key not in self._solvers:
             o = self.options
@@ -309,10 +309,11 @@ class Transcription:
                 "iteration_callback": self.monitor,
             }
             if warm:
-                opts |= {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-4,
-                         "ipopt.warm_start_bound_push": 1e-6,
-                         "ipopt.warm_start_mult_bound_push": 1e-6,
-                         "ipopt.warm_start_slack_bound_push": 1e-6}
+                # primal warm start: a small fixed barrier, the guess kept close to its
+                # active bounds; no multipliers (measured: 3x fewer iterations than IPOPT's
+                # primal-dual warm start, decisions.md "Warm start")
+                opts |= {"ipopt.mu_strategy": "monotone", "ipopt.mu_init": 1e-4,
+                         "ipopt.bound_push": 1e-5, "ipopt.bound_frac": 1e-5}
             else:
                 opts |= {"ipopt.mu_init": 1e-2}
             if self.compiled and self._library is None:

@@ -92,5 +92,4 @@ class SlsqpPlanner(Planner):
             V, nit, status = last["x"], last["nit"], "Maximum_WallTime_Exceeded"
         stats = {"return_status": status, "iter_count": nit,
                  "wall": time.perf_counter() - t0, "warm": False}
-        # no multipliers: the next call starts cold (lam_g of the wrong size)
-        return np.asarray(V, float), np.zeros(tr.layout.nv), np.zeros(0), stats
+        return np.asarray(V, float), stats
