@@ -76,8 +76,16 @@ def step_functions(model: ShipModel) -> tuple[ca.Function, ca.Function]:
 def accumulated(model: ShipModel) -> list[ca.Function]:
     """The step functions accumulated over each size K of CHUNKS (``sim_K``, ``ramp_K``):
     inputs after the state are one column per step; outputs the state after each step."""
-    return [f.mapaccum(f"{f.name().split('_')[0]}_{K}", K) for f in step_functions(model)
-            for K in CHUNKS]
+    out = []
+    for f in step_functions(model):
+        kind = f.name().split("_")[0]
+        for K in CHUNKS:
+            if K == 1:  # mapaccum over one step returns the step itself: rename it
+                x = f.sx_in()
+                out.append(ca.Function(f"{kind}_1", x, f.call(x), f.name_in(), f.name_out()))
+            else:
+                out.append(f.mapaccum(f"{kind}_{K}", K))
+    return out
 
 
 @lru_cache(maxsize=32)

@@ -56,6 +56,14 @@ def test_a_run_does_not_depend_on_how_it_is_cut_into_calls(model):
     np.testing.assert_allclose(whole.states[333], first.states[-1], atol=1e-12)
     np.testing.assert_allclose(whole.states[-1], rest.states[-1], atol=1e-10)
     assert whole.states.shape == (701, 6) and np.all(np.isfinite(whole.states))
+    # every call size is used: 513 = 512 + 1, and single steps
+    run = simulate.simulate(model, x0, a0, C[:513], 0.05, WIND)
+    np.testing.assert_allclose(run.states[-1], whole.states[513], atol=1e-12)
+    x, a = np.asarray(x0, float), a0
+    for k in range(9):
+        one = simulate.simulate(model, x, a, C[k:k + 1], 0.05, WIND)
+        x, a = one.states[-1], one.actuators[-1]
+    np.testing.assert_allclose(x, whole.states[9], atol=1e-12)
 
 
 def test_replay_steps_end_on_the_knots_and_restarts_start_each_interval(model):
