@@ -81,3 +81,24 @@ def test_local_and_dask_reports_match(tmp_path):
         if c["outcome"] == "feasible":  # each feasible case's plan is kept for replay
             plan = json.loads((tmp_path / "local" / c["plan"]).read_text())
             assert plan["checks"]["passed"] is True
+
+
+def test_an_error_in_one_attempt_is_recorded_not_raised(monkeypatch):
+    """A bug hit by one case ends that attempt (recorded with the exception), not the
+    study; the next strategy still runs."""
+    from berth_planner_py.studies import feasibility
+
+    calls = []
+
+    def attempt(cfg, strategy, case):
+        calls.append(strategy)
+        raise KeyError("sim_1")
+
+    monkeypatch.setattr(feasibility, "_attempt", attempt)
+    monkeypatch.setattr(feasibility, "braking_check", lambda cfg, case: {"stops_in_water": True})
+    case = random_case(0, seed=5)
+    rec = feasibility.solve_case(case, StudyConfig(retries=1))
+    assert calls == [None, "relaxed_then_full"]
+    assert not rec["feasible"] and rec["attempt"] is None
+    assert [a["status"] for a in rec["attempts"]] == ["error", "error"]
+    assert "KeyError" in rec["explanation"]["binding"]

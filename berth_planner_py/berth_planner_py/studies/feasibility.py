@@ -166,6 +166,21 @@ def braking_check(cfg: StudyConfig, case: dict, duration: float = 120.0) -> dict
             "stop_distance": float(np.hypot(X[stop, IX] - X[0, IX], X[stop, IY] - X[0, IY]))}
 
 
+def _attempt(cfg: StudyConfig, strategy: str | None, case: dict):
+    """One attempt: the cold plan (strategy None) or a recomputation strategy."""
+    if strategy is None:
+        pl = _planner(cfg)
+        pl.last = None
+        return pl.plan(_request(pl, case), warm=False)
+    if strategy == "relaxed_then_full":
+        return _homotopy(cfg, {"speed_band": SpeedBand(enabled=False)}, case)
+    if strategy == "other_n":
+        pl = _planner(cfg, n_segments=20)
+        pl.last = None
+        return pl.plan(_request(pl, case), warm=False)
+    return _homotopy(cfg, {"collision_margin": -0.3}, case)  # margin_homotopy
+
+
 def solve_case(case: dict, cfg: StudyConfig) -> dict:
     """All attempts of one case: the cold plan, then the recomputation strategies until one
     is feasible. Returns a JSON-able record including the final plan."""
@@ -175,18 +190,14 @@ def solve_case(case: dict, cfg: StudyConfig) -> dict:
     runs = [("linear_guess", None), *[(s, s) for s in STRATEGIES[: cfg.retries]]]
     for label, strategy in runs:
         t0 = time.perf_counter()
-        if strategy is None:
-            pl = _planner(cfg)
-            pl.last = None
-            res = pl.plan(_request(pl, case), warm=False)
-        elif strategy == "relaxed_then_full":
-            res = _homotopy(cfg, {"speed_band": SpeedBand(enabled=False)}, case)
-        elif strategy == "other_n":
-            pl = _planner(cfg, n_segments=20)
-            pl.last = None
-            res = pl.plan(_request(pl, case), warm=False)
-        else:  # margin_homotopy
-            res = _homotopy(cfg, {"collision_margin": -0.3}, case)
+        try:
+            res = _attempt(cfg, strategy, case)
+        except Exception as exc:  # a bug must not end a 200-case study: record it
+            attempts.append({"strategy": label, "status": "error", "feasible": False,
+                             "solve_time": round(time.perf_counter() - t0, 3),
+                             "iterations": 0, "tf": None,
+                             "reason": f"error: {type(exc).__name__}: {exc}"})
+            continue
         attempts.append(_attempt_record(label, res, time.perf_counter() - t0))
         if res.plan is not None:
             plan = res.plan
