@@ -16,17 +16,15 @@ from .ships.model import IPSI, IR, IU, IX, IY
 class Guess:
     """Knot values (X (6, N+1) lab order, A (n_act, N+1)), tf [s] and how it was made
     (``linear``/``route``: the linear guess; ``previous``: a plan shifted in time; a
-    ``+reassign`` suffix: a failed iterate retried in a re-assigned corridor)."""
+    ``+reassign`` suffix: a failed iterate retried in a re-assigned corridor). ``warm``:
+    close to a solution of this same problem (the planner's own last plan, or its
+    iterate), so the warm-start solver applies."""
 
     X: np.ndarray
     A: np.ndarray
     tf: float
     init: str
-
-    @property
-    def warm(self) -> bool:
-        """Close to a solution (a previous plan, or an iterate): the warm-start solver."""
-        return self.init.startswith("previous") or self.init.endswith("+reassign")
+    warm: bool = False
 
 
 def _speed_profile(D: np.ndarray, u0: float, band: SpeedBand, L: float) -> np.ndarray:

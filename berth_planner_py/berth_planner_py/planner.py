@@ -176,6 +176,9 @@ class Planner:
         if (warm is None or warm) and prev is not None:
             guess = shifted_guess(prev.t, prev.X, prev.A, req.stamp - prev.stamp, req, a0,
                                   tf_bounds)
+            # a plan handed in (a file, another problem's solution in a homotopy) may be
+            # far from this problem's solution: the cold solver, started from it
+            guess.warm = previous is None
         if guess is None:
             guess = linear_guess(req, route, N, self._neutral(a0), o.speed_band, self.L,
                                  tf_bounds, 0.5 * o.goal_tolerance.position)
@@ -202,7 +205,7 @@ class Planner:
             if result.ok or regions is None or attempt == 1 or out_of_time:
                 break
             # re-assign the corridor regions along the failed iterate and try once more
-            guess = Guess(X, A, tf, guess.init + "+reassign")
+            guess = Guess(X, A, tf, guess.init + "+reassign", warm=True)
         return result
 
     # -- helpers --------------------------------------------------------------------------

@@ -107,6 +107,9 @@ def run_bench(ship: str = "A", cases=tuple(PAPER_CASES), scaling=(25, 50),
                                                   "time_cap": baseline_cap}
             ratios[f"{name}_cold_median_over_planner_cold_median"] = float(
                 np.median(b_t) / np.median(p_t))
+            # a failed baseline solve ran until its cap (or gave up): its time is a lower
+            # bound of what success would have cost, so the ratio is one too
+            ratios[f"{name}_ratio_is_lower_bound"] = not all(b_ok)
             ratios[f"planner_success_over_{name}_success"] = (
                 float(np.mean(p_ok) / np.mean(b_ok)) if any(b_ok) else None)
     scale = []
