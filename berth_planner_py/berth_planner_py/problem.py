@@ -125,7 +125,7 @@ class PlannerOptions:
     max_rk4_step: float = 2.5
     goal_tolerance: GoalTolerance = field(default_factory=GoalTolerance)
     terminal_hold: bool | None = None  # None: on for ships with a bow thruster
-    halfplanes: int = 12
+    halfplanes: int = 8  # faces per convex free region (decisions.md, "Collision avoidance")
     collision_margin: float = 0.0
     saturation_profile: str | None = None
     codegen: str = "auto"  # "auto": compiled C oracles when a C compiler exists; "off": VM
@@ -141,6 +141,9 @@ class PlannerOptions:
             raise bad("n_segments", "expected an integer in [2, 400]")
         if not isinstance(self.rk4_substeps, int) or not 1 <= self.rk4_substeps <= 20:
             raise bad("rk4_substeps", "expected an integer in [1, 20]")
+        if not isinstance(self.halfplanes, int) or not 6 <= self.halfplanes <= 32:
+            raise bad("halfplanes", "expected an integer in [6, 32] (a region around a "
+                      "shoreline corner needs up to 6 faces)")
         if self.objective not in OBJECTIVES:
             raise bad("objective", f"expected one of {', '.join(OBJECTIVES)}")
         if self.codegen not in CODEGEN:
