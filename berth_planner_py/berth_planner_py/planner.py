@@ -53,7 +53,7 @@ CORRIDOR_REUSE_TOL = 0.02
 #: Early stop (PlannerOptions.early_stop): (window [iterations], relative objective decrease
 #: over the window below which the objective counts as settled, minimum iterations), for
 #: cold and warm solves (decisions.md, "Early stop").
-EARLY_STOP_COLD = (40, 5e-4, 50)  # L-BFGS plateaus for ~25 iterations (decisions.md)
+EARLY_STOP_COLD = (30, 5e-4, 40)  # plateaus (decisions.md, "Early stop")
 EARLY_STOP_WARM = (5, 1e-3, 3)
 
 

@@ -318,8 +318,11 @@ class Transcription:
                 opts |= {"ipopt.mu_strategy": "monotone", "ipopt.mu_init": 1e-4,
                          "ipopt.bound_push": 1e-5, "ipopt.bound_frac": 1e-5}
             else:
-                # LOQO's barrier rule: ~10 % fewer iterations than the quality function
-                opts |= {"ipopt.mu_init": 1e-2, "ipopt.mu_oracle": "loqo"}
+                opts |= {"ipopt.mu_init": 1e-2}
+                if o.hessian == "limited-memory":
+                    # LOQO's barrier rule: ~10 % fewer L-BFGS iterations than the quality
+                    # function (with the exact Hessian it doubled the solve times)
+                    opts["ipopt.mu_oracle"] = "loqo"
             if self.compiled and self._library is None:
                 self._library = oracle_library(self.nlp,
                                                hessian=o.hessian == "exact") or ""
