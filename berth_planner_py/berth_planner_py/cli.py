@@ -284,8 +284,9 @@ def cmd_validate(args) -> int:
     print(f"CMA-ES cost {rep['cmaes']['cost']:.1f} in {rep['cmaes']['time']:.0f} s; planner "
           f"(linear guess) {rep['planner_linear']['cost']:.1f} in "
           f"{rep['planner_linear']['time']:.1f} s; from CMA-ES "
-          f"{rep['planner_from_cmaes']['cost']:.1f}; speed-up {rep['speedup'] or 0:.0f}x "
-          f"-> {args.out}/report.json")
+          f"{rep['planner_from_cmaes']['cost']:.1f}; speed-up "
+          + (f"{rep['speedup']:.0f}x" if rep["speedup"] else "none (no verified plan of ours)")
+          + f" -> {args.out}/report.json")
     return 0
 
 
