@@ -7,7 +7,7 @@ Jacobian, the Hessian of the Lagrangian) are therefore generated as C, compiled 
 library named by the hash of the source, and IPOPT is created on that library. The first
 build of a new NLP takes about a minute; later builds (any process, same NLP) load the
 cached library in milliseconds. The simulator's fixed-step integrators are compiled the
-same way (:func:`compiled_functions`, a library of a few kB built in about a second).
+same way (:func:`compiled_functions`, a ~150 kB library built in about a second).
 Without a C compiler the caller falls back to the virtual machine.
 
 Cache directory: ``$BERTH_PLANNER_CACHE``, else ``$XDG_CACHE_HOME/berth_planner``, else
