@@ -27,7 +27,7 @@ def _commands(model, n: int, seed: int = 3) -> np.ndarray:
 @pytest.mark.skipif(compiled.find_compiler() is None, reason="no C compiler")
 def test_compiled_integrators_match_the_virtual_machine(model):
     fast = simulate._integrators(model)
-    assert type(fast["sim_8"]).__name__ == "Function"
+    assert fast["sim_8"].class_name() == "External"  # loaded from the compiled library
     rng = np.random.default_rng(0)
     z = np.concatenate([[2.0, 0.3, -1.0, 0.05, 0.7, 0.01], _commands(model, 1)[0]])
     C = _commands(model, 8).T
