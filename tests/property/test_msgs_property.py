@@ -8,6 +8,7 @@
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 import random
@@ -267,6 +268,12 @@ NASTY = [math.nan, math.inf, -math.inf, True, False, None, "", 0, -1, 1e308, 2**
          -(2**63) - 1, 10**400, [], {}, [[[]]], "berth_msgs_json/Plan/1", "x", 0.5, [1, 2]]
 
 
+def _nasty(rnd: random.Random) -> Any:
+    """A fresh copy of a NASTY value: a shared list inserted twice and then mutated made a
+    document that contains itself (infinite recursion in _paths), and leaked into NASTY."""
+    return copy.deepcopy(rnd.choice(NASTY))
+
+
 @FAST
 @given(any_message, st.integers(min_value=0, max_value=2**32 - 1))
 def test_mutated_valid_messages(msg: Any, seed: int) -> None:
@@ -283,15 +290,15 @@ def test_mutated_valid_messages(msg: Any, seed: int) -> None:
         key = path[-1]
         action = rnd.choice(["replace", "delete", "wrap", "insert"])
         if action == "replace":
-            parent[key] = rnd.choice(NASTY)
+            parent[key] = _nasty(rnd)
         elif action == "delete":
             del parent[key]
         elif action == "wrap":
             parent[key] = [parent[key]]
         elif isinstance(parent, list):
-            parent.insert(key, rnd.choice(NASTY))
+            parent.insert(key, _nasty(rnd))
         else:
-            parent[rnd.choice(["extra", "schema", "t", "", "states"])] = rnd.choice(NASTY)
+            parent[rnd.choice(["extra", "schema", "t", "", "states"])] = _nasty(rnd)
     try:
         text = json.dumps(doc)  # NaN/Infinity allowed on purpose: the decoder must reject them
     except ValueError:  # 10**400 cannot be printed as JSON text: go through from_dict instead
