@@ -215,12 +215,12 @@ class Planner:
         corridor while the shifted guess still fits it (every sample's domain within
         CORRIDOR_REUSE_TOL of its region): growing a corridor costs ~60 ms."""
         o = self.options
-        warm = guess.init == "previous"
-        if warm and prev is not None and prev.regions is not None:
+        shifted = guess.init == "previous"  # a previous plan (ours or handed in)
+        if shifted and prev is not None and prev.regions is not None:
             idx, fit = self._assign(prev.regions, guess)
             if fit <= CORRIDOR_REUSE_TOL:
                 return prev.regions, idx
-        path = self._guess_path(guess, route) if warm else route
+        path = self._guess_path(guess, route) if shifted else route
         return corridor(self.port, path, CORRIDOR_SPACING, max_halfplanes=o.halfplanes), None
 
     def _assign(self, regions, guess: Guess) -> tuple[list[int], float]:

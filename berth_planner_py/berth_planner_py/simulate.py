@@ -51,26 +51,31 @@ def step_functions(model: ShipModel) -> tuple[ca.Function, ca.Function]:
     z, c, w, dt = sym("z", 6 + na), sym("c", na), sym("w", 2), sym("dt")
     rate, lag = ca.DM(lim.rate), ca.DM(lim.lag)
 
-    def zdot(zz):
+    def zdot(zz, _frac):
         return ca.vertcat(model.f(zz[:6], zz[6:], w), lag_rate(zz[6:], c, rate, lag))
 
-    k1 = zdot(z)
-    k2 = zdot(z + dt / 2 * k1)
-    k3 = zdot(z + dt / 2 * k2)
-    k4 = zdot(z + dt * k3)
-    sim = ca.Function("sim_step", [z, c, w, dt],
-                      [z + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)]).expand()
+    sim = ca.Function("sim_step", [z, c, w, dt], [_rk4(zdot, z, dt)]).expand()
     x, a0, a1 = sym("x", 6), sym("a0", na), sym("a1", na)
     reset, xr = sym("reset"), sym("xr", 6)
-    xi = x + reset * (xr - x)
     am = 0.5 * (a0 + a1)
-    k1 = model.f(xi, a0, w)
-    k2 = model.f(xi + dt / 2 * k1, am, w)
-    k3 = model.f(xi + dt / 2 * k2, am, w)
-    k4 = model.f(xi + dt * k3, a1, w)
+    acts = {0.0: a0, 0.5: am, 1.0: a1}  # actuator positions at the RK4 stages
+
+    def xdot(xx, frac):
+        return model.f(xx, acts[frac], w)
+
     ramp = ca.Function("ramp_step", [x, a0, a1, w, dt, reset, xr],
-                       [xi + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)]).expand()
+                       [_rk4(xdot, x + reset * (xr - x), dt)]).expand()
     return sim, ramp
+
+
+def _rk4(deriv, x, dt):
+    """One classical RK4 step of dx/dt = deriv(x, frac), frac the stage's fraction of the
+    step (0, 0.5, 0.5, 1)."""
+    k1 = deriv(x, 0.0)
+    k2 = deriv(x + dt / 2 * k1, 0.5)
+    k3 = deriv(x + dt / 2 * k2, 0.5)
+    k4 = deriv(x + dt * k3, 1.0)
+    return x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
 def accumulated(model: ShipModel) -> list[ca.Function]:

@@ -321,7 +321,7 @@ class Transcription:
                 opts |= {"ipopt.mu_init": 1e-2}
                 if o.hessian == "limited-memory":
                     # LOQO's barrier rule: ~10 % fewer L-BFGS iterations than the quality
-                    # function (with the exact Hessian it doubled the solve times)
+                    # function (with the exact Hessian: median 25 s against 5.3 s)
                     opts["ipopt.mu_oracle"] = "loqo"
             if self.compiled and self._library is None:
                 self._library = oracle_library(self.nlp,
