@@ -252,20 +252,29 @@ def _add_hessian(p: argparse.ArgumentParser) -> None:
 
 
 def cmd_feasibility(args) -> int:
-    from .studies.feasibility import StudyConfig
+    from .studies.feasibility import DEFAULT_STRATEGIES, STRATEGIES, StudyConfig
     from .studies.study_runner import run_study
 
     if args.n < 1:
         raise InputError("n", "expected at least one case")
     if not 0 <= args.retries <= 3:
         raise InputError("retries", "expected 0 to 3 recomputations")
+    names = args.strategies if args.strategies is not None else ",".join(DEFAULT_STRATEGIES)
+    strategies = tuple(s.strip() for s in names.split(",") if s.strip())
+    unknown = [s for s in strategies if s not in STRATEGIES]
+    if unknown or len(set(strategies)) < len(strategies):
+        raise InputError("strategies", f"expected distinct names from {', '.join(STRATEGIES)}"
+                         + (f"; unknown: {', '.join(unknown)}" if unknown else ""))
+    if len(strategies) < args.retries:
+        raise InputError("strategies", f"{args.retries} recomputations need as many "
+                         f"strategies, got {len(strategies)}")
     if args.workers < 1:
         raise InputError("workers", "expected at least one worker")
     if args.scheduler is not None and not args.scheduler.startswith(("tcp://", "tls://",
                                                                      "inproc://")):
         raise InputError("scheduler", "expected a Dask address such as tcp://HOST:8786")
     cfg = StudyConfig(ship=args.ship, n_segments=args.n_segments,
-                      max_solve_time=args.max_solve_time)
+                      max_solve_time=args.max_solve_time, strategies=strategies)
     out = Path(args.out)
     rep = run_study(args.n, args.retries, args.seed, args.workers, args.scheduler, cfg, out)
     shares = ", ".join(f"{s:.1f} %" for s in rep["feasible_share_after_attempt"])
@@ -346,6 +355,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ship", default="A")
     p.add_argument("--n", type=int, default=200, help="number of random cases")
     p.add_argument("--retries", type=int, default=3, help="recomputations (0-3)")
+    p.add_argument("--strategies",
+                   help="recomputation strategies in order, comma-separated, from "
+                   "relaxed_then_full, stretched_corridor, other_n, margin_homotopy "
+                   "(default: the first three)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1,
                    help="local worker processes")

@@ -155,10 +155,24 @@ def _nearest_on_segments(
     return q, np.hypot(*(q - s).T)
 
 
+def _stretch_map(stretch: tuple[float, float] | None) -> np.ndarray | None:
+    """T (2, 2) with z' = T (z - seed): an ellipse of axis ratio ``aspect`` along
+    ``heading`` [rad] becomes a circle (None without a stretch or at aspect 1)."""
+    if stretch is None or stretch[1] == 1.0:
+        return None
+    heading, aspect = stretch
+    c, s = math.cos(heading), math.sin(heading)
+    return np.diag([1.0 / aspect, 1.0]) @ np.array([[c, s], [-s, c]])
+
+
 def _greedy_halfplanes(
-    segs: np.ndarray, seed: np.ndarray, box: tuple[float, float, float, float]
+    segs: np.ndarray,
+    seed: np.ndarray,
+    box: tuple[float, float, float, float],
+    T: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Separating half-planes between the seed and every obstacle segment within the box."""
+    """Separating half-planes between the seed and every obstacle segment within the box,
+    nearest first in the metric |T (z - seed)| (Euclidean without T)."""
     P0, P1 = segs[:, 0], segs[:, 1]
     x_min, y_min, x_max, y_max = box
     active = ~(
@@ -171,14 +185,23 @@ def _greedy_halfplanes(
     rhs: list[float] = []
     while active.any():
         idx = np.flatnonzero(active)
-        q, dist = _nearest_on_segments(P0[idx], P1[idx], seed)
-        j = int(np.argmin(dist))
-        if dist[j] > _ON_LINE:
-            n = (q[j] - seed) / dist[j]
-        else:  # seed on the boundary: use the edge's outward normal (water lies to the left)
+        if T is None:
+            qs, dist = _nearest_on_segments(P0[idx], P1[idx], seed)
+            j = int(np.argmin(dist))
+            q, n = qs[j], (qs[j] - seed) / max(dist[j], 1e-300)
+        else:  # nearest in the stretched frame, where the metric ellipse is a circle: the
+            # face tangent to it there is a face tangent to the ellipse here
+            qs, dist = _nearest_on_segments(
+                (P0[idx] - seed) @ T.T, (P1[idx] - seed) @ T.T, np.zeros(2)
+            )
+            j = int(np.argmin(dist))
+            q = seed + np.linalg.solve(T, qs[j])
+            n = T.T @ (qs[j] / max(dist[j], 1e-300))
+            n /= max(np.hypot(*n), 1e-300)
+        if dist[j] <= _ON_LINE:  # seed on the boundary: the edge's outward normal (water left)
             e = P1[idx[j]] - P0[idx[j]]
             n = np.array([e[1], -e[0]]) / max(np.hypot(*e), 1e-300)
-        c = float(n @ q[j])
+        c = float(n @ q)
         rows.append(n)
         rhs.append(c)
         e0 = P0[idx] @ n - c
@@ -198,7 +221,10 @@ def _port_segments(port: Port) -> np.ndarray:
 
 
 def free_region(
-    port: Port, seed_xy: Sequence[float] | np.ndarray, max_halfplanes: int = 16
+    port: Port,
+    seed_xy: Sequence[float] | np.ndarray,
+    max_halfplanes: int = 16,
+    stretch: tuple[float, float] | None = None,
 ) -> ConvexRegion:
     """Convex free-water region around a seed point (IRIS-like greedy separation).
 
@@ -207,7 +233,11 @@ def free_region(
     n = (q - seed)/|q - seed|), and every segment wholly on the far side is dropped. With a
     bounding box of the port, the result contains the disk around the seed of radius equal
     to the seed's clearance (unless the face cap below applies), and no boundary edge meets
-    its interior, so it lies in the water. Redundant rows are removed. If more than
+    its interior, so it lies in the water. ``stretch`` = (heading [rad], aspect >= 1)
+    measures "nearest" in the metric of an ellipse that long along the heading instead: the
+    region then contains the largest such ellipse around the seed that meets no edge, and
+    a corner ahead gives a face along the heading instead of one across it (regions for
+    an elongated ship domain moving along a route). Redundant rows are removed. If more than
     ``max_halfplanes`` (>= 6) faces remain, the box is shrunk around the seed until they
     fit (the region gets smaller, never unsafe; a box small enough to meet at most one
     shoreline corner needs at most 6 faces).
@@ -218,6 +248,11 @@ def free_region(
         raise ValueError(f"free_region: seed {seed.tolist()} is not in the water")
     if max_halfplanes < 6:  # a box around a boundary vertex can need 2 + 4 faces
         raise ValueError("free_region: max_halfplanes must be >= 6")
+    if stretch is not None and not (
+        all(math.isfinite(v) for v in stretch) and stretch[1] >= 1.0
+    ):
+        raise ValueError("free_region: stretch must be (finite heading, aspect >= 1)")
+    T = _stretch_map(stretch)
     segs = _port_segments(port)
     x_min, y_min, x_max, y_max = port.bounds
     box = (x_min - _BOX_PAD, y_min - _BOX_PAD, x_max + _BOX_PAD, y_max + _BOX_PAD)
@@ -225,7 +260,7 @@ def free_region(
         abs(box[0] - seed[0]), abs(box[2] - seed[0]), abs(box[1] - seed[1]), abs(box[3] - seed[1])
     )
     while True:
-        A, b = _prune(*_greedy_halfplanes(segs, seed, box))
+        A, b = _prune(*_greedy_halfplanes(segs, seed, box, T))
         if len(A) <= max_halfplanes or half < 1e-3:
             return ConvexRegion(A, b, seed.copy())
         half *= 0.7
@@ -434,8 +469,12 @@ def corridor(
     spacing: float,
     max_halfplanes: int = 16,
     min_overlap: float = 0.01,
+    aspect: float = 1.0,
 ) -> list[ConvexRegion]:
     """Convex regions along a route polyline (k, 2) [m], in route order.
+
+    ``aspect`` > 1 grows each region in the metric of an ellipse that long along the
+    route's direction at its seed (``free_region``'s ``stretch``).
 
     Seeds at the route vertices and every ``spacing`` m of arc length (seeds outside the
     water are skipped; an interior seed less than spacing/2 after the previous one and
@@ -459,7 +498,14 @@ def corridor(
         raise ValueError("corridor: no route point lies in the water")
 
     def grow(s: float) -> tuple[float, ConvexRegion]:
-        return s, free_region(port, _point_at(route, arc, s), max_halfplanes)
+        stretch = None
+        if aspect > 1.0:
+            d = _point_at(route, arc, min(s + 0.5, arc[-1])) - _point_at(
+                route, arc, max(s - 0.5, 0.0)
+            )
+            if np.hypot(*d) > 1e-9:
+                stretch = (math.atan2(d[1], d[0]), aspect)
+        return s, free_region(port, _point_at(route, arc, s), max_halfplanes, stretch)
 
     seeds = s_all[ok]
     chain: list[tuple[float, ConvexRegion]] = []

@@ -221,7 +221,8 @@ class Planner:
             if fit <= CORRIDOR_REUSE_TOL:
                 return prev.regions, idx
         path = self._guess_path(guess, route) if shifted else route
-        return corridor(self.port, path, CORRIDOR_SPACING, max_halfplanes=o.halfplanes), None
+        return corridor(self.port, path, CORRIDOR_SPACING, max_halfplanes=o.halfplanes,
+                        aspect=o.corridor_aspect), None
 
     def _assign(self, regions, guess: Guess) -> tuple[list[int], float]:
         """Region of each collision sample of the guess (monotone along the corridor) and

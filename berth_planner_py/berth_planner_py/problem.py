@@ -126,6 +126,7 @@ class PlannerOptions:
     goal_tolerance: GoalTolerance = field(default_factory=GoalTolerance)
     terminal_hold: bool | None = None  # None: on for ships with a bow thruster
     halfplanes: int = 8  # faces per convex free region (decisions.md, "Collision avoidance")
+    corridor_aspect: float = 1.0  # >1: regions grown along the route (corridor.free_region)
     collision_margin: float = 0.0
     saturation_profile: str | None = None
     codegen: str = "auto"  # "auto": compiled C oracles when a C compiler exists; "off": VM
@@ -144,6 +145,10 @@ class PlannerOptions:
         if not isinstance(self.halfplanes, int) or not 6 <= self.halfplanes <= 32:
             raise bad("halfplanes", "expected an integer in [6, 32] (a region around a "
                       "shoreline corner needs up to 6 faces)")
+        a = self.corridor_aspect
+        if not (_finite(a) and 1.0 <= a <= 10.0):
+            raise bad("corridor_aspect", "expected a number in [1, 10] (axis ratio of the "
+                      "ellipse that grows the corridor's regions)")
         if self.objective not in OBJECTIVES:
             raise bad("objective", f"expected one of {', '.join(OBJECTIVES)}")
         if self.codegen not in CODEGEN:

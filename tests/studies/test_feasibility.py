@@ -102,3 +102,47 @@ def test_an_error_in_one_attempt_is_recorded_not_raised(monkeypatch):
     assert not rec["feasible"] and rec["attempt"] is None
     assert [a["status"] for a in rec["attempts"]] == ["error", "error"]
     assert "KeyError" in rec["explanation"]["binding"]
+
+
+def test_recomputations_follow_the_configured_strategies(monkeypatch):
+    """Strategies run in the configured order, at most ``retries`` of them, and stop at
+    the first feasible one, which the record names."""
+    from berth_planner_py.studies import feasibility
+
+    calls = []
+
+    class Res:
+        def __init__(self, ok):
+            self.ok, self.plan, self.iterations, self.tf = ok, None, 1, 1.0
+            self.status = "feasible" if ok else "failed"
+            self.reason = self.status
+
+    def attempt(cfg, strategy, case):
+        calls.append(strategy)
+        return Res(strategy == "stretched_corridor")
+
+    monkeypatch.setattr(feasibility, "_attempt", attempt)
+    case = random_case(0, seed=5)
+    order = ("other_n", "stretched_corridor", "relaxed_then_full")
+    rec = feasibility.solve_case(case, StudyConfig(retries=3, strategies=order))
+    assert calls == [None, "other_n", "stretched_corridor"]
+    assert rec["feasible"] and rec["attempt"] == 2 and rec["strategy"] == "stretched_corridor"
+    calls.clear()
+    monkeypatch.setattr(feasibility, "braking_check", lambda cfg, case: {"stops_in_water": True})
+    rec = feasibility.solve_case(case, StudyConfig(retries=1, strategies=order))
+    assert calls == [None, "other_n"] and not rec["feasible"]
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--strategies", "relaxed_then_full,guess_harder"], "unknown: guess_harder"),
+    (["--strategies", "other_n,other_n"], "distinct"),
+    (["--strategies", "other_n", "--retries", "2"], "2 recomputations need"),
+])  # fmt: skip
+def test_feasibility_cli_rejects_bad_strategies(tmp_path, capsys, args, message):
+    from berth_planner_py.cli import main
+
+    code = main(["feasibility", "--n", "1", *args, "--out", str(tmp_path)])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "strategies" in err and message in err
+    assert not (tmp_path / "report.json").exists()

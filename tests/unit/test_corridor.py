@@ -95,6 +95,63 @@ def test_free_region_face_cap(inukai: pt.Port) -> None:
         co.free_region(inukai, EAST, max_halfplanes=5)
 
 
+def _largest_ellipse(port: pt.Port, seed, heading: float, aspect: float) -> np.ndarray:
+    """Points of the largest ellipse (aspect : 1, long axis along heading) around seed
+    that meets no shoreline edge, found by bisection on its size with shapely."""
+    th = np.linspace(0.0, 2 * np.pi, 90, endpoint=False)
+    c, s = np.cos(heading), np.sin(heading)
+
+    def ellipse(rho: float) -> np.ndarray:
+        ex, ey = aspect * rho * np.cos(th), rho * np.sin(th)
+        return np.column_stack([seed[0] + c * ex - s * ey, seed[1] + s * ex + c * ey])
+
+    lo, hi = 0.0, 100.0
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if port.water.covers(Polygon(ellipse(mid))) else (lo, mid)
+    return ellipse(0.98 * lo)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
+@given(st.floats(-17.5, 96.0), st.floats(-22.0, 36.0), st.floats(-np.pi, np.pi),
+       st.floats(1.0, 4.0))
+def test_stretched_region_holds_the_largest_ellipse(x0, y0, heading, aspect) -> None:
+    """Grown in an ellipse's metric, a region lies in the water and contains the largest
+    such ellipse around its seed (the disk property of the round metric, stretched)."""
+    port = pt.default_port()
+    assume(port.water.covers(Point(x0, y0)) and port.water.boundary.distance(Point(x0, y0))
+           > 0.05)
+    r = co.free_region(port, (x0, y0), max_halfplanes=32, stretch=(heading, aspect))
+    assert_region_ok(port, r, disk=False)
+    assert np.all(r.contains(_largest_ellipse(port, (x0, y0), heading, aspect), tol=1e-7))
+
+
+def test_stretch_of_aspect_one_is_the_round_metric(inukai: pt.Port) -> None:
+    for seed in [EAST, (30.0, 0.0), (42.7, -15.5)]:
+        a, b = co.free_region(inukai, seed), co.free_region(inukai, seed, stretch=(2.0, 1.0))
+        assert np.allclose(a.A, b.A) and np.allclose(a.b, b.b)
+    for bad in [(0.0, 0.5), (float("nan"), 2.0)]:
+        with pytest.raises(ValueError, match="stretch"):
+            co.free_region(inukai, EAST, stretch=bad)
+
+
+def test_stretched_region_reaches_past_a_corner_along_the_heading(inukai: pt.Port) -> None:
+    """A seed 1.4 m from the north shore just east of its corner (37.45, -15.35), heading
+    west past it (feasibility case 175's neighbourhood): the round metric puts a face
+    across the heading there, the stretched one a face along it, so the region reaches
+    farther ahead (measured 3.5 m against 9.9 m)."""
+    seed, heading = np.array([38.8, -14.6]), 2.9
+    ahead = seed + np.linspace(0.0, 30.0, 3001)[:, None] * [np.cos(heading), np.sin(heading)]
+
+    def reach(region: co.ConvexRegion) -> float:
+        inside = region.contains(ahead)
+        return 30.0 if inside.all() else float(np.argmin(inside)) * 0.01
+
+    round_, stretched = (co.free_region(inukai, seed, 8, s) for s in (None, (heading, 3.0)))
+    assert_region_ok(inukai, stretched, disk=False)
+    assert reach(stretched) > 2.0 * reach(round_)
+
+
 def test_free_region_rejects_land(inukai: pt.Port) -> None:
     with pytest.raises(ValueError, match="not in the water"):
         co.free_region(inukai, (-10.0, 1.0))  # on the pier
@@ -181,11 +238,12 @@ def test_route_timing(inukai: pt.Port) -> None:
     [(EAST, WEST_FACE), ((-10.0, 10.0), (-10.0, -1.0)), ((24.0, -5.0), WEST_FACE),
      ((90.0, 20.0), WEST_FACE)],
 )  # fmt: skip
-def test_corridor(inukai: pt.Port, start, goal) -> None:
+@pytest.mark.parametrize("aspect", [1.0, 3.0])
+def test_corridor(inukai: pt.Port, start, goal, aspect) -> None:
     route = co.shortest_route(inukai, start, goal, 0.6)
-    regions = co.corridor(inukai, route, spacing=3.0)
+    regions = co.corridor(inukai, route, spacing=3.0, aspect=aspect)
     assert len(regions) >= 2
-    polys = [assert_region_ok(inukai, r) for r in regions]
+    polys = [assert_region_ok(inukai, r, disk=aspect == 1.0) for r in regions]
     for a, b in itertools.pairwise(polys):
         assert a.intersection(b).area >= 0.01  # consecutive regions overlap
     for a, b in itertools.pairwise(regions):

@@ -118,6 +118,9 @@ def test_bad_options_name_the_field():
         PlannerOptions(n_segments=1).validated()
     with pytest.raises(InputError, match=r"options\.objective"):
         PlannerOptions(objective="fastest").validated()
+    for aspect in (0.5, float("nan"), 11.0, "3"):
+        with pytest.raises(InputError, match=r"options\.corridor_aspect"):
+            PlannerOptions(corridor_aspect=aspect).validated()
 
 
 def test_band_allowance_recovers_linearly_to_the_margin():

@@ -11,10 +11,14 @@ not depend on how many workers run or in which order. A case is a pure function 
 (case, config): the same seed gives the same outcomes locally, in a process pool or on a
 Dask cluster. "Feasible" means converged (or acceptable) AND verified (planner_notes §8).
 
-Recomputation strategies, in order (the paper only changed the control guess):
-``relaxed_then_full`` (solve without the speed band, warm-start the full problem from it),
-``other_n`` (a coarser discretisation, N = 20), ``margin_homotopy`` (solve with the ship
-domain allowed 0.3 m outside the water, warm-start the full problem from it).
+Recomputation strategies (the paper only changed the control guess), tried in the order
+of ``StudyConfig.strategies``: ``relaxed_then_full`` (solve without the speed band,
+warm-start the full problem from it), ``stretched_corridor`` (free regions grown in the
+metric of an ellipse STRETCHED_ASPECT times longer along the route: they reach past the
+shoreline corners a region grown with circles stops at), ``other_n`` (a coarser
+discretisation, N = 20), ``margin_homotopy`` (solve with the ship domain allowed 0.3 m
+outside the water, warm-start the full problem from it; not in the default three: it
+saved no case of the 200-case studies of sessions 4-6).
 """
 
 from __future__ import annotations
@@ -39,7 +43,9 @@ V_RANGES = {"v1": (0.2, 3.0), "v2": (0.2, 2.54), "v3": (-6.0, 4.0), "v4": (0.1, 
             "v6": (0.1, 1.0)}
 #: Feasible share after each attempt in the paper (first try, then up to 3 recomputations).
 PAPER_SHARES = (50.0, 62.5, 71.0, 75.0)
-STRATEGIES = ("relaxed_then_full", "other_n", "margin_homotopy")
+STRATEGIES = ("relaxed_then_full", "stretched_corridor", "other_n", "margin_homotopy")
+DEFAULT_STRATEGIES = STRATEGIES[:3]
+STRETCHED_ASPECT = 3.0  # about the ship domain's length/width (docs/decisions.md, "Studies")
 MAX_DRAWS = 10_000  # rejection-sampling bound per case (Algorithm 2)
 
 
@@ -52,6 +58,7 @@ class StudyConfig:
     max_solve_time: float = 60.0
     max_iter: int = 800
     retries: int = 3
+    strategies: tuple[str, ...] = DEFAULT_STRATEGIES  # recomputations, in order
 
     def options(self, **kw) -> PlannerOptions:
         return PlannerOptions(n_segments=self.n_segments, max_solve_time=self.max_solve_time,
@@ -174,6 +181,10 @@ def _attempt(cfg: StudyConfig, strategy: str | None, case: dict):
         return pl.plan(_request(pl, case), warm=False)
     if strategy == "relaxed_then_full":
         return _homotopy(cfg, {"speed_band": SpeedBand(enabled=False)}, case)
+    if strategy == "stretched_corridor":
+        pl = _planner(cfg, corridor_aspect=STRETCHED_ASPECT)
+        pl.last = None
+        return pl.plan(_request(pl, case), warm=False)
     if strategy == "other_n":
         pl = _planner(cfg, n_segments=20)
         pl.last = None
@@ -187,7 +198,7 @@ def solve_case(case: dict, cfg: StudyConfig) -> dict:
     import time
 
     attempts, plan = [], None
-    runs = [("linear_guess", None), *[(s, s) for s in STRATEGIES[: cfg.retries]]]
+    runs = [("linear_guess", None), *[(s, s) for s in cfg.strategies[: cfg.retries]]]
     for label, strategy in runs:
         t0 = time.perf_counter()
         try:
