@@ -78,6 +78,9 @@ def _options(args):
         kw["collision_avoidance"] = False
     if getattr(args, "hessian", None) is not None:
         kw["hessian"] = args.hessian
+    for name in ("halfplanes", "corridor_aspect"):
+        if getattr(args, name, None) is not None:
+            kw[name] = getattr(args, name)
     return PlannerOptions(**kw).validated()
 
 
@@ -241,6 +244,10 @@ def _add_planner_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-solve-time", type=float, help="[s]")
     p.add_argument("--objective", choices=["min_time", "paper"])
     p.add_argument("--saturation-profile", help="actuator saturation profile of the ship file")
+    p.add_argument("--halfplanes", type=int, help="faces per convex free region (6-32)")
+    p.add_argument("--corridor-aspect", type=float,
+                   help="grow the free regions with ellipses this much longer along the "
+                   "route (1 = circles, the default)")
     _add_hessian(p)
 
 
@@ -288,8 +295,13 @@ def cmd_validate(args) -> int:
 
     if not args.time_cap > 0:
         raise InputError("time_cap", "expected a positive number of seconds")
+    if not (math.isfinite(args.wind_speed) and args.wind_speed >= 0.0):
+        raise InputError("wind_speed", "expected a finite speed >= 0 m/s")
+    if not math.isfinite(args.wind_dir_deg):
+        raise InputError("wind_dir_deg", "expected a finite angle in degrees")
     rep = run_validation(args.ship, Path(args.out), args.time_cap, args.seed,
-                         n_segments=args.n_segments)
+                         n_segments=args.n_segments,
+                         wind=(args.wind_speed, math.radians(args.wind_dir_deg)))
     print(f"CMA-ES cost {rep['cmaes']['cost']:.1f} in {rep['cmaes']['time']:.0f} s; planner "
           f"(linear guess) {rep['planner_linear']['cost']:.1f} in "
           f"{rep['planner_linear']['time']:.1f} s; from CMA-ES "
@@ -373,6 +385,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--time-cap", type=float, default=120.0, help="CMA-ES wall time [s]")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--n-segments", type=int, default=30, help="the planner's N")
+    p.add_argument("--wind-speed", type=float, default=0.0,
+                   help="[m/s] (default calm, as the paper's validation)")
+    p.add_argument("--wind-dir-deg", type=float, default=0.0, help="[deg] the wind comes from")
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_validate)
 

@@ -14,5 +14,9 @@ def test_planner_beats_a_time_capped_cmaes_and_reports_a_speedup(tmp_path):
     assert rep["planner_linear"]["cost"] <= rep["cmaes"]["cost"]
     assert rep["planner_cost_not_above_cmaes"] is True
     assert rep["speedup"] is not None and rep["speedup"] > 0
+    assert rep["wind"] == {"speed": 0.0, "direction": 0.0}  # calm, as the paper's validation
+    # scored by re-simulation of its actuator knots, our verified plan is a berthing
+    assert rep["planner_linear"]["berthed"] is True
+    assert rep["planner_berthed_where_cmaes_did_not"] is (not rep["cmaes"]["berthed"])
     assert json.loads((tmp_path / "report.json").read_text())["case"] == rep["case"]
     assert (tmp_path / "validation.png").stat().st_size > 0

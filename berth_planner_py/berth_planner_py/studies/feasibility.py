@@ -60,6 +60,9 @@ class StudyConfig:
     retries: int = 3
     strategies: tuple[str, ...] = DEFAULT_STRATEGIES  # recomputations, in order
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "strategies", tuple(self.strategies))  # from JSON: a list
+
     def options(self, **kw) -> PlannerOptions:
         return PlannerOptions(n_segments=self.n_segments, max_solve_time=self.max_solve_time,
                               max_iter=self.max_iter, **kw).validated()
@@ -226,4 +229,5 @@ def solve_case(case: dict, cfg: StudyConfig) -> dict:
 
 
 def config_dict(cfg: StudyConfig) -> dict:
-    return asdict(cfg)
+    """The config as JSON has it (the strategies a list), so reports compare."""
+    return {**asdict(cfg), "strategies": list(cfg.strategies)}

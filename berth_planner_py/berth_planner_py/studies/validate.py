@@ -1,6 +1,8 @@
 """Validation against CMA-ES (paper: "Algorithm Validation"; CMA-ES after Maki et al. 2021).
 
-Setting: no speed band, the same start, goal and wind for every method. CMA-ES (pycma)
+Setting: no speed band and no wind (the paper's validation figure: "Wind disturbances and
+speed reduction are not considered"; a wind can be given), the same start and goal for
+every method. CMA-ES (pycma)
 searches a control parameterisation: K actuator knots per free actuator (linear in between,
 as the planner's actuator ramps) and the final time, with penalties for the terminal pose
 and rest, actuator slew rates and the ship domain leaving the water. Our planner solves the
@@ -13,7 +15,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -22,15 +24,17 @@ import shapely
 from ..domain import domain_vertices
 from ..frames import wrap_angle
 from ..planner import Planner
-from ..problem import PlannerOptions, SpeedBand
+from ..problem import DOCKING_ACCEPTANCE, PlannerOptions, SpeedBand
 from ..ships.model import IPSI, IR, IU, IV, IX, IY, STATE_NAMES
 from ..simulate import replay
 from .cases import case_request
 
-#: Validation start: paper case 6 (wind included), band off (paper: speed reduction excluded).
+#: Validation start: paper case 6's start, calm by default, band off (paper: wind and speed
+#: reduction not considered in the validation).
 VALIDATION_CASE = 6
 K_KNOTS = 12  # actuator knots of the CMA-ES parameterisation (over the whole horizon)
-N_STEPS = 240  # RK4 steps of a re-simulation
+N_STEPS = 240  # RK4 steps of a re-simulation inside CMA-ES's loop
+REPORT_DT = 0.1  # [s] RK4 step of the re-simulation that scores the reported results
 #: Penalty weights of the score: position [1/m^2], heading [1/rad^2], speed [s^2/m^2], yaw
 #: rate [s^2/rad^2], rate excess [per unit of the rate bound], outside water [1/m].
 W_POS, W_HEAD, W_SPEED, W_YAW, W_RATE, W_OUT = 50.0, 50.0, 2000.0, 2e4, 20.0, 200.0
@@ -43,22 +47,38 @@ class Scored:
     penalty: float
     t: np.ndarray
     states: np.ndarray
+    #: at tf: position [m], heading [rad], speed (the larger of |u|, |v|) [m/s], yaw-rate
+    #: [rad/s] errors; domain area outside the water summed over the checked instants [m^2]
+    terminal: dict = field(default_factory=dict)
+
+    @property
+    def berthed(self) -> bool:
+        """A berthing, not just a low cost: the end within DOCKING_ACCEPTANCE (speed per
+        component, as a plan bounds u and v) and the ship domain never outside the water."""
+        e, tol = self.terminal, DOCKING_ACCEPTANCE
+        return bool(e) and (e["position"] <= tol.position and e["heading"] <= tol.heading
+                            and e["speed"] <= tol.speed and e["yaw_rate"] <= tol.yaw_rate
+                            and e["outside_area"] == 0.0)
 
 
-def score(planner: Planner, req, tf: float, A: np.ndarray) -> Scored:
+def score(planner: Planner, req, tf: float, A: np.ndarray, fine: bool = False) -> Scored:
     """Cost of actuator knots ``A`` (n_act, K+1), uniform over [0, tf]: tf plus penalties,
-    by re-simulating them exactly (linear ramps, RK4)."""
+    by re-simulating them (linear ramps, RK4 in N_STEPS steps, or ``fine``: steps of at
+    most REPORT_DT, as every reported result is scored)."""
     lim = planner.limits
     tk = np.linspace(0.0, tf, A.shape[1])
-    t, X = replay(planner.model, req.start, tk, A.T, tf / N_STEPS,
+    steps = max(N_STEPS, math.ceil(tf / REPORT_DT)) if fine else N_STEPS
+    t, X = replay(planner.model, req.start, tk, A.T, tf / steps,
                   (req.wind_speed, req.wind_direction))
     if not np.all(np.isfinite(X)):
         return Scored(1e6, tf, 1e6, t, X)
     g = req.goal
     xN = X[-1]
-    pen = (W_POS * ((xN[IX] - g.x) ** 2 + (xN[IY] - g.y) ** 2)
-           + W_HEAD * float(wrap_angle(xN[IPSI] - g.psi)) ** 2
-           + W_SPEED * (xN[IU] ** 2 + xN[IV] ** 2) + W_YAW * xN[IR] ** 2)
+    terminal = {"position": float(math.hypot(xN[IX] - g.x, xN[IY] - g.y)),
+                "heading": abs(float(wrap_angle(xN[IPSI] - g.psi))),
+                "speed": float(max(abs(xN[IU]), abs(xN[IV]))), "yaw_rate": abs(float(xN[IR]))}
+    pen = (W_POS * terminal["position"] ** 2 + W_HEAD * terminal["heading"] ** 2
+           + W_SPEED * (xN[IU] ** 2 + xN[IV] ** 2) + W_YAW * terminal["yaw_rate"] ** 2)
     dA = np.abs(np.diff(A, axis=1)) / (tf / (A.shape[1] - 1))
     free = np.array([f is None for f in lim.fixed])
     excess = np.maximum(dA[free] / lim.plan_rate[free, None] - 1.0, 0.0)
@@ -68,10 +88,19 @@ def score(planner: Planner, req, tf: float, A: np.ndarray) -> Scored:
                                              G[:, IU], G[:, IV]))
     water = planner.port.water
     outside = ~shapely.contains(water, polys)
+    terminal["outside_area"] = 0.0
     if np.any(outside):
         d = shapely.area(shapely.difference(polys[outside], water))
         pen += W_OUT * float(np.sum(np.sqrt(d)))
-    return Scored(tf + pen, tf, pen, t, X)
+        terminal["outside_area"] = float(np.sum(d))
+    return Scored(tf + pen, tf, pen, t, X, terminal)
+
+
+def _berthing(sc: Scored) -> str:
+    e = sc.terminal
+    return (("berthed" if sc.berthed else "not berthed") + f" (ends {e['position']:.2f} m, "
+            f"{e['heading']:.3f} rad, {e['speed']:.3f} m/s off; domain outside "
+            f"{e['outside_area']:.2f} m^2)")
 
 
 def _decode(z: np.ndarray, planner: Planner, tf_bounds) -> tuple[float, np.ndarray]:
@@ -123,19 +152,22 @@ def _plan_from_knots(planner: Planner, req, tf: float, A: np.ndarray, sc: Scored
 
 
 def run_validation(ship: str, out: Path, time_cap: float = 120.0, seed: int = 1,
-                   log=print, n_segments: int = 30) -> dict:
+                   log=print, n_segments: int = 30,
+                   wind: tuple[float, float] = (0.0, 0.0)) -> dict:
     """CMA-ES vs the planner (linear guess, and started from CMA-ES), one figure + JSON;
-    ``n_segments``: the planner's N (ship B needs 40 for its longer manoeuvres)."""
+    ``n_segments``: the planner's N (ship B needs 40 for its longer manoeuvres); ``wind``:
+    (speed [m/s], direction it comes from [rad]), frozen, for every method."""
     opts = PlannerOptions(speed_band=SpeedBand(enabled=False), n_segments=n_segments).validated()
     planner = Planner(ship, options=opts)
     planner.prepare()
-    req = case_request(planner, VALIDATION_CASE)
+    start = case_request(planner, VALIDATION_CASE).start
+    req = planner.request(start, wind[0], wind[1])
     out.mkdir(parents=True, exist_ok=True)
 
     cm = run_cmaes(planner, req, time_cap, seed)
-    sc_cm = score(planner, req, cm["tf"], cm["A"])
+    sc_cm = score(planner, req, cm["tf"], cm["A"], fine=True)
     log(f"CMA-ES: cost {sc_cm.cost:.1f} (tf {sc_cm.tf:.1f} s + penalty {sc_cm.penalty:.2f}), "
-        f"{cm['evaluations']} evaluations, {cm['time']:.1f} s")
+        f"{cm['evaluations']} evaluations, {cm['time']:.1f} s; {_berthing(sc_cm)}")
 
     def ours(previous, label):
         planner.last = None
@@ -143,11 +175,13 @@ def run_validation(ship: str, out: Path, time_cap: float = 120.0, seed: int = 1,
         if res.plan is None:
             return {"status": res.status, "time": res.solve_time, "cost": math.inf}, None
         A = np.stack([res.plan["actuators"][n] for n in planner.limits.names])
-        sc = score(planner, req, res.tf, A)
+        sc = score(planner, req, res.tf, A, fine=True)
         log(f"planner ({label}): {res.status}, cost {sc.cost:.1f} (tf {res.tf:.1f} s + "
-            f"penalty {sc.penalty:.3f}), {res.solve_time:.2f} s, {res.iterations} it")
+            f"penalty {sc.penalty:.3f}), {res.solve_time:.2f} s, {res.iterations} it; "
+            f"{_berthing(sc)}")
         return {"status": res.status, "time": res.solve_time, "cost": sc.cost, "tf": res.tf,
-                "penalty": sc.penalty, "iterations": res.iterations}, sc
+                "penalty": sc.penalty, "iterations": res.iterations,
+                "terminal": sc.terminal, "berthed": sc.berthed}, sc
 
     lin, sc_lin = ours(None, "linear guess")
     warm, sc_warm = ours(_plan_from_knots(planner, req, cm["tf"], cm["A"], sc_cm), "from CMA-ES")
@@ -162,13 +196,18 @@ def run_validation(ship: str, out: Path, time_cap: float = 120.0, seed: int = 1,
     ok = [r for r in (lin, warm) if r["status"] in ("optimal", "feasible")]
     best_ours = min((r["time"] for r in ok), default=math.inf)
     rep = {"ship": ship, "case": VALIDATION_CASE, "speed_band": False, "seed": seed,
+           "wind": {"speed": req.wind_speed, "direction": req.wind_direction},
            "cmaes": {"cost": sc_cm.cost, "tf": sc_cm.tf, "penalty": sc_cm.penalty,
+                     "terminal": sc_cm.terminal, "berthed": sc_cm.berthed,
                      "time": cm["time"], "evaluations": cm["evaluations"],
                      "time_cap": time_cap},
            "planner_linear": lin, "planner_from_cmaes": warm,
            "max_position_difference": diff,
            "speedup": cm["time"] / best_ours if 0 < best_ours < math.inf else None,
            "planner_cost_not_above_cmaes": any(r["cost"] <= sc_cm.cost for r in ok),
+           # the fair comparison when CMA-ES found no berthing: ours berthed, CMA-ES not
+           "planner_berthed_where_cmaes_did_not": (not sc_cm.berthed
+                                                   and any(r.get("berthed") for r in ok)),
            "score": "tf + penalties of the re-simulated actuator knots (validate.score)"}
     (out / "report.json").write_text(json.dumps(rep, indent=1, default=float))
     _figure(planner, [("CMA-ES", sc_cm), ("planner (linear guess)", sc_lin),
