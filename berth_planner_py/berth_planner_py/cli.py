@@ -259,7 +259,7 @@ def _add_hessian(p: argparse.ArgumentParser) -> None:
 
 
 def cmd_feasibility(args) -> int:
-    from .studies.feasibility import DEFAULT_STRATEGIES, STRATEGIES, StudyConfig
+    from .studies.feasibility import DEFAULT_STRATEGIES, StudyConfig
     from .studies.study_runner import run_study
 
     if args.n < 1:
@@ -268,10 +268,8 @@ def cmd_feasibility(args) -> int:
         raise InputError("retries", "expected 0 to 3 recomputations")
     names = args.strategies if args.strategies is not None else ",".join(DEFAULT_STRATEGIES)
     strategies = tuple(s.strip() for s in names.split(",") if s.strip())
-    unknown = [s for s in strategies if s not in STRATEGIES]
-    if unknown or len(set(strategies)) < len(strategies):
-        raise InputError("strategies", f"expected distinct names from {', '.join(STRATEGIES)}"
-                         + (f"; unknown: {', '.join(unknown)}" if unknown else ""))
+    cfg = StudyConfig(ship=args.ship, n_segments=args.n_segments,  # checks the names
+                      max_solve_time=args.max_solve_time, strategies=strategies)
     if len(strategies) < args.retries:
         raise InputError("strategies", f"{args.retries} recomputations need as many "
                          f"strategies, got {len(strategies)}")
@@ -280,8 +278,6 @@ def cmd_feasibility(args) -> int:
     if args.scheduler is not None and not args.scheduler.startswith(("tcp://", "tls://",
                                                                      "inproc://")):
         raise InputError("scheduler", "expected a Dask address such as tcp://HOST:8786")
-    cfg = StudyConfig(ship=args.ship, n_segments=args.n_segments,
-                      max_solve_time=args.max_solve_time, strategies=strategies)
     out = Path(args.out)
     rep = run_study(args.n, args.retries, args.seed, args.workers, args.scheduler, cfg, out)
     shares = ", ".join(f"{s:.1f} %" for s in rep["feasible_share_after_attempt"])

@@ -18,7 +18,7 @@ metric of an ellipse STRETCHED_ASPECT times longer along the route: they reach p
 shoreline corners a region grown with circles stops at), ``other_n`` (a coarser
 discretisation, N = 20), ``margin_homotopy`` (solve with the ship domain allowed 0.3 m
 outside the water, warm-start the full problem from it; not in the default three: it
-saved no case of the 200-case studies of sessions 4-6).
+saved no case of the 200-case studies of sessions 4-5).
 """
 
 from __future__ import annotations
@@ -30,6 +30,7 @@ import numpy as np
 import shapely
 
 from ..domain import domain_vertices
+from ..errors import InputError
 from ..planner import Planner, domain_params
 from ..port import default_goal, default_port, ship_outline
 from ..problem import PlannerOptions, SpeedBand
@@ -62,6 +63,11 @@ class StudyConfig:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "strategies", tuple(self.strategies))  # from JSON: a list
+        unknown = [s for s in self.strategies if s not in STRATEGIES]
+        if unknown or len(set(self.strategies)) < len(self.strategies):
+            raise InputError("strategies", f"expected distinct names from "
+                             f"{', '.join(STRATEGIES)}"
+                             + (f"; unknown: {', '.join(unknown)}" if unknown else ""))
 
     def options(self, **kw) -> PlannerOptions:
         return PlannerOptions(n_segments=self.n_segments, max_solve_time=self.max_solve_time,
@@ -192,7 +198,9 @@ def _attempt(cfg: StudyConfig, strategy: str | None, case: dict):
         pl = _planner(cfg, n_segments=20)
         pl.last = None
         return pl.plan(_request(pl, case), warm=False)
-    return _homotopy(cfg, {"collision_margin": -0.3}, case)  # margin_homotopy
+    if strategy == "margin_homotopy":
+        return _homotopy(cfg, {"collision_margin": -0.3}, case)
+    raise ValueError(f"unknown recomputation strategy {strategy!r}")
 
 
 def solve_case(case: dict, cfg: StudyConfig) -> dict:
