@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import json
 
-from berth_planner_py.studies.validate import run_validation
+import numpy as np
+
+from berth_planner_py.studies.validate import Scored, _berthing, run_validation
 
 
 def test_planner_beats_a_time_capped_cmaes_and_reports_a_speedup(tmp_path):
@@ -20,3 +22,9 @@ def test_planner_beats_a_time_capped_cmaes_and_reports_a_speedup(tmp_path):
     assert rep["planner_berthed_where_cmaes_did_not"] is (not rep["cmaes"]["berthed"])
     assert json.loads((tmp_path / "report.json").read_text())["case"] == rep["case"]
     assert (tmp_path / "validation.png").stat().st_size > 0
+
+
+def test_a_diverged_resimulation_is_no_berthing():
+    sc = Scored(1e6, 100.0, 1e6, np.zeros(1), np.full((1, 6), np.nan))
+    assert sc.berthed is False
+    assert _berthing(sc) == "not berthed (the re-simulation diverged)"

@@ -98,6 +98,8 @@ def score(planner: Planner, req, tf: float, A: np.ndarray, fine: bool = False) -
 
 def _berthing(sc: Scored) -> str:
     e = sc.terminal
+    if not e:
+        return "not berthed (the re-simulation diverged)"
     return (("berthed" if sc.berthed else "not berthed") + f" (ends {e['position']:.2f} m, "
             f"{e['heading']:.3f} rad, {e['speed']:.3f} m/s off; domain outside "
             f"{e['outside_area']:.2f} m^2)")
