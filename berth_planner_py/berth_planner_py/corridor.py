@@ -185,7 +185,8 @@ def _greedy_halfplanes(
     rhs: list[float] = []
     while active.any():
         idx = np.flatnonzero(active)
-        if T is None:
+        if T is None:  # the round metric, in its own arithmetic: its regions (and so the
+            # default plans) stay bit-identical to those measured before the stretch existed
             qs, dist = _nearest_on_segments(P0[idx], P1[idx], seed)
             j = int(np.argmin(dist))
             q, n = qs[j], (qs[j] - seed) / max(dist[j], 1e-300)

@@ -182,22 +182,23 @@ def braking_check(cfg: StudyConfig, case: dict, duration: float = 120.0) -> dict
             "stop_distance": float(np.hypot(X[stop, IX] - X[0, IX], X[stop, IY] - X[0, IY]))}
 
 
+def _cold(cfg: StudyConfig, case: dict, **kw):
+    """A cold plan (linear guess) with the study's options changed by ``kw``."""
+    pl = _planner(cfg, **kw)
+    pl.last = None
+    return pl.plan(_request(pl, case), warm=False)
+
+
 def _attempt(cfg: StudyConfig, strategy: str | None, case: dict):
     """One attempt: the cold plan (strategy None) or a recomputation strategy."""
     if strategy is None:
-        pl = _planner(cfg)
-        pl.last = None
-        return pl.plan(_request(pl, case), warm=False)
+        return _cold(cfg, case)
     if strategy == "relaxed_then_full":
         return _homotopy(cfg, {"speed_band": SpeedBand(enabled=False)}, case)
     if strategy == "stretched_corridor":
-        pl = _planner(cfg, corridor_aspect=STRETCHED_ASPECT)
-        pl.last = None
-        return pl.plan(_request(pl, case), warm=False)
+        return _cold(cfg, case, corridor_aspect=STRETCHED_ASPECT)
     if strategy == "other_n":
-        pl = _planner(cfg, n_segments=20)
-        pl.last = None
-        return pl.plan(_request(pl, case), warm=False)
+        return _cold(cfg, case, n_segments=20)
     if strategy == "margin_homotopy":
         return _homotopy(cfg, {"collision_margin": -0.3}, case)
     raise ValueError(f"unknown recomputation strategy {strategy!r}")
