@@ -104,9 +104,7 @@ class Number(Spec):
         if self.minimum is not None and number < self.minimum:
             raise MessageError(where(path), f"must be >= {self.minimum:g}, got {number!r}")
         if self.exclusive_minimum is not None and number <= self.exclusive_minimum:
-            raise MessageError(
-                where(path), f"must be > {self.exclusive_minimum:g}, got {number!r}"
-            )
+            raise MessageError(where(path), f"must be > {self.exclusive_minimum:g}, got {number!r}")
         return number
 
     def schema(self) -> dict[str, Any]:

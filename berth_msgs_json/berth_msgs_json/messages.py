@@ -369,9 +369,7 @@ class PlanOptions(Record):
     max_solve_time: float | None = _field(
         _POSITIVE, "wall-clock bound on the solve, s (> 0)", optional=True
     )
-    speed_limit: bool | None = _field(
-        Boolean(), "enforce the speed-reduction band", optional=True
-    )
+    speed_limit: bool | None = _field(Boolean(), "enforce the speed-reduction band", optional=True)
     collision_avoidance: bool | None = _field(
         Boolean(), "keep the ship domain inside the port", optional=True
     )

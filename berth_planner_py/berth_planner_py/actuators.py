@@ -48,7 +48,8 @@ class ActuatorLimits:
     def from_specs(cls, specs: tuple[ActuatorSpec, ...]) -> ActuatorLimits:
         return cls(
             names=tuple(s.name for s in specs),
-            lo=np.array([s.lo for s in specs]), hi=np.array([s.hi for s in specs]),
+            lo=np.array([s.lo for s in specs]),
+            hi=np.array([s.hi for s in specs]),
             phys_lo=np.array([s.phys_lo for s in specs]),
             phys_hi=np.array([s.phys_hi for s in specs]),
             rate=np.array([s.rate for s in specs]),
@@ -76,8 +77,9 @@ def lag_rate(y, c, rate, lag):
     return rate * np.tanh((c - y) / (rate * lag))
 
 
-def plan_command(t_knots: np.ndarray, a_knots: np.ndarray, lag: np.ndarray,
-                 t: np.ndarray) -> np.ndarray:
+def plan_command(
+    t_knots: np.ndarray, a_knots: np.ndarray, lag: np.ndarray, t: np.ndarray
+) -> np.ndarray:
     """Commands (len(t), n_act) that make lagged actuators follow a planned ramp profile.
 
     ``a_knots`` (N+1, n_act) are planned actual positions at ``t_knots``; between knots they

@@ -19,15 +19,18 @@ from .errors import InputError
 def _wind(args) -> tuple[float, float]:
     if args.wind_dir_deg is not None and args.wind_dir is not None:
         raise InputError("wind_dir", "give --wind-dir (rad) or --wind-dir-deg, not both")
-    d = math.radians(args.wind_dir_deg) if args.wind_dir_deg is not None else (
-        args.wind_dir or 0.0)
+    d = math.radians(args.wind_dir_deg) if args.wind_dir_deg is not None else (args.wind_dir or 0.0)
     return (args.wind_speed, d)
 
 
 def _add_wind(p: argparse.ArgumentParser) -> None:
     p.add_argument("--wind-speed", type=float, default=0.0, help="true wind speed [m/s]")
-    p.add_argument("--wind-dir", type=float, default=None,
-                   help="direction the wind blows FROM, clockwise from x0 [rad]")
+    p.add_argument(
+        "--wind-dir",
+        type=float,
+        default=None,
+        help="direction the wind blows FROM, clockwise from x0 [rad]",
+    )
     p.add_argument("--wind-dir-deg", type=float, default=None, help="same, in degrees")
 
 
@@ -55,8 +58,10 @@ def cmd_simulate(args) -> int:
 
         plot_simulation(doc, args.plot)
     s = res.states[-1]
-    print(f"simulated {args.duration:g} s: x={s[0]:.3f} u={s[1]:.4f} y={s[2]:.3f} "
-          f"v={s[3]:.4f} psi={s[4]:.4f} r={s[5]:.5f} -> {args.out}")
+    print(
+        f"simulated {args.duration:g} s: x={s[0]:.3f} u={s[1]:.4f} y={s[2]:.3f} "
+        f"v={s[3]:.4f} psi={s[4]:.4f} r={s[5]:.5f} -> {args.out}"
+    )
     return 0
 
 
@@ -128,8 +133,9 @@ def cmd_plan(args) -> int:
             raise InputError("warm_start", f"cannot read {args.warm_start}: {exc}") from None
         if planner._previous(previous) is None:
             raise InputError("warm_start", "not a Plan of this ship with the same n_segments")
-        req = planner.request(req.start, req.wind_speed, req.wind_direction,
-                              stamp=float(previous.get("stamp", 0.0)))
+        req = planner.request(
+            req.start, req.wind_speed, req.wind_direction, stamp=float(previous.get("stamp", 0.0))
+        )
     res = planner.plan(req, warm=previous is not None, previous=previous)
     if res.status == "rejected":
         raise InputError("request", res.reason)
@@ -138,8 +144,10 @@ def cmd_plan(args) -> int:
         from .plots import plot_plan
 
         plot_plan(res.plan, planner.port, args.plot, planner.dom)
-    print(f"{res.status}: tf={res.tf:.1f} s, solve {res.solve_time:.2f} s, "
-          f"{res.iterations} iterations, init {res.plan['solver']['init']} -> {args.out}")
+    print(
+        f"{res.status}: tf={res.tf:.1f} s, solve {res.solve_time:.2f} s, "
+        f"{res.iterations} iterations, init {res.plan['solver']['init']} -> {args.out}"
+    )
     if not res.ok:
         print(f"reason: {res.reason}", file=sys.stderr)
     return 0 if res.ok else 1
@@ -162,22 +170,36 @@ def cmd_demo(args) -> int:
     try:
         noise = [float(v) for v in args.noise.split(",")]
     except ValueError:
-        raise InputError("noise", f"expected 4 comma-separated numbers, got {args.noise!r}") \
-            from None
+        raise InputError(
+            "noise", f"expected 4 comma-separated numbers, got {args.noise!r}"
+        ) from None
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     if not args.no_ros:
         try:
             from berth_planner_ros.demo import run_demo
         except ImportError as exc:
-            raise InputError("ros", f"the ROS demo needs rclpy and berth_planner_ros ({exc}); "
-                             "use --no-ros for the in-process loop") from None
-        print(f"closed-loop berthing demo over ROS 2: ship {args.ship}, paper case "
-              f"{args.case}, mock ship and planner as separate processes, replanning every "
-              f"{args.replan_period:g} s")
+            raise InputError(
+                "ros",
+                f"the ROS demo needs rclpy and berth_planner_ros ({exc}); "
+                "use --no-ros for the in-process loop",
+            ) from None
+        print(
+            f"closed-loop berthing demo over ROS 2: ship {args.ship}, paper case "
+            f"{args.case}, mock ship and planner as separate processes, replanning every "
+            f"{args.replan_period:g} s"
+        )
         try:
-            s = run_demo(out, args.case, args.ship, args.replan_period, args.max_time,
-                         args.time_scale, args.model_mismatch, noise=noise)
+            s = run_demo(
+                out,
+                args.case,
+                args.ship,
+                args.replan_period,
+                args.max_time,
+                args.time_scale,
+                args.model_mismatch,
+                noise=noise,
+            )
         except RuntimeError as exc:  # a node process died: its log is named in the message
             print(f"berth-planner demo: {exc}", file=sys.stderr)
             return 1
@@ -185,20 +207,25 @@ def cmd_demo(args) -> int:
     from .closed_loop import run_closed_loop, trajectory_doc
     from .plots import plot_closed_loop
 
-    print(f"closed-loop berthing demo: ship {args.ship}, paper case {args.case}, replanning "
-          f"every {args.replan_period:g} s (simulated ship, no ROS)")
+    print(
+        f"closed-loop berthing demo: ship {args.ship}, paper case {args.case}, replanning "
+        f"every {args.replan_period:g} s (simulated ship, no ROS)"
+    )
     mismatch = {"hull": args.model_mismatch} if args.model_mismatch != 1.0 else None
-    res = run_closed_loop(args.ship, args.case, args.replan_period, args.max_time,
-                          mismatch=mismatch)
+    res = run_closed_loop(
+        args.ship, args.case, args.replan_period, args.max_time, mismatch=mismatch
+    )
     _write_json(str(out / "summary.json"), res.summary)
     _write_json(str(out / "trajectory.json"), trajectory_doc(res, args.ship))
     if res.plans:
         _write_json(str(out / "last_plan.json"), res.plans[-1])
     plot_closed_loop(res, res.port, out / "trajectory.png", res.dom)
     s = res.summary
-    print(f"berthed={s['berthed']} final error {s['final_error']} after {s['sim_time']:.0f} s "
-          f"simulated, {s['replans']} replans (median solve {s['solve_time']['median']:.2f} s), "
-          f"wall {s['wall_time']:.0f} s -> {out}/summary.json")
+    print(
+        f"berthed={s['berthed']} final error {s['final_error']} after {s['sim_time']:.0f} s "
+        f"simulated, {s['replans']} replans (median solve {s['solve_time']['median']:.2f} s), "
+        f"wall {s['wall_time']:.0f} s -> {out}/summary.json"
+    )
     return 0 if s["berthed"] else 1
 
 
@@ -217,10 +244,15 @@ def cmd_bench(args) -> int:
         raise InputError("cases", "expected case numbers like 1,6") from None
     if not set(cases) | set(bcases) <= set(range(1, 7)) or not set(bcases) <= set(cases):
         raise InputError("baseline_cases", "expected paper cases 1-6, a subset of --cases")
-    doc = run_bench(args.ship, cases=cases, scaling=scaling, baseline_cases=bcases,
-                    baseline_cap=args.baseline_cap,
-                    hessian=args.hessian or PlannerOptions.hessian,
-                    exact_reference=not args.no_exact_reference)
+    doc = run_bench(
+        args.ship,
+        cases=cases,
+        scaling=scaling,
+        baseline_cases=bcases,
+        baseline_cap=args.baseline_cap,
+        hessian=args.hessian or PlannerOptions.hessian,
+        exact_reference=not args.no_exact_reference,
+    )
     _write_json(args.out, doc)
     c, w = doc["planner"]["cold"], doc["planner"]["warm"]
     print(f"{'':7} {'n':>3} {'success':>8} {'median':>8} {'p95':>8} {'max':>8}")
@@ -229,11 +261,15 @@ def cmd_bench(args) -> int:
         rows.append(("exact-H", doc["planner"]["cold_exact_hessian"]))
     rows += [(k, v) for k, v in doc["baselines"].items()]
     for name, s in rows:
-        print(f"{name:7} {s['n']:3d} {s['success']:8.2f} {s['median']:8.2f} {s['p95']:8.2f} "
-              f"{s['max']:8.2f}")
+        print(
+            f"{name:7} {s['n']:3d} {s['success']:8.2f} {s['median']:8.2f} {s['p95']:8.2f} "
+            f"{s['max']:8.2f}"
+        )
     for r in doc["scaling"]:
-        print(f"N={r['n_segments']:<4d} {r['status']:9} {r['median']:8.2f} s "
-              f"{r['iterations']:5d} it {1e3 * r['time_per_iteration']:7.1f} ms/it")
+        print(
+            f"N={r['n_segments']:<4d} {r['status']:9} {r['median']:8.2f} s "
+            f"{r['iterations']:5d} it {1e3 * r['time_per_iteration']:7.1f} ms/it"
+        )
     print(f"-> {args.out}")
     return 0
 
@@ -245,17 +281,23 @@ def _add_planner_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--objective", choices=["min_time", "paper"])
     p.add_argument("--saturation-profile", help="actuator saturation profile of the ship file")
     p.add_argument("--halfplanes", type=int, help="faces per convex free region (6-32)")
-    p.add_argument("--corridor-aspect", type=float,
-                   help="grow the free regions with ellipses this much longer along the "
-                   "route (1 = circles, the default)")
+    p.add_argument(
+        "--corridor-aspect",
+        type=float,
+        help="grow the free regions with ellipses this much longer along the "
+        "route (1 = circles, the default)",
+    )
     _add_hessian(p)
 
 
 def _add_hessian(p: argparse.ArgumentParser) -> None:
     from .problem import HESSIANS
 
-    p.add_argument("--hessian", choices=HESSIANS,
-                   help="IPOPT's Hessian: L-BFGS (default) or exact second derivatives")
+    p.add_argument(
+        "--hessian",
+        choices=HESSIANS,
+        help="IPOPT's Hessian: L-BFGS (default) or exact second derivatives",
+    )
 
 
 def cmd_feasibility(args) -> int:
@@ -268,21 +310,30 @@ def cmd_feasibility(args) -> int:
         raise InputError("retries", "expected 0 to 3 recomputations")
     names = args.strategies if args.strategies is not None else ",".join(DEFAULT_STRATEGIES)
     strategies = tuple(s.strip() for s in names.split(",") if s.strip())
-    cfg = StudyConfig(ship=args.ship, n_segments=args.n_segments,  # checks the names
-                      max_solve_time=args.max_solve_time, strategies=strategies)
+    cfg = StudyConfig(
+        ship=args.ship,
+        n_segments=args.n_segments,  # checks the names
+        max_solve_time=args.max_solve_time,
+        strategies=strategies,
+    )
     if len(strategies) < args.retries:
-        raise InputError("strategies", f"{args.retries} recomputations need as many "
-                         f"strategies, got {len(strategies)}")
+        raise InputError(
+            "strategies",
+            f"{args.retries} recomputations need as many strategies, got {len(strategies)}",
+        )
     if args.workers < 1:
         raise InputError("workers", "expected at least one worker")
-    if args.scheduler is not None and not args.scheduler.startswith(("tcp://", "tls://",
-                                                                     "inproc://")):
+    if args.scheduler is not None and not args.scheduler.startswith(
+        ("tcp://", "tls://", "inproc://")
+    ):
         raise InputError("scheduler", "expected a Dask address such as tcp://HOST:8786")
     out = Path(args.out)
     rep = run_study(args.n, args.retries, args.seed, args.workers, args.scheduler, cfg, out)
     shares = ", ".join(f"{s:.1f} %" for s in rep["feasible_share_after_attempt"])
-    print(f"feasible after each attempt: {shares} (paper: 50, 62.5, 71, 75 %); "
-          f"wall {rep['timing']['wall']:.0f} s -> {out / 'report.md'}")
+    print(
+        f"feasible after each attempt: {shares} (paper: 50, 62.5, 71, 75 %); "
+        f"wall {rep['timing']['wall']:.0f} s -> {out / 'report.md'}"
+    )
     return 0
 
 
@@ -295,15 +346,22 @@ def cmd_validate(args) -> int:
         raise InputError("wind_speed", "expected a finite speed >= 0 m/s")
     if not math.isfinite(args.wind_dir_deg):
         raise InputError("wind_dir_deg", "expected a finite angle in degrees")
-    rep = run_validation(args.ship, Path(args.out), args.time_cap, args.seed,
-                         n_segments=args.n_segments,
-                         wind=(args.wind_speed, math.radians(args.wind_dir_deg)))
-    print(f"CMA-ES cost {rep['cmaes']['cost']:.1f} in {rep['cmaes']['time']:.0f} s; planner "
-          f"(linear guess) {rep['planner_linear']['cost']:.1f} in "
-          f"{rep['planner_linear']['time']:.1f} s; from CMA-ES "
-          f"{rep['planner_from_cmaes']['cost']:.1f}; speed-up "
-          + (f"{rep['speedup']:.0f}x" if rep["speedup"] else "none (no verified plan of ours)")
-          + f" -> {args.out}/report.json")
+    rep = run_validation(
+        args.ship,
+        Path(args.out),
+        args.time_cap,
+        args.seed,
+        n_segments=args.n_segments,
+        wind=(args.wind_speed, math.radians(args.wind_dir_deg)),
+    )
+    print(
+        f"CMA-ES cost {rep['cmaes']['cost']:.1f} in {rep['cmaes']['time']:.0f} s; planner "
+        f"(linear guess) {rep['planner_linear']['cost']:.1f} in "
+        f"{rep['planner_linear']['time']:.1f} s; from CMA-ES "
+        f"{rep['planner_from_cmaes']['cost']:.1f}; speed-up "
+        + (f"{rep['speedup']:.0f}x" if rep["speedup"] else "none (no verified plan of ours)")
+        + f" -> {args.out}/report.json"
+    )
     return 0
 
 
@@ -347,15 +405,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--case", type=int, default=6, help="paper case (default 6)")
     p.add_argument("--replan-period", type=float, default=10.0, help="[s] of simulated time")
     p.add_argument("--max-time", type=float, default=600.0, help="[s] of simulated time")
-    p.add_argument("--time-scale", type=float, default=1.0,
-                   help="simulated seconds per wall second of the mock ship (ROS demo)")
-    p.add_argument("--model-mismatch", type=float, default=1.0,
-                   help="factor on the simulated ship's hull coefficients")
-    p.add_argument("--noise", default="0,0,0,0",
-                   help="odometry noise 1-sigma 'position,heading,speed,yaw_rate' "
-                        "[m, rad, m/s, rad/s] (ROS demo)")
-    p.add_argument("--no-ros", action="store_true",
-                   help="run the loop in this process instead of over ROS 2")
+    p.add_argument(
+        "--time-scale",
+        type=float,
+        default=1.0,
+        help="simulated seconds per wall second of the mock ship (ROS demo)",
+    )
+    p.add_argument(
+        "--model-mismatch",
+        type=float,
+        default=1.0,
+        help="factor on the simulated ship's hull coefficients",
+    )
+    p.add_argument(
+        "--noise",
+        default="0,0,0,0",
+        help="odometry noise 1-sigma 'position,heading,speed,yaw_rate' "
+        "[m, rad, m/s, rad/s] (ROS demo)",
+    )
+    p.add_argument(
+        "--no-ros", action="store_true", help="run the loop in this process instead of over ROS 2"
+    )
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_demo)
 
@@ -363,13 +433,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ship", default="A")
     p.add_argument("--n", type=int, default=200, help="number of random cases")
     p.add_argument("--retries", type=int, default=3, help="recomputations (0-3)")
-    p.add_argument("--strategies",
-                   help="recomputation strategies in order, comma-separated, from "
-                   "relaxed_then_full, stretched_corridor, other_n, margin_homotopy "
-                   "(default: the first three)")
+    p.add_argument(
+        "--strategies",
+        help="recomputation strategies in order, comma-separated, from "
+        "relaxed_then_full, stretched_corridor, other_n, margin_homotopy "
+        "(default: the first three)",
+    )
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--workers", type=int, default=os.cpu_count() or 1,
-                   help="local worker processes")
+    p.add_argument(
+        "--workers", type=int, default=os.cpu_count() or 1, help="local worker processes"
+    )
     p.add_argument("--scheduler", help="Dask scheduler address (tcp://HOST:PORT)")
     p.add_argument("--n-segments", type=int, default=30)
     p.add_argument("--max-solve-time", type=float, default=60.0, help="[s] per attempt")
@@ -381,8 +454,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--time-cap", type=float, default=120.0, help="CMA-ES wall time [s]")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--n-segments", type=int, default=30, help="the planner's N")
-    p.add_argument("--wind-speed", type=float, default=0.0,
-                   help="[m/s] (default calm, as the paper's validation)")
+    p.add_argument(
+        "--wind-speed",
+        type=float,
+        default=0.0,
+        help="[m/s] (default calm, as the paper's validation)",
+    )
     p.add_argument("--wind-dir-deg", type=float, default=0.0, help="[deg] the wind comes from")
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_validate)
@@ -391,13 +468,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ship", default="A")
     p.add_argument("--scaling", default="25,50", help="N values, e.g. 25,50,100,200")
     p.add_argument("--cases", default="1,2,3,4,5,6", help="paper cases to time")
-    p.add_argument("--baseline-cases", default="1,2,3,4,5,6",
-                   help="cases for the SLSQP and winding-number baselines ('' = none)")
-    p.add_argument("--baseline-cap", type=float, default=120.0,
-                   help="[s] per baseline solve")
+    p.add_argument(
+        "--baseline-cases",
+        default="1,2,3,4,5,6",
+        help="cases for the SLSQP and winding-number baselines ('' = none)",
+    )
+    p.add_argument("--baseline-cap", type=float, default=120.0, help="[s] per baseline solve")
     _add_hessian(p)
-    p.add_argument("--no-exact-reference", action="store_true",
-                   help="skip the cold solves with the exact Hessian (comparison)")
+    p.add_argument(
+        "--no-exact-reference",
+        action="store_true",
+        help="skip the cold solves with the exact Hessian (comparison)",
+    )
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_bench)
     return ap

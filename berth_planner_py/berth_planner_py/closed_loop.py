@@ -67,8 +67,9 @@ def schedule(plans: list[dict], plan: dict) -> list[dict]:
     return [p for p in plans if p["stamp"] < plan["stamp"]] + [plan]
 
 
-def predict(model, lim, x0, t0: float, lead: float, plans: list[dict], hold, wind,
-            dt: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
+def predict(
+    model, lim, x0, t0: float, lead: float, plans: list[dict], hold, wind, dt: float = 0.1
+) -> tuple[np.ndarray, np.ndarray]:
     """State and actuator positions ``lead`` seconds after ``t0`` [s, the plans' clock] of
     a ship at ``x0`` that follows ``plans`` (ascending stamps; each from its stamp on, as
     the mock ship does), or holds the commands ``hold`` when there is none. A planner
@@ -88,10 +89,16 @@ def predict(model, lim, x0, t0: float, lead: float, plans: list[dict], hold, win
     return sim.states[-1], sim.actuators[-1]
 
 
-def run_closed_loop(ship: str = "A", case: int = 6, replan_period: float = 10.0,
-                    max_time: float = 600.0, dt: float = 0.05,
-                    mismatch: dict | None = None, options: PlannerOptions | None = None,
-                    log=print) -> LoopResult:
+def run_closed_loop(
+    ship: str = "A",
+    case: int = 6,
+    replan_period: float = 10.0,
+    max_time: float = 600.0,
+    dt: float = 0.05,
+    mismatch: dict | None = None,
+    options: PlannerOptions | None = None,
+    log=print,
+) -> LoopResult:
     """Berth from a paper case; the simulated ship may differ from the planner's model
     (``mismatch`` scales its coefficients). Stops when berthed or at ``max_time`` [s]."""
     wall0 = time.perf_counter()
@@ -109,16 +116,19 @@ def run_closed_loop(ship: str = "A", case: int = 6, replan_period: float = 10.0,
     berthed = False
     err = {}
     while t_sim < max_time:
-        req = planner.request(x, req0.wind_speed, req0.wind_direction, stamp=t_sim,
-                              start_actuators=a)
+        req = planner.request(
+            x, req0.wind_speed, req0.wind_direction, stamp=t_sim, start_actuators=a
+        )
         remaining = (plan["stamp"] + plan["tf"] - t_sim) if plan else math.inf
         # replan while the horizon is long, and again whenever a plan ran out unberthed
         if remaining > planner.options.tf_min + 1.0 or remaining <= 0.0:
             res = planner.plan(req)
             solve_times.append(res.solve_time)
-            log(f"t={t_sim:6.1f} s replan {len(solve_times)}: {res.status} "
+            log(
+                f"t={t_sim:6.1f} s replan {len(solve_times)}: {res.status} "
                 f"tf={res.tf or 0:.1f} s solve={res.solve_time:.2f} s "
-                f"({res.stats.get('init', '-')})")
+                f"({res.stats.get('init', '-')})"
+            )
             if res.ok:
                 plan = res.plan
                 plans.append(plan)
@@ -137,8 +147,8 @@ def run_closed_loop(ship: str = "A", case: int = 6, replan_period: float = 10.0,
         j = int(np.argmax(ok)) if ok[1:].any() else len(Xs) - 1
         j = max(j, 1)
         x, a = Xs[j].copy(), sim.actuators[j].copy()
-        T.extend((t_sim + sim.t[1:j + 1]).tolist())
-        S.extend(Xs[1:j + 1])
+        T.extend((t_sim + sim.t[1 : j + 1]).tolist())
+        S.extend(Xs[1 : j + 1])
         t_sim += j * dt
         err = {"position": float(pos[j]), "heading": float(head[j]), "speed": float(spd[j])}
         if ok[j]:
@@ -150,26 +160,39 @@ def run_closed_loop(ship: str = "A", case: int = 6, replan_period: float = 10.0,
     dom = planner.dom
     step = max(1, round(0.5 / dt))
     G = S[::step]
-    polys = [shapely.Polygon(p) for p in domain_vertices(dom, G[:, IX], G[:, IY], G[:, IPSI],
-                                                         G[:, IU], G[:, IV])]
+    polys = [
+        shapely.Polygon(p)
+        for p in domain_vertices(dom, G[:, IX], G[:, IY], G[:, IPSI], G[:, IU], G[:, IV])
+    ]
     water = planner.port.water
     clear = shapely.distance(water.boundary, polys) * np.where(
-        shapely.contains(water, polys), 1.0, -1.0)
+        shapely.contains(water, polys), 1.0, -1.0
+    )
     st = np.array(solve_times) if solve_times else np.array([np.nan])
     summary = {
-        "berthed": berthed, "case": case, "ship": ship,
-        "final_error": err, "tolerance": {"position": tol.position, "heading": tol.heading,
-                                          "speed": tol.speed},
+        "berthed": berthed,
+        "case": case,
+        "ship": ship,
+        "final_error": err,
+        "tolerance": {"position": tol.position, "heading": tol.heading, "speed": tol.speed},
         "replans": len(solve_times),
-        "solve_time": {"median": float(np.median(st)), "p95": float(np.percentile(st, 95)),
-                       "max": float(np.max(st))},
-        "min_clearance": float(np.min(clear)), "wall_time": time.perf_counter() - wall0,
-        "sim_time": float(t_sim), "model_mismatch": mismatch or {},
+        "solve_time": {
+            "median": float(np.median(st)),
+            "p95": float(np.percentile(st, 95)),
+            "max": float(np.max(st)),
+        },
+        "min_clearance": float(np.min(clear)),
+        "wall_time": time.perf_counter() - wall0,
+        "sim_time": float(t_sim),
+        "model_mismatch": mismatch or {},
     }
     return LoopResult(T, S, plans, summary, planner.port, dom)
 
 
 def trajectory_doc(res: LoopResult, ship: str) -> dict:
     """The executed trajectory as named columns (like a simulation file)."""
-    return {"ship": ship, "t": res.t.tolist(),
-            "states": {n: res.states[:, i].tolist() for i, n in enumerate(STATE_NAMES)}}
+    return {
+        "ship": ship,
+        "t": res.t.tolist(),
+        "states": {n: res.states[:, i].tolist() for i, n in enumerate(STATE_NAMES)},
+    }

@@ -72,8 +72,7 @@ def generate_source(solver: ca.Function, hessian: bool = True) -> str:
     ``hessian``: include the Hessian of the Lagrangian."""
     # "nlp": (x, p) -> (f, g), which nlpsol looks up first
     names = ORACLES + ((HESSIAN_ORACLE,) if hessian else ())
-    return _source_of([solver.oracle()] + [solver.get_function(n) for n in names],
-                      "oracles.c")
+    return _source_of([solver.oracle()] + [solver.get_function(n) for n in names], "oracles.c")
 
 
 def compiled_library(source: str, compiler: str, prefix: str = "nlp") -> Path:
@@ -95,11 +94,16 @@ def compiled_library(source: str, compiler: str, prefix: str = "nlp") -> Path:
             src = Path(tmp, "oracles.c")
             src.write_text(source)
             out = Path(tmp, lib.name)
-            proc = subprocess.run([compiler, *CFLAGS, str(src), "-o", str(out), "-lm"],
-                                  capture_output=True, text=True, check=False)
+            proc = subprocess.run(
+                [compiler, *CFLAGS, str(src), "-o", str(out), "-lm"],
+                capture_output=True,
+                text=True,
+                check=False,
+            )
             if proc.returncode != 0:
-                raise CompileError(f"{compiler} failed ({proc.returncode}): "
-                                   f"{proc.stderr.strip()[-400:]}")
+                raise CompileError(
+                    f"{compiler} failed ({proc.returncode}): {proc.stderr.strip()[-400:]}"
+                )
             os.replace(out, lib)  # atomic: readers see the whole library or none
     return lib
 
@@ -125,8 +129,9 @@ def compiled_nlpsol(name: str, plugin: str, nlp: dict, opts: dict) -> ca.Functio
     return None if lib is None else ca.nlpsol(name, plugin, lib, opts)
 
 
-def compiled_functions(functions: list[ca.Function],
-                       prefix: str = "fn") -> dict[str, ca.Function] | None:
+def compiled_functions(
+    functions: list[ca.Function], prefix: str = "fn"
+) -> dict[str, ca.Function] | None:
     """The ``functions`` compiled into one cached library, by name (same inputs and
     outputs, C speed), or None without a working C compiler or cache (the caller keeps
     the virtual machine)."""

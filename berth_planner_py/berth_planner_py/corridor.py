@@ -249,9 +249,7 @@ def free_region(
         raise ValueError(f"free_region: seed {seed.tolist()} is not in the water")
     if max_halfplanes < 6:  # a box around a boundary vertex can need 2 + 4 faces
         raise ValueError("free_region: max_halfplanes must be >= 6")
-    if stretch is not None and not (
-        all(math.isfinite(v) for v in stretch) and stretch[1] >= 1.0
-    ):
+    if stretch is not None and not (all(math.isfinite(v) for v in stretch) and stretch[1] >= 1.0):
         raise ValueError("free_region: stretch must be (finite heading, aspect >= 1)")
     T = _stretch_map(stretch)
     segs = _port_segments(port)
@@ -567,8 +565,9 @@ def assign_regions(
         raise ValueError("assign_regions: no regions")
     if len(P) == 0:
         return []
-    D = np.column_stack([r.signed_distance(P).reshape(-1, k).max(axis=1)
-                         for r in regions])  # (n, R)
+    D = np.column_stack(
+        [r.signed_distance(P).reshape(-1, k).max(axis=1) for r in regions]
+    )  # (n, R)
     C = 1e6 * np.maximum(D, 0.0) + D
     n = D.shape[0]
     cost = np.empty((n, R))

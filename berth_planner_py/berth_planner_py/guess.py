@@ -41,9 +41,16 @@ def _speed_profile(D: np.ndarray, u0: float, band: SpeedBand, L: float) -> np.nd
     return np.maximum(u + (u0 - u[0]) * np.exp(-s / L), 1e-3)
 
 
-def linear_guess(req: PlanRequest, route: np.ndarray, N: int, neutral: np.ndarray,
-                 band: SpeedBand, L: float, tf_bounds: tuple[float, float],
-                 stop_distance: float) -> Guess:
+def linear_guess(
+    req: PlanRequest,
+    route: np.ndarray,
+    N: int,
+    neutral: np.ndarray,
+    band: SpeedBand,
+    L: float,
+    tf_bounds: tuple[float, float],
+    stop_distance: float,
+) -> Guess:
     """States along the route (straight line if it has two points), speed from the band,
     heading blended from the start heading to the route tangent to the goal heading;
     actuators neutral. Knots are uniform in time."""
@@ -63,8 +70,11 @@ def linear_guess(req: PlanRequest, route: np.ndarray, N: int, neutral: np.ndarra
     yk = np.interp(sk, arc, route[:, 1])
     # heading: tangent of the route, blended with the start/goal headings near the ends
     seg_idx = np.clip(np.searchsorted(arc, sk, side="right") - 1, 0, len(ds) - 1)
-    tangent = np.arctan2(seg[seg_idx, 1], seg[seg_idx, 0]) if total > 1e-6 else np.full(
-        N + 1, req.goal.psi)
+    tangent = (
+        np.arctan2(seg[seg_idx, 1], seg[seg_idx, 0])
+        if total > 1e-6
+        else np.full(N + 1, req.goal.psi)
+    )
     psi0, psig = req.start[IPSI], req.goal.psi
     w0 = np.exp(-sk / L)
     wg = np.exp(-(total - sk) / L)
@@ -83,8 +93,15 @@ def linear_guess(req: PlanRequest, route: np.ndarray, N: int, neutral: np.ndarra
     return Guess(X, A, tf, init)
 
 
-def shifted_guess(prev_t: np.ndarray, prev_X: np.ndarray, prev_A: np.ndarray, dt: float,
-                  req: PlanRequest, a0: np.ndarray, tf_bounds: tuple[float, float]) -> Guess:
+def shifted_guess(
+    prev_t: np.ndarray,
+    prev_X: np.ndarray,
+    prev_A: np.ndarray,
+    dt: float,
+    req: PlanRequest,
+    a0: np.ndarray,
+    tf_bounds: tuple[float, float],
+) -> Guess:
     """The previous plan (knot times prev_t from its own stamp) shifted by dt [s] to the new
     request time, re-sampled on a uniform grid; knot 0 replaced by the current state."""
     N = prev_X.shape[1] - 1
@@ -127,6 +144,7 @@ def surge_balanced_actuators(model, limits, X: np.ndarray, tf: float, wind) -> n
             a = np.tile(neutral[:, None], (1, c.size))
             a[i_n] = c
             return a
+
     m = model.masses
     udot = np.gradient(X[IU], np.linspace(0.0, tf, N + 1))
     need = (m["m"] + m["mx"]) * udot
@@ -142,8 +160,9 @@ def surge_balanced_actuators(model, limits, X: np.ndarray, tf: float, wind) -> n
     return acts(best)
 
 
-def turn_then_straight(start_xy, psi0: float, goal_xy, radius: float,
-                       n_arc: int = 24) -> np.ndarray | None:
+def turn_then_straight(
+    start_xy, psi0: float, goal_xy, radius: float, n_arc: int = 24
+) -> np.ndarray | None:
     """A path that leaves the start along its heading on a circle of ``radius`` [m], turning
     toward the goal until the tangent points at it, then runs straight (a Dubins-like
     'turn, straight' path in the MMG frame: heading psi means direction (cos psi, sin psi)).

@@ -86,16 +86,22 @@ class _Solution:
 
 def domain_params(model) -> DomainParams:
     p = model.params
-    return DomainParams(L=p["principal"]["L"], B=p["principal"]["B"],
-                        lam=p["domain"]["lambda"], W=p["domain"]["W"])
+    return DomainParams(
+        L=p["principal"]["L"], B=p["principal"]["B"], lam=p["domain"]["lambda"], W=p["domain"]["W"]
+    )
 
 
 class Planner:
     """Online berthing planner for one ship in one port with fixed options."""
 
-    def __init__(self, ship: str = "A", port: Port | None = None,
-                 options: PlannerOptions | None = None, goal: DockingPose | None = None,
-                 mismatch: dict | None = None) -> None:
+    def __init__(
+        self,
+        ship: str = "A",
+        port: Port | None = None,
+        options: PlannerOptions | None = None,
+        goal: DockingPose | None = None,
+        mismatch: dict | None = None,
+    ) -> None:
         self.options = (options or PlannerOptions()).validated()
         self.model = build_model(ship, self.options.saturation_profile, mismatch)
         self.limits = ActuatorLimits.from_specs(self.model.params.actuators)
@@ -115,8 +121,7 @@ class Planner:
         if self._tr is None:
             t0 = time.perf_counter()
             w = self.port.water
-            rings = [np.asarray(w.exterior.coords)] + [np.asarray(h.coords)
-                                                       for h in w.interiors]
+            rings = [np.asarray(w.exterior.coords)] + [np.asarray(h.coords) for h in w.interiors]
             self._tr = Transcription(self.model, self.limits, self.dom, self.options, rings)
             self._tr.solver(warm=False)
             self.build_time = time.perf_counter() - t0
@@ -128,12 +133,23 @@ class Planner:
         self.transcription.solver(warm=True)
         return time.perf_counter() - t0
 
-    def request(self, start, wind_speed: float = 0.0, wind_direction: float = 0.0,
-                stamp: float = 0.0, goal: DockingPose | None = None,
-                start_actuators=None) -> PlanRequest:
-        return PlanRequest(tuple(float(s) for s in start), goal or self.goal, wind_speed,
-                           wind_direction, stamp,
-                           None if start_actuators is None else tuple(start_actuators))
+    def request(
+        self,
+        start,
+        wind_speed: float = 0.0,
+        wind_direction: float = 0.0,
+        stamp: float = 0.0,
+        goal: DockingPose | None = None,
+        start_actuators=None,
+    ) -> PlanRequest:
+        return PlanRequest(
+            tuple(float(s) for s in start),
+            goal or self.goal,
+            wind_speed,
+            wind_direction,
+            stamp,
+            None if start_actuators is None else tuple(start_actuators),
+        )
 
     # -- checks of the request ------------------------------------------------------------
     def _check(self, req: PlanRequest) -> None:
@@ -141,20 +157,33 @@ class Planner:
         s = req.start
         hull = shapely.Polygon(ship_outline(s[IX], s[IY], s[IPSI], self.L, self.B))
         if not self.port.water.contains(hull):
-            raise InputError("start", f"the ship at x={s[IX]:.2f}, y={s[IY]:.2f} m is not "
-                             "inside the port's water")
+            raise InputError(
+                "start",
+                f"the ship at x={s[IX]:.2f}, y={s[IY]:.2f} m is not inside the port's water",
+            )
         g = req.goal
         dom = shapely.Polygon(domain_vertices(self.dom, g.x, g.y, g.psi, 0.0, 0.0))
         if not self.port.water.contains(dom):
-            raise InputError("goal", f"the ship domain at the docking pose x={g.x:.2f}, "
-                             f"y={g.y:.2f} m is not inside the port's water")
+            raise InputError(
+                "goal",
+                f"the ship domain at the docking pose x={g.x:.2f}, "
+                f"y={g.y:.2f} m is not inside the port's water",
+            )
         if abs(s[IU]) > 1.5 or abs(s[IV]) > 1.0 or abs(s[5]) > 0.5:
-            raise InputError("start", "speed outside the low-speed model's range "
-                             "(|u| <= 1.5 m/s, |v| <= 1 m/s, |r| <= 0.5 rad/s)")
+            raise InputError(
+                "start",
+                "speed outside the low-speed model's range "
+                "(|u| <= 1.5 m/s, |v| <= 1 m/s, |r| <= 0.5 rad/s)",
+            )
 
     # -- the call ---------------------------------------------------------------------
-    def plan(self, req: PlanRequest, warm: bool | None = None,
-             previous: dict | None = None, time_budget: float | None = None) -> PlanResult:
+    def plan(
+        self,
+        req: PlanRequest,
+        warm: bool | None = None,
+        previous: dict | None = None,
+        time_budget: float | None = None,
+    ) -> PlanResult:
         """Plan from ``req``. ``warm``: None = warm-start when a previous solution exists;
         ``previous``: a Plan dict to warm-start from (e.g. read from a file);
         ``time_budget`` [s]: a tighter wall-time bound than ``max_solve_time`` for this
@@ -174,24 +203,37 @@ class Planner:
         guess = None
         prev = self._previous(previous)
         if (warm is None or warm) and prev is not None:
-            guess = shifted_guess(prev.t, prev.X, prev.A, req.stamp - prev.stamp, req, a0,
-                                  tf_bounds)
+            guess = shifted_guess(
+                prev.t, prev.X, prev.A, req.stamp - prev.stamp, req, a0, tf_bounds
+            )
             # a plan handed in (a file, another problem's solution in a homotopy) may be
             # far from this problem's solution: the cold solver, started from it
             guess.warm = previous is None
         if guess is None:
-            guess = linear_guess(req, route, N, self._neutral(a0), o.speed_band, self.L,
-                                 tf_bounds, 0.5 * o.goal_tolerance.position)
-            guess.A = surge_balanced_actuators(self.model, self.limits, guess.X, guess.tf,
-                                               (req.wind_speed, req.wind_direction))
+            guess = linear_guess(
+                req,
+                route,
+                N,
+                self._neutral(a0),
+                o.speed_band,
+                self.L,
+                tf_bounds,
+                0.5 * o.goal_tolerance.position,
+            )
+            guess.A = surge_balanced_actuators(
+                self.model, self.limits, guess.X, guess.tf, (req.wind_speed, req.wind_direction)
+            )
             guess.A[:, 0] = a0
         regions = assignment = None
         if o.collision_avoidance and o.collision_formulation == "support":
             regions, assignment = self._corridor(guess, route, prev)
         result = None
         # one bound for the whole call, the corridor re-assignment included
-        budget = o.max_solve_time if time_budget is None else min(o.max_solve_time,
-                                                                   max(time_budget, 0.0))
+        budget = (
+            o.max_solve_time
+            if time_budget is None
+            else min(o.max_solve_time, max(time_budget, 0.0))
+        )
         deadline = t_start + budget
         for attempt in range(2):
             P = self._parameters(req, guess, regions, assignment)
@@ -199,8 +241,7 @@ class Planner:
             excess = self._domain_excess(req, P, float(np.clip(guess.tf, *tf_bounds)))
             V, stats = self._solve(req, guess, P, a0, tf_bounds, deadline, excess)
             X, A, tf = tr.layout.unpack(V, tr.a_scale)
-            result = self._finish(req, X, A, tf, V, P, stats, guess.init, t_start, excess,
-                                  regions)
+            result = self._finish(req, X, A, tf, V, P, stats, guess.init, t_start, excess, regions)
             out_of_time = time.perf_counter() > deadline - 0.1 * budget
             if result.ok or regions is None or attempt == 1 or out_of_time:
                 break
@@ -221,8 +262,9 @@ class Planner:
             if fit <= CORRIDOR_REUSE_TOL:
                 return prev.regions, idx
         path = self._guess_path(guess, route) if shifted else route
-        return corridor(self.port, path, CORRIDOR_SPACING, max_halfplanes=o.halfplanes,
-                        aspect=o.corridor_aspect), None
+        return corridor(
+            self.port, path, CORRIDOR_SPACING, max_halfplanes=o.halfplanes, aspect=o.corridor_aspect
+        ), None
 
     def _assign(self, regions, guess: Guess) -> tuple[list[int], float]:
         """Region of each collision sample of the guess (monotone along the corridor) and
@@ -234,8 +276,10 @@ class Planner:
         shapes = domain_vertices(self.dom, Xs[IX], Xs[IY], Xs[IPSI], Xs[IU], Xs[IV])
         idx = assign_regions(regions, shapes, pin_ends=False)
         ia = np.asarray(idx)
-        fit = max(float(np.max(regions[i].signed_distance(shapes[1:][ia[1:] == i])))
-                  for i in np.unique(ia[1:]))
+        fit = max(
+            float(np.max(regions[i].signed_distance(shapes[1:][ia[1:] == i])))
+            for i in np.unique(ia[1:])
+        )
         return idx, fit
 
     def _guess_path(self, guess: Guess, route: np.ndarray) -> np.ndarray:
@@ -265,10 +309,13 @@ class Planner:
 
     def _neutral(self, a0: np.ndarray) -> np.ndarray:
         n = self.limits.neutral()
-        if "n_prop" in self.limits.names and self.limits.fixed[
-                self.limits.names.index("n_prop")] is None:
-            n[self.limits.names.index("n_prop")] = 0.5 * self.limits.hi[
-                self.limits.names.index("n_prop")]
+        if (
+            "n_prop" in self.limits.names
+            and self.limits.fixed[self.limits.names.index("n_prop")] is None
+        ):
+            n[self.limits.names.index("n_prop")] = (
+                0.5 * self.limits.hi[self.limits.names.index("n_prop")]
+            )
         return n
 
     def _start_actuators(self, req: PlanRequest) -> np.ndarray:
@@ -295,8 +342,9 @@ class Planner:
         except (KeyError, TypeError, ValueError):
             return None
 
-    def _parameters(self, req: PlanRequest, guess: Guess, regions,
-                    assignment: list[int] | None = None) -> np.ndarray:
+    def _parameters(
+        self, req: PlanRequest, guess: Guess, regions, assignment: list[int] | None = None
+    ) -> np.ndarray:
         """NLP parameters: goal, wind, and each collision sample's half-planes (its region
         from ``assignment``, or assigned along the guess here)."""
         tr = self.transcription
@@ -325,12 +373,14 @@ class Planner:
         if tr.domain_f is None:
             return 0.0
         m, S = tr.m, tr.S
-        Amat = P[5: 5 + 2 * S * m].reshape((m, 2 * S), order="F")
-        b = P[5 + 2 * S * m:].reshape((m, S), order="F")
+        Amat = P[5 : 5 + 2 * S * m].reshape((m, 2 * S), order="F")
+        b = P[5 + 2 * S * m :].reshape((m, S), order="F")
         n = int(np.clip(DOMAIN_RECOVERY_HOLD / (tf / (S - 1)), 1, S - 1))
         x0 = np.array(req.start)
-        g = [np.asarray(tr.domain_f(x0, Amat[:, 2 * s: 2 * s + 2], b[:, s])).ravel()
-             for s in range(1, n + 1)]
+        g = [
+            np.asarray(tr.domain_f(x0, Amat[:, 2 * s : 2 * s + 2], b[:, s])).ravel()
+            for s in range(1, n + 1)
+        ]
         return max(float(np.max(g)), 0.0)
 
     def _bounds(self, req: PlanRequest, a0: np.ndarray, tf_bounds) -> tuple:
@@ -356,8 +406,9 @@ class Planner:
         ubx = tr.layout.pack(Xhi, Ahi, tf_bounds[1], tr.a_scale)
         return lbx, ubx
 
-    def _solve(self, req, guess: Guess, P, a0, tf_bounds, deadline: float = math.inf,
-               excess: float = 0.0):
+    def _solve(
+        self, req, guess: Guess, P, a0, tf_bounds, deadline: float = math.inf, excess: float = 0.0
+    ):
         tr = self.transcription
         o = self.options
         lbx, ubx = self._bounds(req, a0, tf_bounds)
@@ -371,15 +422,24 @@ class Planner:
 
         def accept(x: np.ndarray) -> bool:
             X, A, tf = tr.layout.unpack(x, tr.a_scale)
-            ch = self._verify(req, np.linspace(0.0, tf, o.n_segments + 1), X, A, excess,
-                              drifts=False)
+            ch = self._verify(
+                req, np.linspace(0.0, tf, o.n_segments + 1), X, A, excess, drifts=False
+            )
             accepted[:] = [x.copy(), ch]
             return ch.passed
 
         window, tol, min_iter = EARLY_STOP_WARM if warm else EARLY_STOP_COLD
-        tr.monitor.arm(deadline, accept if o.early_stop else None, tr.lbg, ubg,
-                       tf_bounds[1], window=window, tol=tol, min_iter=min_iter,
-                       tf_ref=guess.tf if guess.init.startswith("previous") else math.inf)
+        tr.monitor.arm(
+            deadline,
+            accept if o.early_stop else None,
+            tr.lbg,
+            ubg,
+            tf_bounds[1],
+            window=window,
+            tol=tol,
+            min_iter=min_iter,
+            tf_ref=guess.tf if guess.init.startswith("previous") else math.inf,
+        )
         t0 = time.perf_counter()
         sol = solver(**args)
         stats = dict(solver.stats())
@@ -391,11 +451,31 @@ class Planner:
             stats["checks"] = accepted[1]  # verified in the callback: not again
         return V, stats
 
-    def _verify(self, req, t: np.ndarray, X: np.ndarray, A: np.ndarray,
-                excess: float = 0.0, drifts: bool = True) -> Checks:
+    def _verify(
+        self,
+        req,
+        t: np.ndarray,
+        X: np.ndarray,
+        A: np.ndarray,
+        excess: float = 0.0,
+        drifts: bool = True,
+    ) -> Checks:
         o = self.options
-        return verify(self.model, self.limits, self.port, self.dom, o.speed_band,
-                      o.goal_tolerance, req, t, X, A, o.collision_avoidance, excess, drifts)
+        return verify(
+            self.model,
+            self.limits,
+            self.port,
+            self.dom,
+            o.speed_band,
+            o.goal_tolerance,
+            req,
+            t,
+            X,
+            A,
+            o.collision_avoidance,
+            excess,
+            drifts,
+        )
 
     def _ubg(self, req, tf: float, X: np.ndarray, excess: float = 0.0) -> np.ndarray:
         """Upper constraint bounds of this request: the band's upper limit lowered by the
@@ -419,8 +499,8 @@ class Planner:
         tk = np.linspace(0.0, tf, X.shape[1])
         D = np.hypot(np.interp(t, tk, X[IX]) - g.x, np.interp(t, tk, X[IY]) - g.y)
         margin = BAND_MARGIN * band.limits(D, self.L)[1]
-        ubg[a:a + 2 * (tr.S - 1):2] = 10.0 * band_allowance(s[IU] - hi0, t, margin)
-        ubg[a + 1:a + 2 * (tr.S - 1):2] = 10.0 * band_allowance(lo0 - s[IU], t)
+        ubg[a : a + 2 * (tr.S - 1) : 2] = 10.0 * band_allowance(s[IU] - hi0, t, margin)
+        ubg[a + 1 : a + 2 * (tr.S - 1) : 2] = 10.0 * band_allowance(lo0 - s[IU], t)
         return ubg
 
     def _violations(self, V, P, ubg) -> dict[str, float]:
@@ -432,8 +512,20 @@ class Planner:
             out[name] = float(np.max(v)) if v.size else 0.0
         return out
 
-    def _finish(self, req, X, A, tf, V, P, stats, init, t_start,
-                excess: float = 0.0, regions: list | None = None) -> PlanResult:
+    def _finish(
+        self,
+        req,
+        X,
+        A,
+        tf,
+        V,
+        P,
+        stats,
+        init,
+        t_start,
+        excess: float = 0.0,
+        regions: list | None = None,
+    ) -> PlanResult:
         o = self.options
         N = o.n_segments
         t = np.linspace(0.0, tf, N + 1)
@@ -448,21 +540,25 @@ class Planner:
             checks = self._verify(req, t, X, A, excess)
         else:  # verified during the solve, without the (reported-only) drifts
             checks.open_loop_drift, checks.open_loop_drift_lagged = open_loop_drifts(
-                self.model, self.limits, req, t, X, A)
+                self.model, self.limits, req, t, X, A
+            )
         viol = self._violations(V, P, self._ubg(req, tf, X, excess))
         worst = max(viol, key=viol.get)
         if ret == "Solve_Succeeded" and checks.passed:
             status, reason = "optimal", "converged; verification passed"
         elif checks.passed and ret == "Stopped_Early_Objective_Settled":
-            status, reason = "feasible", ("stopped early: verified iterate, objective "
-                                          "settled; verification passed")
-        elif checks.passed and ret in ("Solved_To_Acceptable_Level",
-                                       "Maximum_Wall_Time_Exceeded",
-                                       "Maximum_Iterations_Exceeded",
-                                       "Search_Direction_Becomes_Too_Small"):
+            status, reason = (
+                "feasible",
+                ("stopped early: verified iterate, objective settled; verification passed"),
+            )
+        elif checks.passed and ret in (
+            "Solved_To_Acceptable_Level",
+            "Maximum_Wall_Time_Exceeded",
+            "Maximum_Iterations_Exceeded",
+            "Search_Direction_Becomes_Too_Small",
+        ):
             status, reason = "feasible", f"{ret}; the iterate passed verification"
-        elif ret in ("Infeasible_Problem_Detected", "Restoration_Failed",
-                     "Local_Infeasibility"):
+        elif ret in ("Infeasible_Problem_Detected", "Restoration_Failed", "Local_Infeasibility"):
             status = "infeasible"
             reason = f"{ret}; most violated constraint: {worst} ({viol[worst]:.3g})"
         else:
@@ -470,63 +566,117 @@ class Planner:
             why = "; ".join(checks.failures()) or ret
             reason = f"{ret}; {why}; most violated constraint: {worst} ({viol[worst]:.3g})"
         solve_time = time.perf_counter() - t_start
-        plan = self._plan_dict(req, t, X, A, tf, status, reason, checks, iters, solve_time,
-                               viol[worst], init, excess)
-        res = PlanResult(status, reason, plan, checks, solve_time, iters, tf,
-                         {"return_status": ret, "violations": viol, "init": init,
-                          "nlp_time": stats.get("wall", 0.0), "warm": stats.get("warm")})
+        plan = self._plan_dict(
+            req, t, X, A, tf, status, reason, checks, iters, solve_time, viol[worst], init, excess
+        )
+        res = PlanResult(
+            status,
+            reason,
+            plan,
+            checks,
+            solve_time,
+            iters,
+            tf,
+            {
+                "return_status": ret,
+                "violations": viol,
+                "init": init,
+                "nlp_time": stats.get("wall", 0.0),
+                "warm": stats.get("warm"),
+            },
+        )
         if res.ok:
             self.last = _Solution(t, X, A, req.stamp, regions)
             self.last_valid_plan = plan
         return res
 
-    def _plan_dict(self, req, t, X, A, tf, status, reason, checks, iters, solve_time,
-                   max_violation, init, excess: float = 0.0) -> dict:
+    def _plan_dict(
+        self,
+        req,
+        t,
+        X,
+        A,
+        tf,
+        status,
+        reason,
+        checks,
+        iters,
+        solve_time,
+        max_violation,
+        init,
+        excess: float = 0.0,
+    ) -> dict:
         o = self.options
         names = self.limits.names
         g = req.goal
         band = o.speed_band
         problem = {
-            "ship": {"name": self.model.name, "L": self.L, "B": self.B,
-                     "source": self.model.params.source},
+            "ship": {
+                "name": self.model.name,
+                "L": self.L,
+                "B": self.B,
+                "source": self.model.params.source,
+            },
             "port": {"name": self.port.name, "source": self.port.source},
             "start": dict(zip(STATE_NAMES, map(float, req.start), strict=True)),
             "goal": {"x": g.x, "y": g.y, "psi": g.psi, "u": 0.0, "v": 0.0, "r": 0.0},
-            "goal_tolerance": {"position": o.goal_tolerance.position,
-                               "heading": o.goal_tolerance.heading,
-                               "speed": o.goal_tolerance.speed,
-                               "yaw_rate": o.goal_tolerance.yaw_rate},
+            "goal_tolerance": {
+                "position": o.goal_tolerance.position,
+                "heading": o.goal_tolerance.heading,
+                "speed": o.goal_tolerance.speed,
+                "yaw_rate": o.goal_tolerance.yaw_rate,
+            },
             "wind": {"speed": req.wind_speed, "direction": req.wind_direction},
-            "speed_band": {"enabled": band.enabled, "u_sN": band.u_sN,
-                           "lower": list(band.lower), "upper": list(band.upper),
-                           "distance": "euclidean distance of midship to the goal point",
-                           "d": "D / L",
-                           "planning_margin_fraction": BAND_MARGIN,
-                           "recovery_time": BAND_RECOVERY_TIME,
-                           "recovery": "a start outside the band may return to it linearly "
-                                       "over recovery_time [s]"},
-            "ship_domain": {"lambda": self.dom.lam, "W": self.dom.W, "U_min": self.dom.U_min,
-                            "U_max": self.dom.U_max, "n_vertices": self.dom.n_vertices,
-                            "recovery": {"excess0": excess, "hold": DOMAIN_RECOVERY_HOLD,
-                                         "time": DOMAIN_RECOVERY_TIME,
-                                         "slack": DOMAIN_RECOVERY_SLACK,
-                                         "rule": "when excess0 > 0 the domain may reach past "
-                                                 "the water by excess0 + slack [m] until hold"
-                                                 " [s], then linearly less, 0 at time [s]"}},
-            "actuator_limits": {n: {"min": float(self.limits.lo[i]),
-                                    "max": float(self.limits.hi[i]),
-                                    "rate": float(self.limits.plan_rate[i])}
-                                for i, n in enumerate(names)},
-            "options": {"objective": o.objective, "n_segments": o.n_segments,
-                        "rk4_substeps": o.rk4_substeps, "solver": o.solver,
-                        "speed_limit": band.enabled,
-                        "collision_avoidance": o.collision_avoidance,
-                        "max_solve_time": o.max_solve_time,
-                        "terminal_hold": self.transcription.terminal_hold,
-                        "early_stop": o.early_stop,
-                        "collision_formulation": o.collision_formulation,
-                        "hessian": o.hessian,
-                        "saturation_profile": self.model.params.saturation_profile},
+            "speed_band": {
+                "enabled": band.enabled,
+                "u_sN": band.u_sN,
+                "lower": list(band.lower),
+                "upper": list(band.upper),
+                "distance": "euclidean distance of midship to the goal point",
+                "d": "D / L",
+                "planning_margin_fraction": BAND_MARGIN,
+                "recovery_time": BAND_RECOVERY_TIME,
+                "recovery": "a start outside the band may return to it linearly "
+                "over recovery_time [s]",
+            },
+            "ship_domain": {
+                "lambda": self.dom.lam,
+                "W": self.dom.W,
+                "U_min": self.dom.U_min,
+                "U_max": self.dom.U_max,
+                "n_vertices": self.dom.n_vertices,
+                "recovery": {
+                    "excess0": excess,
+                    "hold": DOMAIN_RECOVERY_HOLD,
+                    "time": DOMAIN_RECOVERY_TIME,
+                    "slack": DOMAIN_RECOVERY_SLACK,
+                    "rule": "when excess0 > 0 the domain may reach past "
+                    "the water by excess0 + slack [m] until hold"
+                    " [s], then linearly less, 0 at time [s]",
+                },
+            },
+            "actuator_limits": {
+                n: {
+                    "min": float(self.limits.lo[i]),
+                    "max": float(self.limits.hi[i]),
+                    "rate": float(self.limits.plan_rate[i]),
+                }
+                for i, n in enumerate(names)
+            },
+            "options": {
+                "objective": o.objective,
+                "n_segments": o.n_segments,
+                "rk4_substeps": o.rk4_substeps,
+                "solver": o.solver,
+                "speed_limit": band.enabled,
+                "collision_avoidance": o.collision_avoidance,
+                "max_solve_time": o.max_solve_time,
+                "terminal_hold": self.transcription.terminal_hold,
+                "early_stop": o.early_stop,
+                "collision_formulation": o.collision_formulation,
+                "hessian": o.hessian,
+                "saturation_profile": self.model.params.saturation_profile,
+            },
         }
         return {
             "schema": "berth_msgs_json/Plan/1",
@@ -542,8 +692,13 @@ class Planner:
             "commands": {n: A[i, 1:].tolist() for i, n in enumerate(names)},
             "actuators": {n: A[i].tolist() for i, n in enumerate(names)},
             "tf": float(tf),
-            "solver": {"name": o.solver, "iterations": iters, "solve_time": solve_time,
-                       "max_violation": max(max_violation, 0.0), "init": init},
+            "solver": {
+                "name": o.solver,
+                "iterations": iters,
+                "solve_time": solve_time,
+                "max_violation": max(max_violation, 0.0),
+                "init": init,
+            },
             "checks": _jsonable(checks.to_dict()),
             "problem": problem,
         }
@@ -555,4 +710,3 @@ def _jsonable(d):
     if isinstance(d, float) and not math.isfinite(d):
         return None
     return d
-

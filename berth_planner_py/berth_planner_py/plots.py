@@ -50,7 +50,6 @@ def plot_simulation(doc: dict, path: str | Path) -> None:
     plt.close(fig)
 
 
-
 def plot_plan(plan: dict, port, path, dom=None, band=None) -> None:
     """A figure like the paper's: trajectory with ship outlines and domains in the port
     (x0 up, y0 right), surge speed against the band, actuators against time."""
@@ -79,8 +78,7 @@ def plot_plan(plan: dict, port, path, dom=None, band=None) -> None:
         o = ship_outline(st["x"][k], st["y"][k], st["psi"][k], L, B)
         ax.fill(o[:, 1], o[:, 0], color="tab:blue", alpha=0.6)
         if dom is not None:
-            d = domain_vertices(dom, st["x"][k], st["y"][k], st["psi"][k], st["u"][k],
-                                st["v"][k])
+            d = domain_vertices(dom, st["x"][k], st["y"][k], st["psi"][k], st["u"][k], st["v"][k])
             d = np.vstack([d, d[:1]])
             ax.plot(d[:, 1], d[:, 0], "r-", lw=0.6)
     g = prob.get("goal")
@@ -94,8 +92,9 @@ def plot_plan(plan: dict, port, path, dom=None, band=None) -> None:
     a = fig.add_subplot(3, 2, 2)
     sb = prob.get("speed_band", {})
     if g and sb:
-        band = SpeedBand(enabled=True, u_sN=sb["u_sN"], lower=tuple(sb["lower"]),
-                         upper=tuple(sb["upper"]))
+        band = SpeedBand(
+            enabled=True, u_sN=sb["u_sN"], lower=tuple(sb["lower"]), upper=tuple(sb["upper"])
+        )
         D = np.hypot(np.asarray(st["x"]) - g["x"], np.asarray(st["y"]) - g["y"])
         lo, hi = band.limits(D, L)
         a.fill_between(t, lo, hi, color="0.85", label="speed band")
@@ -139,8 +138,9 @@ def plot_closed_loop(res, port, path, dom=None) -> None:
             d = np.vstack([d, d[:1]])
             ax.plot(d[:, 1], d[:, 0], "r-", lw=0.6)
     s = res.summary
-    ax.set_title(f"closed loop: berthed={s['berthed']}, {s['replans']} replans, "
-                 f"sim {s['sim_time']:.0f} s")
+    ax.set_title(
+        f"closed loop: berthed={s['berthed']}, {s['replans']} replans, sim {s['sim_time']:.0f} s"
+    )
     ax.set_aspect("equal")
     ax.set_xlabel("y0 [m]")
     ax.set_ylabel("x0 [m]")

@@ -87,8 +87,9 @@ def domain_allowance(excess0: float, t):
     if excess0 <= 0.0:
         return np.zeros_like(np.asarray(t, float))
     t = np.asarray(t, float)
-    ramp = np.clip((DOMAIN_RECOVERY_TIME - t) / (DOMAIN_RECOVERY_TIME - DOMAIN_RECOVERY_HOLD),
-                   0.0, 1.0)
+    ramp = np.clip(
+        (DOMAIN_RECOVERY_TIME - t) / (DOMAIN_RECOVERY_TIME - DOMAIN_RECOVERY_HOLD), 0.0, 1.0
+    )
     return (excess0 + DOMAIN_RECOVERY_SLACK) * ramp
 
 
@@ -143,19 +144,26 @@ class PlannerOptions:
         if not isinstance(self.rk4_substeps, int) or not 1 <= self.rk4_substeps <= 20:
             raise bad("rk4_substeps", "expected an integer in [1, 20]")
         if not isinstance(self.halfplanes, int) or not 6 <= self.halfplanes <= 32:
-            raise bad("halfplanes", "expected an integer in [6, 32] (a region around a "
-                      "shoreline corner needs up to 6 faces)")
+            raise bad(
+                "halfplanes",
+                "expected an integer in [6, 32] (a region around a "
+                "shoreline corner needs up to 6 faces)",
+            )
         a = self.corridor_aspect
         if not (_finite(a) and 1.0 <= a <= 10.0):
-            raise bad("corridor_aspect", "expected a number in [1, 10] (axis ratio of the "
-                      "ellipse that grows the corridor's regions)")
+            raise bad(
+                "corridor_aspect",
+                "expected a number in [1, 10] (axis ratio of the "
+                "ellipse that grows the corridor's regions)",
+            )
         if self.objective not in OBJECTIVES:
             raise bad("objective", f"expected one of {', '.join(OBJECTIVES)}")
         if self.codegen not in CODEGEN:
             raise bad("codegen", f"expected one of {', '.join(CODEGEN)}")
         if self.collision_formulation not in COLLISION_FORMULATIONS:
-            raise bad("collision_formulation",
-                      f"expected one of {', '.join(COLLISION_FORMULATIONS)}")
+            raise bad(
+                "collision_formulation", f"expected one of {', '.join(COLLISION_FORMULATIONS)}"
+            )
         if self.hessian not in HESSIANS:
             raise bad("hessian", f"expected one of {', '.join(HESSIANS)}")
         if self.solver not in SOLVERS:

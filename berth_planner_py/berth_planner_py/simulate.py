@@ -63,8 +63,9 @@ def step_functions(model: ShipModel) -> tuple[ca.Function, ca.Function]:
     def xdot(xx, frac):
         return model.f(xx, acts[frac], w)
 
-    ramp = ca.Function("ramp_step", [x, a0, a1, w, dt, reset, xr],
-                       [_rk4(xdot, x + reset * (xr - x), dt)]).expand()
+    ramp = ca.Function(
+        "ramp_step", [x, a0, a1, w, dt, reset, xr], [_rk4(xdot, x + reset * (xr - x), dt)]
+    ).expand()
     return sim, ramp
 
 
@@ -112,18 +113,19 @@ def _run(model: ShipModel, kind: str, z0: np.ndarray, per_step: list[np.ndarray]
     while k < n:
         m = min(CHUNKS[-1], n - k)
         K = next(c for c in CHUNKS if c >= m)
-        args = [a[:, k:k + m] for a in per_step]
+        args = [a[:, k : k + m] for a in per_step]
         if K > m:  # pad by repeating the last step; the extra columns are dropped
             args = [np.hstack([a, np.repeat(a[:, -1:], K - m, axis=1)]) for a in args]
         Z = np.asarray(funcs[f"{kind}_{K}"](z, *args))
-        out[k:k + m] = Z[:, :m].T
+        out[k : k + m] = Z[:, :m].T
         z = Z[:, m - 1]
         k += m
     return out
 
 
-def simulate(model: ShipModel, x0, a0, commands: np.ndarray, dt: float,
-             wind=(0.0, 0.0)) -> SimResult:
+def simulate(
+    model: ShipModel, x0, a0, commands: np.ndarray, dt: float, wind=(0.0, 0.0)
+) -> SimResult:
     """Integrate from state ``x0`` (lab order) and actuator positions ``a0`` under per-step
     commands ``commands`` (n, n_act) with step ``dt`` [s] and frozen wind (U_T, psi_T)."""
     commands = np.atleast_2d(np.asarray(commands, dtype=float))
@@ -140,9 +142,15 @@ def knot_steps(t_knots: np.ndarray, dt: float) -> np.ndarray:
     return np.maximum(1, np.ceil(np.diff(np.asarray(t_knots, float)) / dt - 1e-9)).astype(int)
 
 
-def replay(model: ShipModel, x0, t_knots: np.ndarray, a_knots: np.ndarray, dt: float,
-           wind=(0.0, 0.0), restarts: np.ndarray | None = None
-           ) -> tuple[np.ndarray, np.ndarray]:
+def replay(
+    model: ShipModel,
+    x0,
+    t_knots: np.ndarray,
+    a_knots: np.ndarray,
+    dt: float,
+    wind=(0.0, 0.0),
+    restarts: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
     """Integrate the planned actuator positions (linear between the knots, ``a_knots``
     (N+1, n_act)) exactly as planned: each knot interval in :func:`knot_steps` equal RK4
     steps (step ends on the knots, so no actuator kink falls inside a step). ``restarts``

@@ -25,8 +25,9 @@ def parse_start(text: str) -> np.ndarray:
     """``x,u,y,v,psi,r`` (the paper's table order; m, m/s, m, m/s, rad, rad/s)."""
     parts = text.split(",")
     if len(parts) != 6:
-        raise InputError("start", f"expected 6 comma-separated numbers x,u,y,v,psi,r, "
-                         f"got {len(parts)}")
+        raise InputError(
+            "start", f"expected 6 comma-separated numbers x,u,y,v,psi,r, got {len(parts)}"
+        )
     vals = []
     for name, p in zip(STATE_NAMES, parts, strict=True):
         try:
@@ -52,8 +53,10 @@ def parse_hold(model: ShipModel, text: str) -> np.ndarray:
         if name.endswith("_deg"):
             name, scale = name[:-4], math.pi / 180
         if name not in lim.names:
-            raise InputError(f"hold.{key}", f"unknown actuator for ship {model.name} "
-                             f"(have {', '.join(lim.names)})")
+            raise InputError(
+                f"hold.{key}",
+                f"unknown actuator for ship {model.name} (have {', '.join(lim.names)})",
+            )
         try:
             v = float(val) * scale
         except ValueError:
@@ -61,8 +64,10 @@ def parse_hold(model: ShipModel, text: str) -> np.ndarray:
         i = lim.names.index(name)
         _finite(v, f"hold.{key}")
         if not lim.phys_lo[i] <= v <= lim.phys_hi[i]:
-            raise InputError(f"hold.{key}", f"{v:g} outside the physical range "
-                             f"[{lim.phys_lo[i]:g}, {lim.phys_hi[i]:g}]")
+            raise InputError(
+                f"hold.{key}",
+                f"{v:g} outside the physical range [{lim.phys_lo[i]:g}, {lim.phys_hi[i]:g}]",
+            )
         out[i] = v
     return out
 
@@ -89,8 +94,7 @@ def commands_from_file(model: ShipModel, path: str | Path, t: np.ndarray) -> np.
         raise InputError(f"commands.{key}", "expected an object of actuator lists")
     for name in table:
         if name not in lim.names:
-            raise InputError(f"commands.{key}.{name}", "unknown actuator for ship "
-                             f"{model.name}")
+            raise InputError(f"commands.{key}.{name}", f"unknown actuator for ship {model.name}")
     cols = []
     for i, name in enumerate(lim.names):
         if name not in table:
@@ -108,9 +112,15 @@ def commands_from_file(model: ShipModel, path: str | Path, t: np.ndarray) -> np.
     return V[idx]
 
 
-def run(model: ShipModel, start: np.ndarray, duration: float, dt: float,
-        hold: np.ndarray | None = None, commands_file: str | None = None,
-        wind: tuple[float, float] = (0.0, 0.0)) -> SimResult:
+def run(
+    model: ShipModel,
+    start: np.ndarray,
+    duration: float,
+    dt: float,
+    hold: np.ndarray | None = None,
+    commands_file: str | None = None,
+    wind: tuple[float, float] = (0.0, 0.0),
+) -> SimResult:
     """Validate and simulate a user request; actuators start at the first command."""
     if not (math.isfinite(duration) and duration > 0):
         raise InputError("duration", f"must be a positive number of seconds, got {duration}")

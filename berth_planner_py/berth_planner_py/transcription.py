@@ -58,6 +58,7 @@ def stage_function(model: ShipModel, M: int, expand: bool = True) -> ca.Function
     xs = []
     xi = x
     for j in range(M):
+
         def act(frac):
             return a0 + (a1 - a0) * frac
 
@@ -95,7 +96,7 @@ class Layout:
     def unpack(self, V, a_scale: np.ndarray):
         V = np.asarray(V, dtype=float).ravel()
         X = V[: self.nx].reshape((6, self.N + 1), order="F") * STATE_SCALE[:, None]
-        A = V[self.nx: self.nv - 1].reshape((self.na, self.N + 1), order="F") * a_scale[:, None]
+        A = V[self.nx : self.nv - 1].reshape((self.na, self.N + 1), order="F") * a_scale[:, None]
         return X, A, float(V[-1] * TF_SCALE)
 
 
@@ -120,9 +121,19 @@ class SolveMonitor(ca.Callback):
         self._accept = None
         self.construct("solve_monitor", {})
 
-    def arm(self, at: float, accept=None, lbg=None, ubg=None, tf_max: float = math.inf,
-            window: int = 10, tol: float = 1e-3, viol: float = 1e-3,
-            min_iter: int = 0, tf_ref: float = math.inf) -> None:
+    def arm(
+        self,
+        at: float,
+        accept=None,
+        lbg=None,
+        ubg=None,
+        tf_max: float = math.inf,
+        window: int = 10,
+        tol: float = 1e-3,
+        viol: float = 1e-3,
+        min_iter: int = 0,
+        tf_ref: float = math.inf,
+    ) -> None:
         """Set up the next solve; ``accept(x) -> bool`` None disables the early stop."""
         self.at, self.reason, self._accept = at, "", accept
         self._lbg, self._ubg = lbg, ubg
@@ -155,8 +166,11 @@ class SolveMonitor(ca.Callback):
         f = float(arg[1])
         self._f.append(f)
         k = len(self._f) - 1
-        if (k < max(self._min_iter, self._window) or k - self._tried < 5
-                or self._f[k - self._window] - f > self._tol * abs(f)):
+        if (
+            k < max(self._min_iter, self._window)
+            or k - self._tried < 5
+            or self._f[k - self._window] - f > self._tol * abs(f)
+        ):
             return [0]
         x = np.asarray(arg[0]).ravel()
         if x[-1] * TF_SCALE > self._tf_max:
@@ -174,8 +188,14 @@ class SolveMonitor(ca.Callback):
 class Transcription:
     """The NLP of one planner configuration and its IPOPT solvers (cold and warm)."""
 
-    def __init__(self, model: ShipModel, limits: ActuatorLimits, dom: DomainParams,
-                 options: PlannerOptions, rings: list[np.ndarray] | None = None) -> None:
+    def __init__(
+        self,
+        model: ShipModel,
+        limits: ActuatorLimits,
+        dom: DomainParams,
+        options: PlannerOptions,
+        rings: list[np.ndarray] | None = None,
+    ) -> None:
         """``rings``: the water polygon's exterior and holes (only for the literal
         winding-number baseline, ``collision_formulation="winding"``)."""
         self.model = model
@@ -196,14 +216,14 @@ class Transcription:
         V = ca.MX.sym("V", self.layout.nv)
         nx = self.layout.nx
         X = ca.diag(ca.DM(STATE_SCALE)) @ ca.reshape(V[:nx], 6, N + 1)
-        A = ca.diag(ca.DM(self.a_scale)) @ ca.reshape(V[nx: self.layout.nv - 1], na, N + 1)
+        A = ca.diag(ca.DM(self.a_scale)) @ ca.reshape(V[nx : self.layout.nv - 1], na, N + 1)
         tf = V[-1] * TF_SCALE
         n_p = 5 + self.S * self.m * 3
         P = ca.MX.sym("P", n_p)
         goal = P[0:3]
         wind = P[3:5]
-        Ahp = ca.reshape(P[5: 5 + 2 * self.S * self.m], self.m, 2 * self.S)
-        bhp = ca.reshape(P[5 + 2 * self.S * self.m:], self.m, self.S)
+        Ahp = ca.reshape(P[5 : 5 + 2 * self.S * self.m], self.m, 2 * self.S)
+        bhp = ca.reshape(P[5 + 2 * self.S * self.m :], self.m, self.S)
 
         self.compiled = options.codegen != "off" and find_compiler() is not None
         F = stage_function(model, M, expand=not self.compiled)
@@ -228,8 +248,12 @@ class Transcription:
         idx = [i for i in range(na) if self.free[i]]
         K = ca.DM(limits.plan_rate[idx])
         scale = ca.DM(1.0 / rate_ref[idx])
-        add("actuator_rate", ca.vertcat((dA[idx, :] - K * h) * scale,
-                                        (-dA[idx, :] - K * h) * scale), -np.inf, 0.0)
+        add(
+            "actuator_rate",
+            ca.vertcat((dA[idx, :] - K * h) * scale, (-dA[idx, :] - K * h) * scale),
+            -np.inf,
+            0.0,
+        )
         samples = ca.horzcat(X[:, 0], Xsub)
         if options.speed_band.enabled:
             # the start is data (it may sit just outside the band after a disturbance)
@@ -249,8 +273,7 @@ class Transcription:
         tol = options.goal_tolerance
         pos_err2 = (xN[IX] - goal[0]) ** 2 + (xN[IY] - goal[1]) ** 2
         # in metres and radians (the goal heading parameter is on the branch of the guess)
-        add("terminal_position", (pos_err2 - tol.position**2) / (2 * tol.position),
-            -np.inf, 0.0)
+        add("terminal_position", (pos_err2 - tol.position**2) / (2 * tol.position), -np.inf, 0.0)
         add("terminal_heading", xN[IPSI] - goal[2], -tol.heading, tol.heading)
         hold = options.terminal_hold
         if hold is None:
@@ -315,8 +338,12 @@ class Transcription:
                 # primal warm start: a small fixed barrier, the guess kept close to its
                 # active bounds; no multipliers (measured: 3x fewer iterations than IPOPT's
                 # primal-dual warm start, decisions.md "Warm start")
-                opts |= {"ipopt.mu_strategy": "monotone", "ipopt.mu_init": 1e-4,
-                         "ipopt.bound_push": 1e-5, "ipopt.bound_frac": 1e-5}
+                opts |= {
+                    "ipopt.mu_strategy": "monotone",
+                    "ipopt.mu_init": 1e-4,
+                    "ipopt.bound_push": 1e-5,
+                    "ipopt.bound_frac": 1e-5,
+                }
             else:
                 opts |= {"ipopt.mu_init": 1e-2}
                 if o.hessian == "limited-memory":
@@ -324,8 +351,6 @@ class Transcription:
                     # function (with the exact Hessian: median 25 s against 5.3 s)
                     opts["ipopt.mu_oracle"] = "loqo"
             if self.compiled and self._library is None:
-                self._library = oracle_library(self.nlp,
-                                               hessian=o.hessian == "exact") or ""
-            self._solvers[key] = ca.nlpsol(f"berth_{key}", "ipopt",
-                                           self._library or self.nlp, opts)
+                self._library = oracle_library(self.nlp, hessian=o.hessian == "exact") or ""
+            self._solvers[key] = ca.nlpsol(f"berth_{key}", "ipopt", self._library or self.nlp, opts)
         return self._solvers[key]

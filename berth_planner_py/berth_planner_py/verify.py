@@ -50,9 +50,14 @@ class Checks:
 
     @property
     def passed(self) -> bool:
-        return (self.finite and self.max_defect < DEFECT_TOL and self.speed_band
-                and (self.inside_port or not self.collision_required)
-                and self.hull_inside and self.terminal_ok)
+        return (
+            self.finite
+            and self.max_defect < DEFECT_TOL
+            and self.speed_band
+            and (self.inside_port or not self.collision_required)
+            and self.hull_inside
+            and self.terminal_ok
+        )
 
     def failures(self) -> list[str]:
         """Which checks failed, each with its measured value."""
@@ -69,24 +74,44 @@ class Checks:
             out.append("hull leaves the water")
         if not self.terminal_ok:
             e = self.terminal_error
-            out.append(f"terminal error position {e['position']:.3f} m, heading "
-                       f"{e['heading']:.3f} rad, speed {e['speed']:.3f} m/s")
+            out.append(
+                f"terminal error position {e['position']:.3f} m, heading "
+                f"{e['heading']:.3f} rad, speed {e['speed']:.3f} m/s"
+            )
         return out
 
     def to_dict(self) -> dict:
-        return {"speed_band": self.speed_band, "inside_port": self.inside_port,
-                "min_clearance": self.min_clearance, "max_defect": self.max_defect,
-                "open_loop_drift": self.open_loop_drift,
-                "open_loop_drift_lagged": self.open_loop_drift_lagged,
-                "band_violation": self.band_violation, "hull_inside": self.hull_inside,
-                "terminal_error": self.terminal_error, "terminal_ok": self.terminal_ok,
-                "finite": self.finite, "passed": self.passed}
+        return {
+            "speed_band": self.speed_band,
+            "inside_port": self.inside_port,
+            "min_clearance": self.min_clearance,
+            "max_defect": self.max_defect,
+            "open_loop_drift": self.open_loop_drift,
+            "open_loop_drift_lagged": self.open_loop_drift_lagged,
+            "band_violation": self.band_violation,
+            "hull_inside": self.hull_inside,
+            "terminal_error": self.terminal_error,
+            "terminal_ok": self.terminal_ok,
+            "finite": self.finite,
+            "passed": self.passed,
+        }
 
 
-def verify(model: ShipModel, limits: ActuatorLimits, port: Port, dom: DomainParams,
-           band: SpeedBand, tol: GoalTolerance, req: PlanRequest, t: np.ndarray,
-           X: np.ndarray, A: np.ndarray, collision: bool = True,
-           domain_excess: float = 0.0, drifts: bool = True) -> Checks:
+def verify(
+    model: ShipModel,
+    limits: ActuatorLimits,
+    port: Port,
+    dom: DomainParams,
+    band: SpeedBand,
+    tol: GoalTolerance,
+    req: PlanRequest,
+    t: np.ndarray,
+    X: np.ndarray,
+    A: np.ndarray,
+    collision: bool = True,
+    domain_excess: float = 0.0,
+    drifts: bool = True,
+) -> Checks:
     """Check a plan (knot times t (N+1,), states X (6, N+1), actuators A (n_act, N+1)).
     ``domain_excess`` [m]: the plan's recovery allowance (a start whose domain reaches past
     the water may keep doing so, less and less, for ``DOMAIN_RECOVERY_TIME``); a domain
@@ -95,8 +120,20 @@ def verify(model: ShipModel, limits: ActuatorLimits, port: Port, dom: DomainPara
     pass criteria; NaN when skipped)."""
     finite = bool(np.all(np.isfinite(X)) and np.all(np.isfinite(A)) and np.isfinite(t[-1]))
     if not finite:
-        return Checks(np.inf, np.inf, np.inf, False, np.inf, False, False, -np.inf, {}, False,
-                      False, collision)
+        return Checks(
+            np.inf,
+            np.inf,
+            np.inf,
+            False,
+            np.inf,
+            False,
+            False,
+            -np.inf,
+            {},
+            False,
+            False,
+            collision,
+        )
     wind = (req.wind_speed, req.wind_direction)
     # 1. the plan against the simulator, segment by segment: each segment re-integrated
     #    from its knot with a fine step (the multiple-shooting continuity defect)
@@ -110,10 +147,23 @@ def verify(model: ShipModel, limits: ActuatorLimits, port: Port, dom: DomainPara
     fine = np.flatnonzero((local % stride == 0) | (local == np.repeat(n_k, n_k))) + 1
     G, tg = Xs[fine], tt[fine]  # fine grid states and times [s]
     if not np.all(np.isfinite(G)):
-        return Checks(np.inf, np.inf, np.inf, False, np.inf, False, False, -np.inf, {}, False,
-                      False, collision)
-    drift, drift_lagged = (open_loop_drifts(model, limits, req, t, X, A) if drifts
-                           else (np.nan, np.nan))
+        return Checks(
+            np.inf,
+            np.inf,
+            np.inf,
+            False,
+            np.inf,
+            False,
+            False,
+            -np.inf,
+            {},
+            False,
+            False,
+            collision,
+        )
+    drift, drift_lagged = (
+        open_loop_drifts(model, limits, req, t, X, A) if drifts else (np.nan, np.nan)
+    )
     L = model.params["principal"]["L"]
     B = model.params["principal"]["B"]
     if band.enabled:
@@ -122,12 +172,18 @@ def verify(model: ShipModel, limits: ActuatorLimits, port: Port, dom: DomainPara
         # a start outside the band (data) may recover over BAND_RECOVERY_TIME (problem.py)
         s0 = req.start
         lo0, hi0 = band.limits(np.hypot(s0[IX] - req.goal.x, s0[IY] - req.goal.y), L)
-        viol = float(max(np.max(G[:, IU] - hi - band_allowance(s0[IU] - hi0, tg)),
-                         np.max(lo - G[:, IU] - band_allowance(lo0 - s0[IU], tg)), 0.0))
+        viol = float(
+            max(
+                np.max(G[:, IU] - hi - band_allowance(s0[IU] - hi0, tg)),
+                np.max(lo - G[:, IU] - band_allowance(lo0 - s0[IU], tg)),
+                0.0,
+            )
+        )
     else:
         viol = 0.0
-    polys = shapely.polygons(domain_vertices(dom, G[:, IX], G[:, IY], G[:, IPSI], G[:, IU],
-                                             G[:, IV]))
+    polys = shapely.polygons(
+        domain_vertices(dom, G[:, IX], G[:, IY], G[:, IPSI], G[:, IU], G[:, IV])
+    )
     hulls = shapely.polygons(ship_outline(G[:, IX], G[:, IY], G[:, IPSI], L, B))
     water = port.water
     contained = shapely.contains(water, polys)
@@ -140,22 +196,44 @@ def verify(model: ShipModel, limits: ActuatorLimits, port: Port, dom: DomainPara
         out = np.flatnonzero(~contained)
         verts = [np.asarray(polys[i].exterior.coords) for i in out]
         reach = np.array([np.max(shapely.distance(water, shapely.points(v))) for v in verts])
-        inside = bool(np.all(reach <= domain_allowance(domain_excess, tg[out])
-                             + RECOVERY_TOL))
+        inside = bool(np.all(reach <= domain_allowance(domain_excess, tg[out]) + RECOVERY_TOL))
         min_clear = min(min_clear, -float(np.max(reach)))
     end = G[-1]
-    err = {"position": float(np.hypot(end[IX] - req.goal.x, end[IY] - req.goal.y)),
-           "heading": float(abs(wrap_angle(end[IPSI] - req.goal.psi))),
-           "speed": float(np.hypot(end[IU], end[IV])), "yaw_rate": float(abs(end[IR]))}
-    term_ok = (err["position"] <= tol.position * 1.05 + 0.01
-               and err["heading"] <= tol.heading * 1.05 + 1e-3
-               and err["speed"] <= np.sqrt(2) * tol.speed + 1e-3)
-    return Checks(max_defect, drift, drift_lagged, viol <= BAND_TOL, viol, inside, hull_inside,
-                  min_clear, err, bool(term_ok), True, collision)
+    err = {
+        "position": float(np.hypot(end[IX] - req.goal.x, end[IY] - req.goal.y)),
+        "heading": float(abs(wrap_angle(end[IPSI] - req.goal.psi))),
+        "speed": float(np.hypot(end[IU], end[IV])),
+        "yaw_rate": float(abs(end[IR])),
+    }
+    term_ok = (
+        err["position"] <= tol.position * 1.05 + 0.01
+        and err["heading"] <= tol.heading * 1.05 + 1e-3
+        and err["speed"] <= np.sqrt(2) * tol.speed + 1e-3
+    )
+    return Checks(
+        max_defect,
+        drift,
+        drift_lagged,
+        viol <= BAND_TOL,
+        viol,
+        inside,
+        hull_inside,
+        min_clear,
+        err,
+        bool(term_ok),
+        True,
+        collision,
+    )
 
 
-def open_loop_drifts(model: ShipModel, limits: ActuatorLimits, req: PlanRequest,
-                     t: np.ndarray, X: np.ndarray, A: np.ndarray) -> tuple[float, float]:
+def open_loop_drifts(
+    model: ShipModel,
+    limits: ActuatorLimits,
+    req: PlanRequest,
+    t: np.ndarray,
+    X: np.ndarray,
+    A: np.ndarray,
+) -> tuple[float, float]:
     """Largest distance [m] of the knots from the plan's actuators integrated open loop from
     the start over the whole horizon: with the exact ramps, and with the physical (lagged)
     actuators driven by the lead command. Reported, not pass criteria: the ship's weak yaw

@@ -26,17 +26,19 @@ _ROS_TMP = tempfile.mkdtemp(prefix="berth_ros_it_")
 DOMAIN_ID = random.randint(100, 200)
 
 os.environ.pop("ROS_STATIC_PEERS", None)
-os.environ.update({
-    "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-    "ROS_DOMAIN_ID": str(DOMAIN_ID),
-    "FASTRTPS_DEFAULT_PROFILES_FILE": str(PROFILE),
-    "FASTDDS_DEFAULT_PROFILES_FILE": str(PROFILE),
-    "RMW_IMPLEMENTATION": "rmw_fastrtps_cpp",
-    "ROS_HOME": _ROS_TMP,
-    "ROS_LOG_DIR": str(Path(_ROS_TMP) / "log"),
-    "PYTHONUNBUFFERED": "1",
-    "MPLBACKEND": "Agg",
-})
+os.environ.update(
+    {
+        "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+        "ROS_DOMAIN_ID": str(DOMAIN_ID),
+        "FASTRTPS_DEFAULT_PROFILES_FILE": str(PROFILE),
+        "FASTDDS_DEFAULT_PROFILES_FILE": str(PROFILE),
+        "RMW_IMPLEMENTATION": "rmw_fastrtps_cpp",
+        "ROS_HOME": _ROS_TMP,
+        "ROS_LOG_DIR": str(Path(_ROS_TMP) / "log"),
+        "PYTHONUNBUFFERED": "1",
+        "MPLBACKEND": "Agg",
+    }
+)
 
 
 def pytest_sessionfinish(session, exitstatus):

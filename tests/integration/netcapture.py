@@ -32,7 +32,7 @@ def _rtps(frame: bytes) -> bool:
         udp = off + 40
     else:
         return False
-    return proto == 17 and frame[udp + 8: udp + 12] == b"RTPS"
+    return proto == 17 and frame[udp + 8 : udp + 12] == b"RTPS"
 
 
 class RtpsCapture:

@@ -20,13 +20,21 @@ def test_colcon_build_installs_executables(ros_env, venv_bin, repo_root, tmp_pat
     env = dict(ros_env)
     env["PATH"] = f"{venv_bin}{os.pathsep}{env.get('PATH', '')}"
     env["COLCON_HOME"] = str(tmp_path / "colcon_home")
-    cmd = [str(colcon), "--log-base", str(tmp_path / "log"), "build",
-           "--base-paths", str(repo_root / "ros2_ws" / "src"),
-           "--build-base", str(tmp_path / "build"),
-           "--install-base", str(tmp_path / "install"),
-           "--packages-select", PKG]
-    run = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True,
-                         timeout=180)
+    cmd = [
+        str(colcon),
+        "--log-base",
+        str(tmp_path / "log"),
+        "build",
+        "--base-paths",
+        str(repo_root / "ros2_ws" / "src"),
+        "--build-base",
+        str(tmp_path / "build"),
+        "--install-base",
+        str(tmp_path / "install"),
+        "--packages-select",
+        PKG,
+    ]
+    run = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=180)
     assert run.returncode == 0, f"colcon failed:\n{run.stdout}\n{run.stderr}"
 
     install = tmp_path / "install"

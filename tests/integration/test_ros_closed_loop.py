@@ -16,11 +16,11 @@ def _why(s: dict, out) -> str:
     return "\n".join([repr(s), *tail])
 
 
-@pytest.mark.parametrize(("case", "mismatch"), [(6, 1.0), (5, 1.0), (6, 1.1)],
-                         ids=["case6", "case5", "case6-hull+10%"])
+@pytest.mark.parametrize(
+    ("case", "mismatch"), [(6, 1.0), (5, 1.0), (6, 1.1)], ids=["case6", "case5", "case6-hull+10%"]
+)
 def test_closed_loop_berths_over_ros(case, mismatch, tmp_path, ros_env):
-    s = run_demo(tmp_path, case=case, model_mismatch=mismatch, max_time=400.0,
-                 log=lambda *_: None)
+    s = run_demo(tmp_path, case=case, model_mismatch=mismatch, max_time=400.0, log=lambda *_: None)
     assert s["berthed"], _why(s, tmp_path)
     assert s["wall_time"] < 180.0, _why(s, tmp_path)  # the bound, 2-core machine
     assert s["replans"] >= 2  # it replanned while the ship moved

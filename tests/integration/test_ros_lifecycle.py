@@ -22,8 +22,7 @@ def manual(ros_env, venv_bin, tmp_path):
     Planner("A", options=PlannerOptions(n_segments=N_SEGMENTS)).prepare()  # cache hit later
     g = Graph(ros_env, venv_bin, tmp_path)
     try:
-        g.start("planner", "berth-planner-node", f"n_segments:={N_SEGMENTS}",
-                "autostart:=false")
+        g.start("planner", "berth-planner-node", f"n_segments:={N_SEGMENTS}", "autostart:=false")
         yield g
     finally:
         log = g.procs["planner"].output()[-3000:]
@@ -86,9 +85,13 @@ def test_bad_parameters_give_a_clear_error_not_a_traceback(ros_env, venv_bin, tm
         pytest.skip("berth-planner-node not installed")
     import subprocess
 
-    run = subprocess.run([str(venv_bin / "berth-planner-node"), "--ros-args", "-p",
-                          "n_segments:=1"], env=ros_env, capture_output=True, text=True,
-                         timeout=60)
+    run = subprocess.run(
+        [str(venv_bin / "berth-planner-node"), "--ros-args", "-p", "n_segments:=1"],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert run.returncode == 2, run.stderr
     assert "n_segments" in run.stderr and "Traceback" not in run.stderr, run.stderr
 

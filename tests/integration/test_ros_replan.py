@@ -95,8 +95,14 @@ def test_rejections_without_usable_odometry(graph):
 
 def test_replan_plans_while_odometry_flows(graph):
     start = "[" + ", ".join(str(v) for v in CLOSE_START) + "]"
-    mock = graph.start("mock_ship", "berth-mock-ship-node", f"initial_state:={start}",
-                       "rate:=10.0", "wind_speed:=0.3", "wind_direction:=0.5")
+    mock = graph.start(
+        "mock_ship",
+        "berth-mock-ship-node",
+        f"initial_state:={start}",
+        "rate:=10.0",
+        "wind_speed:=0.3",
+        "wind_direction:=0.5",
+    )
     assert wait_for(lambda: graph.odom_count() >= 5, 30.0), mock.output()
 
     # the planner may match the mock's publisher a moment after this node did: until then
@@ -107,8 +113,7 @@ def test_replan_plans_while_odometry_flows(graph):
         resp, duration = graph.replan(SOLVE_TIMEOUT)
         n1 = graph.odom_count()
         st = _status(resp)
-        if not (st.status == "rejected" and "stale" in st.reason) or \
-                time.monotonic() > deadline:
+        if not (st.status == "rejected" and "stale" in st.reason) or time.monotonic() > deadline:
             break
         time.sleep(0.5)
     assert resp.success and st.status in ("optimal", "feasible"), st
@@ -145,8 +150,7 @@ def test_replan_plans_while_odometry_flows(graph):
 
     # a late subscriber still gets the plan (transient-local)
     late: list[str] = []
-    sub = graph.node.create_subscription(String, "plan", lambda m: late.append(m.data),
-                                         LATCHED)
+    sub = graph.node.create_subscription(String, "plan", lambda m: late.append(m.data), LATCHED)
     try:
         assert wait_for(lambda: bool(late), 10.0), "late subscriber got no plan"
         assert decode(late[-1], Plan).plan_id == st.plan_id

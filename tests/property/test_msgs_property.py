@@ -219,8 +219,6 @@ def _parent(root: Any, path: tuple) -> Any:
     return node
 
 
-
-
 # --------------------------------------------------------------------------- round trips
 
 
@@ -264,8 +262,28 @@ def test_random_bytes(raw: bytes) -> None:
     _accepts_or_rejects(raw)
 
 
-NASTY = [math.nan, math.inf, -math.inf, True, False, None, "", 0, -1, 1e308, 2**64,
-         -(2**63) - 1, 10**400, [], {}, [[[]]], "berth_msgs_json/Plan/1", "x", 0.5, [1, 2]]
+NASTY = [
+    math.nan,
+    math.inf,
+    -math.inf,
+    True,
+    False,
+    None,
+    "",
+    0,
+    -1,
+    1e308,
+    2**64,
+    -(2**63) - 1,
+    10**400,
+    [],
+    {},
+    [[[]]],
+    "berth_msgs_json/Plan/1",
+    "x",
+    0.5,
+    [1, 2],
+]
 
 
 def _nasty(rnd: random.Random) -> Any:
@@ -321,9 +339,11 @@ python_junk = st.recursive(
     | st.builds(_Weird)
     | st.builds(object)
     | st.builds(set, st.lists(st.integers(), max_size=2)),
-    lambda inner: st.lists(inner, max_size=3)
-    | st.tuples(inner, inner)
-    | st.dictionaries(texts | st.integers() | st.none(), inner, max_size=3),
+    lambda inner: (
+        st.lists(inner, max_size=3)
+        | st.tuples(inner, inner)
+        | st.dictionaries(texts | st.integers() | st.none(), inner, max_size=3)
+    ),
     max_leaves=8,
 )
 

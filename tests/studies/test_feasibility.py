@@ -63,13 +63,22 @@ def test_local_and_dask_reports_match(tmp_path):
     distributed = pytest.importorskip("distributed")
     # deterministic outcomes: an iteration bound instead of a wall-time bound
     cfg = StudyConfig(n_segments=20, max_solve_time=900.0, max_iter=250)
-    local = run_study(2, retries=0, seed=5, workers=2, cfg=cfg, out=tmp_path / "local",
-                      progress=False)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  host="127.0.0.1", dashboard_address=None) as cluster, \
-            distributed.Client(cluster) as client:
-        remote = run_study(2, retries=0, seed=5, scheduler=client, cfg=cfg,
-                           out=tmp_path / "dask", progress=False)
+    local = run_study(
+        2, retries=0, seed=5, workers=2, cfg=cfg, out=tmp_path / "local", progress=False
+    )
+    with (
+        distributed.LocalCluster(
+            n_workers=2,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        remote = run_study(
+            2, retries=0, seed=5, scheduler=client, cfg=cfg, out=tmp_path / "dask", progress=False
+        )
     assert comparable(local) == comparable(remote)
     assert remote["timing"]["executor"] == "dask"
     saved = json.loads((tmp_path / "dask" / "report.json").read_text())

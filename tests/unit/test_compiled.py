@@ -14,8 +14,12 @@ OPTS = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes"}
 def _nlp():
     x = ca.MX.sym("x", 2)
     p = ca.MX.sym("p")
-    return {"x": x, "p": p, "f": (1 - x[0]) ** 2 + 100 * (x[1] - x[0] ** 2) ** 2,
-            "g": x[0] ** 2 + x[1] ** 2 - p}
+    return {
+        "x": x,
+        "p": p,
+        "f": (1 - x[0]) ** 2 + 100 * (x[1] - x[0] ** 2) ** 2,
+        "g": x[0] ** 2 + x[1] ** 2 - p,
+    }
 
 
 @pytest.fixture()

@@ -113,14 +113,14 @@ def _largest_ellipse(port: pt.Port, seed, heading: float, aspect: float) -> np.n
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
-@given(st.floats(-17.5, 96.0), st.floats(-22.0, 36.0), st.floats(-np.pi, np.pi),
-       st.floats(1.0, 4.0))
+@given(
+    st.floats(-17.5, 96.0), st.floats(-22.0, 36.0), st.floats(-np.pi, np.pi), st.floats(1.0, 4.0)
+)
 def test_stretched_region_holds_the_largest_ellipse(x0, y0, heading, aspect) -> None:
     """Grown in an ellipse's metric, a region lies in the water and contains the largest
     such ellipse around its seed (the disk property of the round metric, stretched)."""
     port = pt.default_port()
-    assume(port.water.covers(Point(x0, y0)) and port.water.boundary.distance(Point(x0, y0))
-           > 0.05)
+    assume(port.water.covers(Point(x0, y0)) and port.water.boundary.distance(Point(x0, y0)) > 0.05)
     r = co.free_region(port, (x0, y0), max_halfplanes=32, stretch=(heading, aspect))
     assert_region_ok(port, r, disk=False)
     assert np.all(r.contains(_largest_ellipse(port, (x0, y0), heading, aspect), tol=1e-7))

@@ -14,8 +14,12 @@ from berth_planner_py.simulate import limits, simulate
 def const_plan(lim, stamp: float, value: dict, tf: float = 60.0) -> dict:
     """A plan holding every actuator at ``value`` (neutral for the others)."""
     a = dict(zip(lim.names, lim.neutral(), strict=True)) | value
-    return {"stamp": stamp, "tf": tf, "t": [0.0, tf],
-            "actuators": {n: [float(a[n])] * 2 for n in lim.names}}
+    return {
+        "stamp": stamp,
+        "tf": tf,
+        "t": [0.0, tf],
+        "actuators": {n: [float(a[n])] * 2 for n in lim.names},
+    }
 
 
 def test_schedule_keeps_earlier_plans_and_drops_superseded_ones():

@@ -64,8 +64,9 @@ def test_plan_satisfies_constraints_independently(planner, solved):
     assert np.all(X[1, 1:] <= hi[1:] + 1e-3) and np.all(X[1, 1:] >= lo[1:] - 1e-3)
     # ship domain inside the water at every knot (exact test)
     for k in range(1, X.shape[1]):
-        poly = shapely.Polygon(domain_vertices(planner.dom, X[0, k], X[2, k], X[4, k],
-                                               X[1, k], X[3, k]))
+        poly = shapely.Polygon(
+            domain_vertices(planner.dom, X[0, k], X[2, k], X[4, k], X[1, k], X[3, k])
+        )
         assert planner.port.water.contains(poly), k
     # terminal pose and rest within tolerance (an early-stopped plan meets the NLP's
     # constraints to 1e-3 of their units: m and rad here; speeds are variable bounds)
@@ -82,8 +83,9 @@ def test_warm_start_replans_from_the_previous_plan(planner, solved):
     s = [np.interp(2.0, p["t"], p["states"][n]) for n in ("x", "u", "y", "v", "psi", "r")]
     a = [np.interp(2.0, p["t"], p["actuators"][n]) for n in planner.limits.names]
     s[0] += 0.05
-    r2 = planner.plan(planner.request(s, req.wind_speed, req.wind_direction, stamp=2.0,
-                                      start_actuators=a))
+    r2 = planner.plan(
+        planner.request(s, req.wind_speed, req.wind_direction, stamp=2.0, start_actuators=a)
+    )
     assert r2.ok, r2.reason
     assert r2.plan["solver"]["init"].startswith("previous")
     assert r2.plan["problem"]["start"]["x"] == pytest.approx(s[0])
@@ -95,18 +97,34 @@ def test_verification_catches_a_broken_plan(planner, solved):
     X = X.copy()
     X[2, 8] += 0.5  # a 0.5 m jump in y0 at knot 8
     o = planner.options
-    ch = verify(planner.model, planner.limits, planner.port, planner.dom, o.speed_band,
-                o.goal_tolerance, req, t, X, A)
+    ch = verify(
+        planner.model,
+        planner.limits,
+        planner.port,
+        planner.dom,
+        o.speed_band,
+        o.goal_tolerance,
+        req,
+        t,
+        X,
+        A,
+    )
     assert not ch.passed and ch.max_defect > 0.4
 
 
-@pytest.mark.parametrize("start, kw, field", [
-    ((-20.0, 0.0, 3.0, 0.0, 0.0, 0.0), {}, "start"),          # on the pier
-    ((20.0, float("nan"), 0.0, 0.0, math.pi, 0.0), {}, "start.u"),
-    ((20.0, 0.2, 0.0, 0.0, math.pi, 0.0), {"wind_speed": -1.0}, "wind.speed"),
-    ((20.0, 0.2, 0.0, 0.0, math.pi, 0.0), {"goal": DockingPose(-20.0, 3.0, math.pi)},
-     "goal"),                                                  # goal on land
-])
+@pytest.mark.parametrize(
+    "start, kw, field",
+    [
+        ((-20.0, 0.0, 3.0, 0.0, 0.0, 0.0), {}, "start"),  # on the pier
+        ((20.0, float("nan"), 0.0, 0.0, math.pi, 0.0), {}, "start.u"),
+        ((20.0, 0.2, 0.0, 0.0, math.pi, 0.0), {"wind_speed": -1.0}, "wind.speed"),
+        (
+            (20.0, 0.2, 0.0, 0.0, math.pi, 0.0),
+            {"goal": DockingPose(-20.0, 3.0, math.pi)},
+            "goal",
+        ),  # goal on land
+    ],
+)
 def test_bad_requests_are_rejected_not_raised(planner, start, kw, field):
     res = planner.plan(planner.request(start, **kw))
     assert res.status == "rejected" and res.plan is None
@@ -138,8 +156,7 @@ def test_max_solve_time_bounds_the_whole_call():
     reports it and does not start a second solve."""
     pl = Planner("A", options=PlannerOptions(n_segments=20, max_solve_time=0.005))
     pl.prepare()
-    res = pl.plan(pl.request(START, wind_speed=0.5, wind_direction=math.radians(45)),
-                  warm=False)
+    res = pl.plan(pl.request(START, wind_speed=0.5, wind_direction=math.radians(45)), warm=False)
     assert not res.ok and "Maximum_Wall_Time_Exceeded" in res.reason, res.reason
     assert "+reassign" not in res.stats["init"]
     assert res.solve_time < 0.005 + 3.0  # the budget plus guess, corridor, verification
@@ -151,11 +168,16 @@ def test_early_stop_returns_a_verified_plan_close_to_the_converged_one(solved):
     cent of the converged optimum (IPOPT with the exact Hessian, without early stop: with
     L-BFGS IPOPT's own convergence test rarely fires before max_iter)."""
     req, res = solved
-    full = Planner("A", options=PlannerOptions(n_segments=20, max_solve_time=120,
-                                               early_stop=False, hessian="exact")
-                   ).plan(req, warm=False)
-    assert full.ok and full.stats["return_status"] in ("Solve_Succeeded",
-                                                        "Solved_To_Acceptable_Level")
+    full = Planner(
+        "A",
+        options=PlannerOptions(
+            n_segments=20, max_solve_time=120, early_stop=False, hessian="exact"
+        ),
+    ).plan(req, warm=False)
+    assert full.ok and full.stats["return_status"] in (
+        "Solve_Succeeded",
+        "Solved_To_Acceptable_Level",
+    )
     assert res.ok and res.plan["checks"]["passed"] is True
     if res.stats["return_status"] == "Stopped_Early_Objective_Settled":
         assert res.status == "feasible" and "stopped early" in res.reason
@@ -170,8 +192,15 @@ def test_domain_allowance_holds_then_ramps_to_zero():
         domain_allowance,
     )
 
-    t = np.array([0.0, DOMAIN_RECOVERY_HOLD, 0.5 * (DOMAIN_RECOVERY_HOLD + DOMAIN_RECOVERY_TIME),
-                  DOMAIN_RECOVERY_TIME, 2 * DOMAIN_RECOVERY_TIME])
+    t = np.array(
+        [
+            0.0,
+            DOMAIN_RECOVERY_HOLD,
+            0.5 * (DOMAIN_RECOVERY_HOLD + DOMAIN_RECOVERY_TIME),
+            DOMAIN_RECOVERY_TIME,
+            2 * DOMAIN_RECOVERY_TIME,
+        ]
+    )
     e = 0.1 + DOMAIN_RECOVERY_SLACK
     np.testing.assert_allclose(domain_allowance(0.1, t), [e, e, 0.5 * e, 0.0, 0.0])
     np.testing.assert_allclose(domain_allowance(0.0, t), 0.0)  # a start inside: none
@@ -186,14 +215,16 @@ def test_a_start_with_the_domain_over_the_pier_gets_a_recovering_plan(planner):
     start = RECOVERY_START
     dom0 = shapely.Polygon(domain_vertices(planner.dom, start[0], start[2], start[4], 0, 0))
     assert not planner.port.water.contains(dom0)  # the premise
-    res = planner.plan(planner.request(start, wind_speed=0.5,
-                                       wind_direction=math.radians(45)), warm=False)
+    res = planner.plan(
+        planner.request(start, wind_speed=0.5, wind_direction=math.radians(45)), warm=False
+    )
     assert res.ok, res.reason
     rec = res.plan["problem"]["ship_domain"]["recovery"]
     assert rec["excess0"] > 0.05
     t, X, _ = arrays(res.plan, planner.limits.names)
     for k in np.flatnonzero(t >= DOMAIN_RECOVERY_TIME):
-        poly = shapely.Polygon(domain_vertices(planner.dom, X[0, k], X[2, k], X[4, k],
-                                               X[1, k], X[3, k]))
+        poly = shapely.Polygon(
+            domain_vertices(planner.dom, X[0, k], X[2, k], X[4, k], X[1, k], X[3, k])
+        )
         assert planner.port.water.contains(poly), k
     assert res.plan["checks"]["hull_inside"] is True

@@ -23,11 +23,21 @@ def random_points(model, rng, n):
     lim = [(s.lo, s.hi) for s in model.params.actuators]
     for i in range(n):
         kind = i % 4
-        u = {0: rng.uniform(-0.02, 0.02), 1: rng.uniform(0.05, 0.8),
-             2: rng.uniform(-0.3, -0.02), 3: rng.uniform(-0.1, 0.4)}[kind]
+        u = {
+            0: rng.uniform(-0.02, 0.02),
+            1: rng.uniform(0.05, 0.8),
+            2: rng.uniform(-0.3, -0.02),
+            3: rng.uniform(-0.1, 0.4),
+        }[kind]
         v = rng.uniform(-0.3, 0.3) if kind == 3 else rng.uniform(-0.1, 0.1)  # large drift
-        x = [rng.uniform(-10, 10), u, rng.uniform(-10, 10), v, rng.uniform(-4, 4),
-             rng.uniform(-0.05, 0.05)]
+        x = [
+            rng.uniform(-10, 10),
+            u,
+            rng.uniform(-10, 10),
+            v,
+            rng.uniform(-4, 4),
+            rng.uniform(-0.05, 0.05),
+        ]
         a = [rng.uniform(lo, hi) for lo, hi in lim]
         w = [rng.uniform(0, 2.0), rng.uniform(0, 2 * np.pi)]
         yield np.array(x + a + w)

@@ -42,20 +42,28 @@ def test_user_file_path(tmp_path):
     assert build_model(str(p)).name == "mine"
 
 
-@pytest.mark.parametrize("mutate, field", [
-    (lambda d: d["hull"].pop("Yv"), "hull.Yv"),
-    (lambda d: d["hull"].__setitem__("Yvv", 0.1), "hull.Yvv"),
-    (lambda d: d["principal"].__setitem__("L", 3000.0), "principal.L"),
-    (lambda d: d["principal"].__setitem__("B", float("nan")), "principal.B"),
-    (lambda d: d["principal"].__setitem__("d", True), "principal.d"),
-    (lambda d: d["rudder"]["R_S"].pop(), "rudder.R_S"),
-    (lambda d: d["actuators"]["n_bt"].__setitem__("range", [5.0, -5.0]), "actuators.n_bt.range"),
-    (lambda d: d["actuators"].__setitem__("n_stern", {}), "actuators.n_stern"),
-    (lambda d: d["saturation"].__setitem__("default", "nope"), "saturation.default"),
-    (lambda d: d["saturation"]["profiles"]["braking"].__setitem__("n_bt", [0.0, 1.0]),
-     "saturation.profiles.braking.n_bt[0]"),
-    (lambda d: d["propeller"].__setitem__("model", "kort"), "propeller.model"),
-])
+@pytest.mark.parametrize(
+    "mutate, field",
+    [
+        (lambda d: d["hull"].pop("Yv"), "hull.Yv"),
+        (lambda d: d["hull"].__setitem__("Yvv", 0.1), "hull.Yvv"),
+        (lambda d: d["principal"].__setitem__("L", 3000.0), "principal.L"),
+        (lambda d: d["principal"].__setitem__("B", float("nan")), "principal.B"),
+        (lambda d: d["principal"].__setitem__("d", True), "principal.d"),
+        (lambda d: d["rudder"]["R_S"].pop(), "rudder.R_S"),
+        (
+            lambda d: d["actuators"]["n_bt"].__setitem__("range", [5.0, -5.0]),
+            "actuators.n_bt.range",
+        ),
+        (lambda d: d["actuators"].__setitem__("n_stern", {}), "actuators.n_stern"),
+        (lambda d: d["saturation"].__setitem__("default", "nope"), "saturation.default"),
+        (
+            lambda d: d["saturation"]["profiles"]["braking"].__setitem__("n_bt", [0.0, 1.0]),
+            "saturation.profiles.braking.n_bt[0]",
+        ),
+        (lambda d: d["propeller"].__setitem__("model", "kort"), "propeller.model"),
+    ],
+)
 def test_bad_ship_files_name_the_field(mutate, field):
     d = copy.deepcopy(raw("A"))
     mutate(d)

@@ -38,15 +38,25 @@ def B():
 
 
 def test_1_fujiwara_regression_reproduces_table(B):
-    table = {"XX0": -0.01047, "XX1": -0.82199, "XX3": 0.06027, "XX5": 0.04456,
-             "YY1": 1.05817, "YY3": 0.00232, "YY5": -0.01529, "NN1": -0.03073,
-             "NN2": 0.10412, "NN3": -0.00088}
+    table = {
+        "XX0": -0.01047,
+        "XX1": -0.82199,
+        "XX3": 0.06027,
+        "XX5": 0.04456,
+        "YY1": 1.05817,
+        "YY3": 0.00232,
+        "YY5": -0.01529,
+        "NN1": -0.03073,
+        "NN2": 0.10412,
+        "NN3": -0.00088,
+    }
     for k, v in table.items():
         assert B.wind_coeffs[k] == pytest.approx(v, abs=5e-5), k
 
 
-@pytest.mark.parametrize("n, u_end", [(10, 0.398), (5, 0.193), (8, 0.318), (15, 0.597),
-                                      (20, 0.797)])
+@pytest.mark.parametrize(
+    "n, u_end", [(10, 0.398), (5, 0.193), (8, 0.318), (15, 0.597), (20, 0.797)]
+)
 def test_2_ship_B_straight_run(B, n, u_end):
     s = run_hold(B, [0.0, n], 400.0)
     assert s[1] == pytest.approx(u_end, rel=0.02)
@@ -111,17 +121,31 @@ def test_9_ship_A_both_rudders(A, d, X, Y, N):
     assert f["N_R"] == pytest.approx(N, rel=0.01)
 
 
-@pytest.mark.parametrize("n, u, Y, N", [(20, 0.0, 0.190, 0.256), (20, 0.3, 0.114, 0.231),
-                                         (-20, 0.0, -0.252, -0.339), (27, 0.0, 0.347, 0.466),
-                                         (20, 0.7, 0.0, 0.0)])
+@pytest.mark.parametrize(
+    "n, u, Y, N",
+    [
+        (20, 0.0, 0.190, 0.256),
+        (20, 0.3, 0.114, 0.231),
+        (-20, 0.0, -0.252, -0.339),
+        (27, 0.0, 0.347, 0.466),
+        (20, 0.7, 0.0, 0.0),
+    ],
+)
 def test_10_bow_thruster(A, n, u, Y, N):
     f = forces(A, state(u=u), [0, 0, 0, n])
     assert f["Y_BT"] == pytest.approx(Y, abs=2e-3)
     assert f["N_BT"] == pytest.approx(N, abs=2e-3)
 
 
-@pytest.mark.parametrize("psiT, X, Y, N", [(0, -0.2405, 0.0, 0.0), (90, -0.0035, -1.321, 0.114),
-                                            (45, -0.220, -0.966, -0.312), (180, 0.2335, 0, 0)])
+@pytest.mark.parametrize(
+    "psiT, X, Y, N",
+    [
+        (0, -0.2405, 0.0, 0.0),
+        (90, -0.0035, -1.321, 0.114),
+        (45, -0.220, -0.966, -0.312),
+        (180, 0.2335, 0, 0),
+    ],
+)
 def test_11_wind_forces(B, psiT, X, Y, N):
     f = forces(B, state(), [0, 0], (2.0, psiT * DEG))
     assert f["X_A"] == pytest.approx(X, abs=1e-3)

@@ -35,13 +35,25 @@ def test_compiled_integrators_match_the_virtual_machine(model):
     dt = np.full((1, 8), 0.05)
     for f in simulate.accumulated(model):
         if f.name() == "sim_8":
-            np.testing.assert_allclose(np.asarray(fast["sim_8"](z, C, w, dt)),
-                                       np.asarray(f(z, C, w, dt)), rtol=1e-12, atol=1e-12)
+            np.testing.assert_allclose(
+                np.asarray(fast["sim_8"](z, C, w, dt)),
+                np.asarray(f(z, C, w, dt)),
+                rtol=1e-12,
+                atol=1e-12,
+            )
         if f.name() == "ramp_8":
-            args = (z[:6], C, C[:, ::-1], w, dt, (rng.uniform(size=(1, 8)) > 0.5) * 1.0,
-                    rng.normal(size=(6, 8)))
-            np.testing.assert_allclose(np.asarray(fast["ramp_8"](*args)),
-                                       np.asarray(f(*args)), rtol=1e-12, atol=1e-12)
+            args = (
+                z[:6],
+                C,
+                C[:, ::-1],
+                w,
+                dt,
+                (rng.uniform(size=(1, 8)) > 0.5) * 1.0,
+                rng.normal(size=(6, 8)),
+            )
+            np.testing.assert_allclose(
+                np.asarray(fast["ramp_8"](*args)), np.asarray(f(*args)), rtol=1e-12, atol=1e-12
+            )
 
 
 def test_a_run_does_not_depend_on_how_it_is_cut_into_calls(model):
@@ -61,7 +73,7 @@ def test_a_run_does_not_depend_on_how_it_is_cut_into_calls(model):
     np.testing.assert_allclose(run.states[-1], whole.states[513], atol=1e-12)
     x, a = np.asarray(x0, float), a0
     for k in range(9):
-        one = simulate.simulate(model, x, a, C[k:k + 1], 0.05, WIND)
+        one = simulate.simulate(model, x, a, C[k : k + 1], 0.05, WIND)
         x, a = one.states[-1], one.actuators[-1]
     np.testing.assert_allclose(x, whole.states[9], atol=1e-12)
 
@@ -79,8 +91,9 @@ def test_replay_steps_end_on_the_knots_and_restarts_start_each_interval(model):
     # an 8x finer step gives the same knot states to 0.2 mm (exact ramps, no kink inside a
     # step), far below the 1 cm defect tolerance of verification, even for these fast swings
     _, Xf = replay(model, x0, t, A, 0.0125, WIND)
-    np.testing.assert_allclose(Xf[np.concatenate([[0], np.cumsum(knot_steps(t, 0.0125))])],
-                               X[ends], atol=2e-4)
+    np.testing.assert_allclose(
+        Xf[np.concatenate([[0], np.cumsum(knot_steps(t, 0.0125))])], X[ends], atol=2e-4
+    )
     # restarts: interval k starts at restarts[:, k]; the same as a replay of that interval
     R = np.column_stack([x0, X[ends[1]] + 0.1, X[ends[2]] - 0.1, X[ends[3]]])
     _, Xr = replay(model, x0, t, A, 0.1, WIND, restarts=R)

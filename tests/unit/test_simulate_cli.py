@@ -16,8 +16,17 @@ def run(tmp_path, *args):
 
 
 def test_ship_B_straight_run_ends_at_published_speed(tmp_path):
-    code, doc = run(tmp_path, "--ship", "B", "--start", "0,0,0,0,0,0",
-                    "--hold", "n_prop=10,delta=0", "--duration", "400")
+    code, doc = run(
+        tmp_path,
+        "--ship",
+        "B",
+        "--start",
+        "0,0,0,0,0,0",
+        "--hold",
+        "n_prop=10,delta=0",
+        "--duration",
+        "400",
+    )
     assert code == 0
     assert doc["states"]["u"][-1] == pytest.approx(0.398, rel=0.02)
     assert abs(doc["states"]["v"][-1]) < 1e-3 and abs(doc["states"]["r"][-1]) < 1e-4
@@ -28,34 +37,61 @@ def test_ship_B_straight_run_ends_at_published_speed(tmp_path):
 
 
 def test_ship_A_straight_run(tmp_path):
-    code, doc = run(tmp_path, "--ship", "A", "--start", "0,0,0,0,0,0",
-                    "--hold", "n_prop=10,delta_port=0,delta_stbd=0", "--duration", "400")
+    code, doc = run(
+        tmp_path,
+        "--ship",
+        "A",
+        "--start",
+        "0,0,0,0,0,0",
+        "--hold",
+        "n_prop=10,delta_port=0,delta_stbd=0",
+        "--duration",
+        "400",
+    )
     assert code == 0
     assert doc["states"]["u"][-1] == pytest.approx(0.49, rel=0.02)
 
 
 def test_piecewise_commands_file_and_wind(tmp_path):
     cmd = tmp_path / "cmd.json"
-    cmd.write_text(json.dumps({"t": [0, 50], "commands": {"delta": [0.0, 0.2],
-                                                          "n_prop": [10, 10]}}))
-    code, doc = run(tmp_path, "--ship", "B", "--start", "0,0.3,0,0,0,0", "--commands",
-                    str(cmd), "--duration", "100", "--dt", "0.1", "--wind-speed", "1",
-                    "--wind-dir-deg", "90")
+    cmd.write_text(
+        json.dumps({"t": [0, 50], "commands": {"delta": [0.0, 0.2], "n_prop": [10, 10]}})
+    )
+    code, doc = run(
+        tmp_path,
+        "--ship",
+        "B",
+        "--start",
+        "0,0.3,0,0,0,0",
+        "--commands",
+        str(cmd),
+        "--duration",
+        "100",
+        "--dt",
+        "0.1",
+        "--wind-speed",
+        "1",
+        "--wind-dir-deg",
+        "90",
+    )
     assert code == 0
     d = doc["actuators"]["delta"]
     assert d[0] == pytest.approx(0.0) and d[-1] == pytest.approx(0.2, abs=1e-3)
     assert doc["states"]["r"][-1] > 0  # rudder to starboard turns to starboard
 
 
-@pytest.mark.parametrize("args, field", [
-    (["--hold", "n_foo=1"], "hold.n_foo"),
-    (["--hold", "delta=5"], "hold.delta"),               # outside the physical range
-    (["--hold", "delta=nan"], "hold.delta"),
-    (["--hold", "n_prop=10", "--start", "0,nan,0,0,0,0"], "start.u"),
-    (["--hold", "n_prop=10", "--start", "0,0,0"], "start"),
-    (["--hold", "n_prop=10", "--duration", "-4"], "duration"),
-    (["--hold", "n_prop=10", "--wind-speed", "-1"], "wind_speed"),
-])
+@pytest.mark.parametrize(
+    "args, field",
+    [
+        (["--hold", "n_foo=1"], "hold.n_foo"),
+        (["--hold", "delta=5"], "hold.delta"),  # outside the physical range
+        (["--hold", "delta=nan"], "hold.delta"),
+        (["--hold", "n_prop=10", "--start", "0,nan,0,0,0,0"], "start.u"),
+        (["--hold", "n_prop=10", "--start", "0,0,0"], "start"),
+        (["--hold", "n_prop=10", "--duration", "-4"], "duration"),
+        (["--hold", "n_prop=10", "--wind-speed", "-1"], "wind_speed"),
+    ],
+)
 def test_bad_input_exits_2_with_one_line(tmp_path, capsys, args, field):
     base = {"--start": "0,0,0,0,0,0", "--duration": "10"}
     merged = dict(base)
@@ -65,7 +101,7 @@ def test_bad_input_exits_2_with_one_line(tmp_path, capsys, args, field):
         if args[i] in base:
             merged[args[i]] = args[i + 1]
         else:
-            extra += args[i:i + 2]
+            extra += args[i : i + 2]
         i += 2
     flat = [x for kv in merged.items() for x in kv]
     code, _ = run(tmp_path, "--ship", "B", *flat, *extra)

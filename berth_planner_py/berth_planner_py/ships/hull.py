@@ -35,8 +35,7 @@ def hull_forces(p, u, v, r, U):
     qH = 0.5 * rho * L * d
     beta_abs = ca.atan2(spos(v), u)  # |atan2(v, u)| in [0, pi]
     IY, IN = crossflow_integrals(v, r * L, h["CrY"], h["CrN"])
-    X = qH * ((h["X0F"] + (h["X0A"] - h["X0F"]) * beta_abs / np.pi) * u * U
-              + h["Xvr"] * v * r * L)
+    X = qH * ((h["X0F"] + (h["X0A"] - h["X0F"]) * beta_abs / np.pi) * u * U + h["Xvr"] * v * r * L)
     Y = qH * (h["Yv"] * v * sabs(u) + h["Yr"] * r * L * u - h["CD"] * IY)
     N = qH * L * (h["Nv"] * v * u + h["Nr"] * r * L * sabs(u) - h["CD"] * IN)
     return X, Y, N

@@ -26,17 +26,35 @@ from .wind import fujiwara_coefficients, wind_forces
 
 STATE_NAMES = ("x", "u", "y", "v", "psi", "r")
 IX, IU, IY, IV, IPSI, IR = range(6)
-FORCE_NAMES = ("X_H", "Y_H", "N_H", "X_P", "Y_P", "N_P", "X_R", "Y_R", "N_R",
-               "Y_BT", "N_BT", "X_A", "Y_A", "N_A")
+FORCE_NAMES = (
+    "X_H",
+    "Y_H",
+    "N_H",
+    "X_P",
+    "Y_P",
+    "N_P",
+    "X_R",
+    "Y_R",
+    "N_R",
+    "Y_BT",
+    "N_BT",
+    "X_A",
+    "Y_A",
+    "N_A",
+)
 
 
 def mass_properties(p: ShipParams) -> dict[str, float]:
     """Dimensional m, m_x, m_y [kg], I_zG + J_z [kg m^2], x_G [m] (ship_model.md §2)."""
     pr, am = p["principal"], p["added_mass"]
     q = 0.5 * pr["rho"] * pr["L"] ** 2 * pr["d"]
-    return {"m": pr["m_nd"] * q, "mx": am["mx_nd"] * q, "my": am["my_nd"] * q,
-            "IJ": am["IJ_nd"] * 0.5 * pr["rho"] * pr["L"] ** 4 * pr["d"],
-            "xG": pr["xG_nd"] * pr["L"]}
+    return {
+        "m": pr["m_nd"] * q,
+        "mx": am["mx_nd"] * q,
+        "my": am["my_nd"] * q,
+        "IJ": am["IJ_nd"] * 0.5 * pr["rho"] * pr["L"] ** 4 * pr["d"],
+        "xG": pr["xG_nd"] * pr["L"],
+    }
 
 
 def _forces(p: ShipParams, wind_coeffs: dict, x, a, w) -> dict:
@@ -51,13 +69,14 @@ def _forces(p: ShipParams, wind_coeffs: dict, x, a, w) -> dict:
     out["X_P"], out["Y_P"], out["N_P"] = prop["X"], prop["Y"], prop["N"]
     if p.rudder_model == "vectwin":
         out["X_R"], out["Y_R"], out["N_R"] = vectwin_forces(
-            p.data, u, v, r, act["delta_port"], act["delta_stbd"], act["n_prop"], prop)
+            p.data, u, v, r, act["delta_port"], act["delta_stbd"], act["n_prop"], prop
+        )
         out["Y_BT"], out["N_BT"] = bow_thruster_forces(p.data, u, act["n_bt"])
     else:
         out["X_R"], out["Y_R"], out["N_R"] = single_rudder_forces(
-            p.data, u, v, r, act["delta"], act["n_prop"], prop)
-    out["X_A"], out["Y_A"], out["N_A"] = wind_forces(p.data, wind_coeffs, u, v, psi,
-                                                     w[0], w[1])
+            p.data, u, v, r, act["delta"], act["n_prop"], prop
+        )
+    out["X_A"], out["Y_A"], out["N_A"] = wind_forces(p.data, wind_coeffs, u, v, psi, w[0], w[1])
     out["KTn2"] = prop["KTn2"]
     out["one_minus_w"] = prop["one_minus_w"]
     out["one_minus_t"] = prop["one_minus_t"]
@@ -78,8 +97,7 @@ class ShipModel:
 
     def __post_init__(self) -> None:
         self.masses = mass_properties(self.params)
-        self.wind_coeffs = fujiwara_coefficients(self.params["principal"]["L"],
-                                                 self.params["wind"])
+        self.wind_coeffs = fujiwara_coefficients(self.params["principal"]["L"], self.params["wind"])
 
     @property
     def name(self) -> str:
@@ -105,8 +123,7 @@ class ShipModel:
         """forces(x, a, w) -> the components in FORCE_NAMES plus KTn2, 1-w, 1-t."""
         x, a, w, F = self._sym
         keys = [*FORCE_NAMES, "KTn2", "one_minus_w", "one_minus_t"]
-        return ca.Function("forces", [x, a, w], [ca.SX(F[k]) for k in keys],
-                           ["x", "a", "w"], keys)
+        return ca.Function("forces", [x, a, w], [ca.SX(F[k]) for k in keys], ["x", "a", "w"], keys)
 
     @cached_property
     def f(self) -> ca.Function:
@@ -125,16 +142,25 @@ class ShipModel:
         udot = (X + (m + my) * v * r + xG * m * r * r) / (m + mx)
         vdot = (Izm * Yt - xG * m * Nt) / det
         rdot = ((m + my) * Nt - xG * m * Yt) / det
-        xdot = ca.vertcat(u * ca.cos(psi) - v * ca.sin(psi), udot,
-                          u * ca.sin(psi) + v * ca.cos(psi), vdot, r, rdot)
+        xdot = ca.vertcat(
+            u * ca.cos(psi) - v * ca.sin(psi),
+            udot,
+            u * ca.sin(psi) + v * ca.cos(psi),
+            vdot,
+            r,
+            rdot,
+        )
         return ca.Function("f_" + self.name, [x, a, w], [xdot], ["x", "a", "w"], ["xdot"])
 
 
 _CACHE: dict[tuple, ShipModel] = {}
 
 
-def build_model(ship: str | Path | ShipParams, saturation_profile: str | None = None,
-                mismatch: dict[str, float] | None = None) -> ShipModel:
+def build_model(
+    ship: str | Path | ShipParams,
+    saturation_profile: str | None = None,
+    mismatch: dict[str, float] | None = None,
+) -> ShipModel:
     """The model of a built-in ship (``"A"``, ``"B"``), a YAML path or parsed params.
 
     ``mismatch`` scales coefficients (``{"hull": 1.1}``, ``{"hull.Yv": 0.9}``) for robustness

@@ -39,61 +39,130 @@ _COMMON = {
     "name": ("str",),
     "description": ("str",),
     "principal": {
-        "L": _num(0.1, 500.0), "B": _num(0.01, 100.0), "d": _num(0.01, 50.0),
-        "m_nd": _num(1e-4, 10.0), "xG_nd": _num(-0.5, 0.5), "rho": _num(900.0, 1100.0),
+        "L": _num(0.1, 500.0),
+        "B": _num(0.01, 100.0),
+        "d": _num(0.01, 50.0),
+        "m_nd": _num(1e-4, 10.0),
+        "xG_nd": _num(-0.5, 0.5),
+        "rho": _num(900.0, 1100.0),
     },
-    "added_mass": {"mx_nd": _num(0.0, 10.0), "my_nd": _num(0.0, 10.0),
-                   "IJ_nd": _num(1e-6, 10.0)},
+    "added_mass": {"mx_nd": _num(0.0, 10.0), "my_nd": _num(0.0, 10.0), "IJ_nd": _num(1e-6, 10.0)},
     "hull": {k: _NUM for k in ("X0F", "X0A", "Xvr", "Yv", "Yr", "Nv", "Nr")}
     | {"CD": _num(0.0, 10.0), "CrY": _NUM, "CrN": _NUM},
-    "wind": {"rho_air": _num(1.0, 1.4), "A_T": _num(0.0, 1e5), "A_L": _num(1e-6, 1e5),
-             "A_OD": _num(0.0, 1e5), "C": _NUM, "C_BR": _NUM, "H_BR": _num(1e-6, 1e3),
-             "H_C": _num(1e-6, 1e3), "B_W": _num(1e-3, 1e3)},
+    "wind": {
+        "rho_air": _num(1.0, 1.4),
+        "A_T": _num(0.0, 1e5),
+        "A_L": _num(1e-6, 1e5),
+        "A_OD": _num(0.0, 1e5),
+        "C": _NUM,
+        "C_BR": _NUM,
+        "H_BR": _num(1e-6, 1e3),
+        "H_C": _num(1e-6, 1e3),
+        "B_W": _num(1e-3, 1e3),
+    },
     "actuators": "ACTUATORS",
     "saturation": "SATURATION",
     "domain": {"lambda": _num(1e-4, 1.0), "W": _num(0.1, 1e4)},
     "opt:bow_thruster": {
-        "D": _num(1e-3, 10.0), "x": _NUM, "K_pos": _num(0.0, 5.0), "K_neg": _num(-5.0, 0.0),
-        "aY": _vec(3), "aN": _vec(3), "u_max": _num(0.0, 50.0),
+        "D": _num(1e-3, 10.0),
+        "x": _NUM,
+        "K_pos": _num(0.0, 5.0),
+        "K_neg": _num(-5.0, 0.0),
+        "aY": _vec(3),
+        "aN": _vec(3),
+        "u_max": _num(0.0, 50.0),
     },
 }
 
 _PROPELLERS = {
     "takaoki": {
-        "model": ("str",), "D": _num(1e-3, 20.0), "pitch_ratio": _num(0.1, 3.0),
-        "xP_nd": _num(-1.0, 0.0), "wake": _vec(3), "wake_sway": _vec(3),
-        "thrust_deduction": _vec(3), "thrust_deduction_sway": _vec(3),
-        "KT": _vec(3), "KT_2nd": _vec(3), "sP_sign": _num(-1.0, 1.0),
+        "model": ("str",),
+        "D": _num(1e-3, 20.0),
+        "pitch_ratio": _num(0.1, 3.0),
+        "xP_nd": _num(-1.0, 0.0),
+        "wake": _vec(3),
+        "wake_sway": _vec(3),
+        "thrust_deduction": _vec(3),
+        "thrust_deduction_sway": _vec(3),
+        "KT": _vec(3),
+        "KT_2nd": _vec(3),
+        "sP_sign": _num(-1.0, 1.0),
     },
     "esso": {
-        "model": ("str",), "D": _num(1e-3, 20.0), "pitch_ratio": _num(0.1, 3.0),
-        "xP_nd": _num(-1.0, 0.0), "tP": _num(0.0, 1.0), "wP0": _num(0.0, 1.0),
-        "tau": _NUM, "CP_nd": _NUM, "KT": _vec(3), "A": _vec(8), "B": _vec(8),
-        "C3": _NUM, "C6": _NUM, "C7": _NUM, "C10": _NUM,
+        "model": ("str",),
+        "D": _num(1e-3, 20.0),
+        "pitch_ratio": _num(0.1, 3.0),
+        "xP_nd": _num(-1.0, 0.0),
+        "tP": _num(0.0, 1.0),
+        "wP0": _num(0.0, 1.0),
+        "tau": _NUM,
+        "CP_nd": _NUM,
+        "KT": _vec(3),
+        "A": _vec(8),
+        "B": _vec(8),
+        "C3": _NUM,
+        "C6": _NUM,
+        "C7": _NUM,
+        "C10": _NUM,
     },
 }
 
 _RUDDERS = {
     "vectwin": {
-        "model": ("str",), "A_R": _num(1e-6, 1e3), "aspect": _num(0.1, 10.0), "x_R": _NUM,
-        "k_x": _num(0.0, 5.0), "e": _vec(3), "f": _vec(3), "f_clip": _vec(2), "g": _vec(3),
-        "g_clip": _vec(2), "wake_S": _vec(4), "wake_P": _vec(4), "neutral_S": _vec(2),
-        "neutral_P": _vec(2), "ds": _vec(3), "dp": _vec(3), "es": _vec(3), "ep": _vec(3),
-        "gs": _vec(3), "gp": _vec(3), "hs": _vec(3), "hp": _vec(3), "ks": _vec(3),
-        "kp": _vec(3), "R_S": _vec(16), "R_P": _vec(16), "C_S": _vec(4), "C_P": _vec(4),
-        "CN_slope": _num(0.0, 10.0), "CN_switch": _num(0.0, math.pi), "CN_quad": _vec(3),
+        "model": ("str",),
+        "A_R": _num(1e-6, 1e3),
+        "aspect": _num(0.1, 10.0),
+        "x_R": _NUM,
+        "k_x": _num(0.0, 5.0),
+        "e": _vec(3),
+        "f": _vec(3),
+        "f_clip": _vec(2),
+        "g": _vec(3),
+        "g_clip": _vec(2),
+        "wake_S": _vec(4),
+        "wake_P": _vec(4),
+        "neutral_S": _vec(2),
+        "neutral_P": _vec(2),
+        "ds": _vec(3),
+        "dp": _vec(3),
+        "es": _vec(3),
+        "ep": _vec(3),
+        "gs": _vec(3),
+        "gp": _vec(3),
+        "hs": _vec(3),
+        "hp": _vec(3),
+        "ks": _vec(3),
+        "kp": _vec(3),
+        "R_S": _vec(16),
+        "R_P": _vec(16),
+        "C_S": _vec(4),
+        "C_P": _vec(4),
+        "CN_slope": _num(0.0, 10.0),
+        "CN_switch": _num(0.0, math.pi),
+        "CN_quad": _vec(3),
     },
     "single": {
-        "model": ("str",), "A_R": _num(1e-6, 1e3), "aspect": _num(0.1, 10.0), "x_R": _NUM,
-        "t_R": _num(0.0, 1.0), "a_H": _num(-1.0, 2.0), "xH_nd": _num(-1.0, 1.0),
-        "lR_nd": _num(-5.0, 5.0), "k_x": _num(0.0, 5.0), "epsilon": _num(0.01, 10.0),
-        "gamma_P": _num(0.0, 2.0), "gamma_N": _num(0.0, 2.0), "k_xrev": _num(0.0, 5.0),
+        "model": ("str",),
+        "A_R": _num(1e-6, 1e3),
+        "aspect": _num(0.1, 10.0),
+        "x_R": _NUM,
+        "t_R": _num(0.0, 1.0),
+        "a_H": _num(-1.0, 2.0),
+        "xH_nd": _num(-1.0, 1.0),
+        "lR_nd": _num(-5.0, 5.0),
+        "k_x": _num(0.0, 5.0),
+        "epsilon": _num(0.01, 10.0),
+        "gamma_P": _num(0.0, 2.0),
+        "gamma_N": _num(0.0, 2.0),
+        "k_xrev": _num(0.0, 5.0),
         "C_PR": _NUM,
     },
 }
 
-ACTUATOR_NAMES = {"vectwin": ("delta_port", "delta_stbd", "n_prop", "n_bt"),
-                  "single": ("delta", "n_prop")}
+ACTUATOR_NAMES = {
+    "vectwin": ("delta_port", "delta_stbd", "n_prop", "n_bt"),
+    "single": ("delta", "n_prop"),
+}
 _UNITS = {"deg": math.pi / 180.0, "rad": 1.0, "rps": 1.0}
 
 
@@ -149,15 +218,28 @@ class ShipParams:
             group, _, name = key.partition(".")
             if group not in data or not isinstance(data[group], dict):
                 raise InputError(f"model_mismatch.{key}", "unknown coefficient group")
-            names = [name] if name else [k for k, v in data[group].items()
-                                         if isinstance(v, (int, float)) and k != "model"]
+            names = (
+                [name]
+                if name
+                else [
+                    k
+                    for k, v in data[group].items()
+                    if isinstance(v, (int, float)) and k != "model"
+                ]
+            )
             for n in names:
                 if n not in data[group]:
                     raise InputError(f"model_mismatch.{key}", "unknown coefficient")
                 v = data[group][n]
-                data[group][n] = ([x * fac for x in v] if isinstance(v, list) else v * fac)
-        return ShipParams(self.name, self.description, self.source + " (scaled)", data,
-                          self.actuators, self.saturation_profile)
+                data[group][n] = [x * fac for x in v] if isinstance(v, list) else v * fac
+        return ShipParams(
+            self.name,
+            self.description,
+            self.source + " (scaled)",
+            data,
+            self.actuators,
+            self.saturation_profile,
+        )
 
 
 def _check(node: Any, schema: Any, path: str) -> None:
@@ -209,8 +291,10 @@ def _actuators(data: dict, rudder: str, profile: str | None) -> tuple[tuple, str
     expected = ACTUATOR_NAMES[rudder]
     for k in acts:
         if k not in expected:
-            raise InputError(f"actuators.{k}", f"unknown actuator for a {rudder} ship "
-                             f"(expected {', '.join(expected)})")
+            raise InputError(
+                f"actuators.{k}",
+                f"unknown actuator for a {rudder} ship (expected {', '.join(expected)})",
+            )
     sat = data["saturation"]
     if not isinstance(sat, dict) or set(sat) != {"default", "profiles"}:
         raise InputError("saturation", "expected keys 'default' and 'profiles'")
@@ -219,8 +303,10 @@ def _actuators(data: dict, rudder: str, profile: str | None) -> tuple[tuple, str
         raise InputError("saturation.profiles", "expected a non-empty mapping")
     chosen = profile or sat["default"]
     if chosen not in profiles:
-        raise InputError("saturation.default" if profile is None else "saturation_profile",
-                         f"unknown profile {chosen!r} (have {', '.join(profiles)})")
+        raise InputError(
+            "saturation.default" if profile is None else "saturation_profile",
+            f"unknown profile {chosen!r} (have {', '.join(profiles)})",
+        )
     fracs = profiles[chosen]
     out = []
     for name in expected:
@@ -250,8 +336,9 @@ def _actuators(data: dict, rudder: str, profile: str | None) -> tuple[tuple, str
         f_lo, f_hi = fracs[name]
         for i, f in enumerate((f_lo, f_hi)):
             if not 0.0 < f <= 1.0:
-                raise InputError(f"saturation.profiles.{chosen}.{name}[{i}]",
-                                 "expected a fraction in (0, 1]")
+                raise InputError(
+                    f"saturation.profiles.{chosen}.{name}[{i}]", "expected a fraction in (0, 1]"
+                )
         k = _UNITS[a["unit"]]
         # fractions shrink each end towards zero (ranges contain 0) or towards the far end.
         plo = lo * f_lo if lo < 0 <= hi else lo
@@ -260,9 +347,19 @@ def _actuators(data: dict, rudder: str, profile: str | None) -> tuple[tuple, str
         if fixed is not None:
             _check_num(fixed, f"{p}.fixed", plo, phi)
             fixed = fixed * k
-        out.append(ActuatorSpec(name, "rad" if a["unit"] in ("deg", "rad") else "rps",
-                                lo * k, hi * k, plo * k, phi * k, a["rate"] * k, a["lag"],
-                                fixed))
+        out.append(
+            ActuatorSpec(
+                name,
+                "rad" if a["unit"] in ("deg", "rad") else "rps",
+                lo * k,
+                hi * k,
+                plo * k,
+                phi * k,
+                a["rate"] * k,
+                a["lag"],
+                fixed,
+            )
+        )
     for k in fracs:
         if k not in expected:
             raise InputError(f"saturation.profiles.{chosen}.{k}", "unknown actuator")
@@ -276,8 +373,10 @@ def load_ship(spec: str | Path, saturation_profile: str | None = None) -> ShipPa
     else:
         path = Path(spec)
         if not path.is_file():
-            raise InputError("ship", f"{spec!r} is neither a built-in ship "
-                             f"({', '.join(BUILTIN)}) nor a readable file")
+            raise InputError(
+                "ship",
+                f"{spec!r} is neither a built-in ship ({', '.join(BUILTIN)}) nor a readable file",
+            )
     try:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
@@ -285,8 +384,9 @@ def load_ship(spec: str | Path, saturation_profile: str | None = None) -> ShipPa
     return parse_ship(data, source=str(path), saturation_profile=saturation_profile)
 
 
-def parse_ship(data: Any, source: str = "<dict>",
-               saturation_profile: str | None = None) -> ShipParams:
+def parse_ship(
+    data: Any, source: str = "<dict>", saturation_profile: str | None = None
+) -> ShipParams:
     """Validate a ship description given as a mapping (the content of a YAML file)."""
     if not isinstance(data, dict):
         raise InputError("<root>", "expected a mapping")

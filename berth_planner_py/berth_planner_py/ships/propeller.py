@@ -50,8 +50,9 @@ def propeller_takaoki(p, u, v, r, U, n) -> PropOut:
     KTn2_neg = k2[0] * n * n + k2[1] * n * Jn + k2[2] * Jn * Jn
     KTn2 = blend(u - U_KT_CENTRE, W_SURGE, KTn2_pos, KTn2_neg)
     X = rho * D**4 * omt * KTn2
-    return PropOut(X=X, Y=0.0, N=0.0, KTn2=KTn2, one_minus_w=omw, one_minus_t=omt,
-                   J=J, Js=Js, uP=u * omw)
+    return PropOut(
+        X=X, Y=0.0, N=0.0, KTn2=KTn2, one_minus_w=omw, one_minus_t=omt, J=J, Js=Js, uP=u * omw
+    )
 
 
 def propeller_esso(p, u, v, r, U, n) -> PropOut:
@@ -69,8 +70,8 @@ def propeller_esso(p, u, v, r, U, n) -> PropOut:
     omw = ahead * sclip(1.0 - wP, 1e-3, 1.0) + (1.0 - ahead)
     Js = u * n / (D * (n * n + EPS_N**2))
     J = Js * omw
-    Jn = u * omw / D        # J * n
-    Jsn = u / D             # J_s * n
+    Jn = u * omw / D  # J * n
+    Jsn = u / D  # J_s * n
     k = pp["KT"]
     A, B = pp["A"], pp["B"]
     # n >= 0: K_T(J) quadratic for any u; side force only in the 2nd quadrant (u < 0).
@@ -88,17 +89,23 @@ def propeller_esso(p, u, v, r, U, n) -> PropOut:
     KTn2_rev = smax(pp["C3"] * n2, pp["C6"] * n2 + pp["C7"] * n * Jsn, scale)
     X_rev = rho * D**4 * KTn2_rev
     # c_Y, c_N piecewise linear and continuous in J_s: max(lower, min(middle, upper)).
-    cY = smax(A[2] * n2 + A[3] * n * Jsn, smin(A[0] * n2 + A[1] * n * Jsn, A[4] * n2, scale),
-              scale)
-    cN = smin(B[2] * n2 + B[3] * n * Jsn, smax(B[0] * n2 + B[1] * n * Jsn, B[4] * n2, scale),
-              scale)
+    cY = smax(A[2] * n2 + A[3] * n * Jsn, smin(A[0] * n2 + A[1] * n * Jsn, A[4] * n2, scale), scale)
+    cN = smin(B[2] * n2 + B[3] * n * Jsn, smax(B[0] * n2 + B[1] * n * Jsn, B[4] * n2, scale), scale)
     Y_rev = 0.5 * rho * L * d * D * D * cY
     N_rev = 0.5 * rho * L * L * d * D * D * cN
     fwd = sigmoid(n, W_REV)
-    return PropOut(X=fwd * X_fwd + (1 - fwd) * X_rev, Y=fwd * Y_fwd + (1 - fwd) * Y_rev,
-                   N=fwd * N_fwd + (1 - fwd) * N_rev,
-                   KTn2=fwd * KTn2_fwd + (1 - fwd) * KTn2_rev, one_minus_w=omw,
-                   one_minus_t=1.0 - pp["tP"], J=J, Js=Js, uP=u * omw, fwd=fwd)
+    return PropOut(
+        X=fwd * X_fwd + (1 - fwd) * X_rev,
+        Y=fwd * Y_fwd + (1 - fwd) * Y_rev,
+        N=fwd * N_fwd + (1 - fwd) * N_rev,
+        KTn2=fwd * KTn2_fwd + (1 - fwd) * KTn2_rev,
+        one_minus_w=omw,
+        one_minus_t=1.0 - pp["tP"],
+        J=J,
+        Js=Js,
+        uP=u * omw,
+        fwd=fwd,
+    )
 
 
 def propeller_forces(p, u, v, r, U, n) -> PropOut:
@@ -106,4 +113,3 @@ def propeller_forces(p, u, v, r, U, n) -> PropOut:
     if model == "takaoki":
         return propeller_takaoki(p, u, v, r, U, n)
     return propeller_esso(p, u, v, r, U, n)
-

@@ -28,8 +28,7 @@ def single_rudder_forces(p, u, v, r, delta, n, prop):
     KTn2 = prop["KTn2"]
     # n >= 0: propeller-accelerated inflow (finite at u = 0, also used for u < 0).
     jet = ca.sqrt(uP * uP + 8.0 * smax(KTn2, 0.0, 1e-2) * D * D / ca.pi + EPS_U2)
-    uR_fwd = eps * ca.sqrt(eta * (uP + kappa * (jet - uP)) ** 2 + (1.0 - eta) * uP * uP
-                           + EPS_U2)
+    uR_fwd = eps * ca.sqrt(eta * (uP + kappa * (jet - uP)) ** 2 + (1.0 - eta) * uP * uP + EPS_U2)
     # n < 0 (Kitagawa fit): u_R = u when going astern, else the signed-square form.
     u1 = eps * u * omw - D * rr["k_xrev"] * ca.sqrt(8.0 * sabs(KTn2) / ca.pi)  # n<0: nD = -|n|D
     u2 = eps * u * omw
@@ -48,4 +47,3 @@ def single_rudder_forces(p, u, v, r, delta, n, prop):
     Y = -(1.0 + rr["a_H"]) * FN * ca.cos(delta)
     N = -(xR + rr["a_H"] * xH) * FN * ca.cos(delta)
     return X, Y, N
-

@@ -43,9 +43,11 @@ def vectwin_forces(p, u, v, r, dP, dS, n, prop):
     dP1 = dP - poly(rr["neutral_P"], s)
     # 4. mutual interference (|cos| factor only when the blade is swung outboard)
     DS = (poly(rr["ds"], s) * dP + poly(rr["es"], s) * dP * dP) * blend(
-        dS1, W_ANGLE, sabs(ca.cos(dS1), 0.02), 1.0)
+        dS1, W_ANGLE, sabs(ca.cos(dS1), 0.02), 1.0
+    )
     DP = (poly(rr["dp"], s) * dS + poly(rr["ep"], s) * dS * dS) * blend(
-        -dP1, W_ANGLE, sabs(ca.cos(dP1), 0.02), 1.0)
+        -dP1, W_ANGLE, sabs(ca.cos(dP1), 0.02), 1.0
+    )
     dS2 = dS1 - DS
     dP2 = dP1 - DP
     # 6. propeller-accelerated inflow with blade-specific wake
@@ -58,7 +60,7 @@ def vectwin_forces(p, u, v, r, dP, dS, n, prop):
     def gammas(R, clips, d2):
         g = []
         for k in range(4):
-            gk = (R[4 * k] + R[4 * k + 1] * babs + (R[4 * k + 2] + R[4 * k + 3] * babs) * d2)
+            gk = R[4 * k] + R[4 * k + 1] * babs + (R[4 * k + 2] + R[4 * k + 3] * babs) * d2
             g.append(sclip(gk * babs, 0.0, clips[k]))
         return g
 
@@ -71,11 +73,13 @@ def vectwin_forces(p, u, v, r, dP, dS, n, prop):
         # selector on the sign of delta_2 (published: S uses d2 < 0, P uses d2 <= 0)
         neg = 1.0 - sigmoid(d2, W_ANGLE)
         gam = beta_pos * (neg * g[0] + (1 - neg) * g[2]) + (1 - beta_pos) * (
-            neg * g[1] + (1 - neg) * g[3])
+            neg * g[1] + (1 - neg) * g[3]
+        )
         # 8. yaw flow straightening
         rpos = sigmoid(r, W_YAW)
-        lR = rr["x_R"] * (rpos * ((1 - neg) * C[0] + neg * C[1])
-                          + (1 - rpos) * ((1 - neg) * C[2] + neg * C[3]))
+        lR = rr["x_R"] * (
+            rpos * ((1 - neg) * C[0] + neg * C[1]) + (1 - rpos) * ((1 - neg) * C[2] + neg * C[3])
+        )
         # 9. inflow reduction when swung outboard (upper clip at 1 only)
         gq, hq, kq = lam_coeffs
         lam_out = smin(poly(gq, s) + poly(hq, s) * d2 + poly(kq, s) * d2 * d2, 1.0)
@@ -86,10 +90,26 @@ def vectwin_forces(p, u, v, r, dP, dS, n, prop):
         UR2 = uR * uR + vR * vR
         return 0.5 * rho * A_R * _cn(alpha, rr) * UR2
 
-    FS = blade(dS, dS2, rr["wake_S"], rr["R_S"], (0.8, 0.8, 0.8, 1.0), rr["C_S"], +1.0,
-               (rr["gs"], rr["hs"], rr["ks"]))
-    FP = blade(dP, dP2, rr["wake_P"], rr["R_P"], (1.0, 0.8, 0.8, 0.8), rr["C_P"], -1.0,
-               (rr["gp"], rr["hp"], rr["kp"]))
+    FS = blade(
+        dS,
+        dS2,
+        rr["wake_S"],
+        rr["R_S"],
+        (0.8, 0.8, 0.8, 1.0),
+        rr["C_S"],
+        +1.0,
+        (rr["gs"], rr["hs"], rr["ks"]),
+    )
+    FP = blade(
+        dP,
+        dP2,
+        rr["wake_P"],
+        rr["R_P"],
+        (1.0, 0.8, 0.8, 0.8),
+        rr["C_P"],
+        -1.0,
+        (rr["gp"], rr["hp"], rr["kp"]),
+    )
     X = -(1.0 - tR) * (FS * ca.sin(dS) + FP * ca.sin(dP))
     Y = -(1.0 + aH) * (FS * ca.cos(dS) + FP * ca.cos(dP))
     N = -(rr["x_R"] + aH * xH) * (FS * ca.cos(dS) + FP * ca.cos(dP))

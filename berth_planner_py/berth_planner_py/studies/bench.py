@@ -21,30 +21,48 @@ PERTURB = np.array([0.05, 0.005, 0.05, 0.002, 0.01, 0.0005])
 
 def stats(times: list[float], ok: list[bool]) -> dict:
     t = np.array(times) if times else np.array([np.nan])
-    return {"n": len(times), "success": float(np.mean(ok)) if ok else 0.0,
-            "median": float(np.median(t)), "p95": float(np.percentile(t, 95)),
-            "max": float(np.max(t))}
+    return {
+        "n": len(times),
+        "success": float(np.mean(ok)) if ok else 0.0,
+        "median": float(np.median(t)),
+        "p95": float(np.percentile(t, 95)),
+        "max": float(np.max(t)),
+    }
 
 
 def machine() -> dict:
     import casadi
 
-    return {"python": platform.python_version(), "cpus": os.cpu_count(),
-            "processor": platform.processor() or platform.machine(),
-            "casadi": casadi.__version__}
+    return {
+        "python": platform.python_version(),
+        "cpus": os.cpu_count(),
+        "processor": platform.processor() or platform.machine(),
+        "casadi": casadi.__version__,
+    }
 
 
-def run_bench(ship: str = "A", cases=tuple(PAPER_CASES), scaling=(25, 50),
-              scaling_case: int = 6, seed: int = 0, baseline_cases=tuple(PAPER_CASES),
-              baseline_cap: float = 120.0, hessian: str = "limited-memory",
-              exact_reference: bool = True, log=print) -> dict:
+def run_bench(
+    ship: str = "A",
+    cases=tuple(PAPER_CASES),
+    scaling=(25, 50),
+    scaling_case: int = 6,
+    seed: int = 0,
+    baseline_cases=tuple(PAPER_CASES),
+    baseline_cap: float = 120.0,
+    hessian: str = "limited-memory",
+    exact_reference: bool = True,
+    log=print,
+) -> dict:
     """Cold and warm solves on every case (and, with ``exact_reference``, cold solves with
     IPOPT's exact Hessian for comparison), the SLSQP baseline (same NLP, capped at
     ``baseline_cap`` s per solve) on ``baseline_cases``, then solve time against N."""
     rng = np.random.default_rng(seed)
     planner = Planner(ship, options=PlannerOptions(hessian=hessian))
-    exact = (Planner(ship, options=PlannerOptions(hessian="exact"))
-             if exact_reference and hessian != "exact" else None)
+    exact = (
+        Planner(ship, options=PlannerOptions(hessian="exact"))
+        if exact_reference and hessian != "exact"
+        else None
+    )
     ex_t, ex_ok = [], []
     t0 = time.perf_counter()
     planner.prepare()
@@ -57,30 +75,42 @@ def run_bench(ship: str = "A", cases=tuple(PAPER_CASES), scaling=(25, 50),
         res = planner.plan(req, warm=False)
         cold_t.append(res.solve_time)
         cold_ok.append(res.ok)
-        row = {"case": c, "cold": {"status": res.status, "time": res.solve_time,
-                                   "iterations": res.iterations}}
+        row = {
+            "case": c,
+            "cold": {"status": res.status, "time": res.solve_time, "iterations": res.iterations},
+        }
         if res.ok:
             p = res.plan
             s = np.array([np.interp(1.0, p["t"], p["states"][n]) for n in STATE_NAMES])
             s += rng.normal(size=6) * PERTURB
             a = [np.interp(1.0, p["t"], p["actuators"][n]) for n in planner.limits.names]
-            r2 = planner.plan(planner.request(s, req.wind_speed, req.wind_direction,
-                                              stamp=1.0, start_actuators=a))
+            r2 = planner.plan(
+                planner.request(s, req.wind_speed, req.wind_direction, stamp=1.0, start_actuators=a)
+            )
             warm_t.append(r2.solve_time)
             warm_ok.append(r2.ok)
-            row["warm"] = {"status": r2.status, "time": r2.solve_time,
-                           "iterations": r2.iterations}
+            row["warm"] = {"status": r2.status, "time": r2.solve_time, "iterations": r2.iterations}
         if exact is not None:
             rx = exact.plan(case_request(exact, c), warm=False)
             ex_t.append(rx.solve_time)
             ex_ok.append(rx.ok)
-            row["cold_exact_hessian"] = {"status": rx.status, "time": rx.solve_time,
-                                         "iterations": rx.iterations, "tf": rx.tf}
+            row["cold_exact_hessian"] = {
+                "status": rx.status,
+                "time": rx.solve_time,
+                "iterations": rx.iterations,
+                "tf": rx.tf,
+            }
         row["cold"]["tf"] = res.tf
         rows.append(row)
-        log(f"case {c}: cold {res.status} {res.solve_time:.2f} s ({res.iterations} it)"
-            + (f", warm {row['warm']['status']} {row['warm']['time']:.2f} s "
-               f"({row['warm']['iterations']} it)" if "warm" in row else ""))
+        log(
+            f"case {c}: cold {res.status} {res.solve_time:.2f} s ({res.iterations} it)"
+            + (
+                f", warm {row['warm']['status']} {row['warm']['time']:.2f} s "
+                f"({row['warm']['iterations']} it)"
+                if "warm" in row
+                else ""
+            )
+        )
     baselines, ratios = {}, {}
     if baseline_cases:
         from .slsqp_baseline import SlsqpPlanner
@@ -90,51 +120,79 @@ def run_bench(ship: str = "A", cases=tuple(PAPER_CASES), scaling=(25, 50),
         p_ok = [cold[c]["status"] in ("optimal", "feasible") for c in baseline_cases]
         # SLSQP on the same NLP, and the paper's literal collision test (winding number at
         # the knots) in the same transcription, solver and verification (planner_notes §5)
-        wp = Planner(ship, options=PlannerOptions(collision_formulation="winding",
-                                                  max_solve_time=baseline_cap,
-                                                  hessian=hessian))
+        wp = Planner(
+            ship,
+            options=PlannerOptions(
+                collision_formulation="winding", max_solve_time=baseline_cap, hessian=hessian
+            ),
+        )
         wp.prepare()
-        for name, bp in (("slsqp", SlsqpPlanner(ship, time_cap=baseline_cap)),
-                         ("winding", wp)):
+        for name, bp in (("slsqp", SlsqpPlanner(ship, time_cap=baseline_cap)), ("winding", wp)):
             b_t, b_ok = [], []
             for c in baseline_cases:
                 res = bp.plan(case_request(bp, c), warm=False)
                 b_t.append(res.solve_time)
                 b_ok.append(res.ok)
-                log(f"case {c}: {name} baseline {res.status} {res.solve_time:.1f} s "
-                    f"({res.iterations} it): {res.reason[:120]}")
-            baselines[name] = stats(b_t, b_ok) | {"cases": list(baseline_cases),
-                                                  "time_cap": baseline_cap}
+                log(
+                    f"case {c}: {name} baseline {res.status} {res.solve_time:.1f} s "
+                    f"({res.iterations} it): {res.reason[:120]}"
+                )
+            baselines[name] = stats(b_t, b_ok) | {
+                "cases": list(baseline_cases),
+                "time_cap": baseline_cap,
+            }
             ratios[f"{name}_cold_median_over_planner_cold_median"] = float(
-                np.median(b_t) / np.median(p_t))
+                np.median(b_t) / np.median(p_t)
+            )
             # a failed baseline solve ran until its cap (or gave up): its time is a lower
             # bound of what success would have cost, so the ratio is one too
             ratios[f"{name}_ratio_is_lower_bound"] = not all(b_ok)
             ratios[f"planner_success_over_{name}_success"] = (
-                float(np.mean(p_ok) / np.mean(b_ok)) if any(b_ok) else None)
+                float(np.mean(p_ok) / np.mean(b_ok)) if any(b_ok) else None
+            )
     scale = []
     for n in scaling:
         # a longer budget: the point is how the time grows, not the online bound
-        pl = Planner(ship, options=PlannerOptions(n_segments=n, max_solve_time=600.0,
-                                                  hessian=hessian))
+        pl = Planner(
+            ship, options=PlannerOptions(n_segments=n, max_solve_time=600.0, hessian=hessian)
+        )
         t_build = pl.prepare()
         res = pl.plan(case_request(pl, scaling_case), warm=False)
         nlp = res.stats.get("nlp_time", res.solve_time)
         per_it = nlp / max(res.iterations, 1)
-        scale.append({"n_segments": n, "median": res.solve_time, "status": res.status,
-                      "iterations": res.iterations, "nlp_time": nlp,
-                      "time_per_iteration": per_it, "tf": res.tf, "build_time": t_build})
-        log(f"N={n}: {res.status} {res.solve_time:.2f} s ({res.iterations} it, "
-            f"{1e3 * per_it:.1f} ms/it, tf {res.tf:.1f} s; build {t_build:.0f} s)")
+        scale.append(
+            {
+                "n_segments": n,
+                "median": res.solve_time,
+                "status": res.status,
+                "iterations": res.iterations,
+                "nlp_time": nlp,
+                "time_per_iteration": per_it,
+                "tf": res.tf,
+                "build_time": t_build,
+            }
+        )
+        log(
+            f"N={n}: {res.status} {res.solve_time:.2f} s ({res.iterations} it, "
+            f"{1e3 * per_it:.1f} ms/it, tf {res.tf:.1f} s; build {t_build:.0f} s)"
+        )
     planner_stats = {"cold": stats(cold_t, cold_ok), "warm": stats(warm_t, warm_ok)}
     if exact is not None:
         planner_stats["cold_exact_hessian"] = stats(ex_t, ex_ok)
-    return {"machine": machine(), "ship": ship, "build_time": build, "hessian": hessian,
-            "planner": planner_stats,
-            "baselines": baselines, "ratios": ratios, "cases": rows, "scaling": scale,
-            "paper": {"solve_time_range": [69.0, 274.0]},
-            "notes": "SLSQP and winding-number solves are capped at time_cap (a capped run "
-                     "counts as a failure unless its iterate passes verification); the "
-                     "winding-number baseline is the paper's inside test at every knot as "
-                     "an inequality (as an equality IPOPT refuses it: more equalities "
-                     "than free variables)"}
+    return {
+        "machine": machine(),
+        "ship": ship,
+        "build_time": build,
+        "hessian": hessian,
+        "planner": planner_stats,
+        "baselines": baselines,
+        "ratios": ratios,
+        "cases": rows,
+        "scaling": scale,
+        "paper": {"solve_time_range": [69.0, 274.0]},
+        "notes": "SLSQP and winding-number solves are capped at time_cap (a capped run "
+        "counts as a failure unless its iterate passes verification); the "
+        "winding-number baseline is the paper's inside test at every knot as "
+        "an inequality (as an equality IPOPT refuses it: more equalities "
+        "than free variables)",
+    }

@@ -31,8 +31,14 @@ def case_request(planner: Planner, case: int, stamp: float = 0.0):
     return planner.request([x, u, y, v, psi, r], wspeed, math.radians(wdir_deg), stamp)
 
 
-def run_cases(ship: str, out: Path, options: PlannerOptions | None = None,
-              cases=tuple(PAPER_CASES), plot: bool = True, log=print) -> list[dict]:
+def run_cases(
+    ship: str,
+    out: Path,
+    options: PlannerOptions | None = None,
+    cases=tuple(PAPER_CASES),
+    plot: bool = True,
+    log=print,
+) -> list[dict]:
     """Plan every case with and without the speed band; write plans, plots and summaries."""
     from ..plots import plot_plan
     from ..port import port_to_geojson
@@ -49,37 +55,66 @@ def run_cases(ship: str, out: Path, options: PlannerOptions | None = None,
             res = planner.plan(case_request(planner, c), warm=False)
             tag = f"case{c}_{'band' if band_on else 'noband'}"
             ck = res.checks.to_dict() if res.checks else {}
-            row = {"case": c, "ship": ship, "speed_band": band_on, "status": res.status,
-                   "tf": res.tf, "solve_time": round(res.solve_time, 3),
-                   "iterations": res.iterations, "min_clearance": ck.get("min_clearance"),
-                   "max_defect": ck.get("max_defect"), "reason": res.reason}
+            row = {
+                "case": c,
+                "ship": ship,
+                "speed_band": band_on,
+                "status": res.status,
+                "tf": res.tf,
+                "solve_time": round(res.solve_time, 3),
+                "iterations": res.iterations,
+                "min_clearance": ck.get("min_clearance"),
+                "max_defect": ck.get("max_defect"),
+                "reason": res.reason,
+            }
             rows.append(row)
-            log(f"{tag}: {res.status} tf={res.tf or float('nan'):.1f} s "
-                f"solve={res.solve_time:.2f} s it={res.iterations}")
+            log(
+                f"{tag}: {res.status} tf={res.tf or float('nan'):.1f} s "
+                f"solve={res.solve_time:.2f} s it={res.iterations}"
+            )
             if res.plan is not None:
                 (out / f"{tag}.json").write_text(json.dumps(res.plan))
                 if plot:
                     plot_plan(res.plan, planner.port, out / f"{tag}.png", planner.dom)
-    cols = ["case", "ship", "speed_band", "status", "tf", "solve_time", "iterations",
-            "min_clearance", "max_defect"]
+    cols = [
+        "case",
+        "ship",
+        "speed_band",
+        "status",
+        "tf",
+        "solve_time",
+        "iterations",
+        "min_clearance",
+        "max_defect",
+    ]
     with open(out / "summary.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=cols, extrasaction="ignore")
         w.writeheader()
         w.writerows(rows)
-    lines = [f"# Paper cases, ship {ship}", "",
-             "| case | band | status | tf [s] | solve [s] | iterations | min clearance [m] "
-             "| max defect [m] |", "|---|---|---|---|---|---|---|---|"]
+    lines = [
+        f"# Paper cases, ship {ship}",
+        "",
+        "| case | band | status | tf [s] | solve [s] | iterations | min clearance [m] "
+        "| max defect [m] |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
+
         def f(v, fmt):
             return "-" if v is None else format(v, fmt)
-        lines.append(f"| {r['case']} | {'on' if r['speed_band'] else 'off'} | {r['status']} "
-                     f"| {f(r['tf'], '.1f')} | {f(r['solve_time'], '.2f')} | "
-                     f"{r['iterations']} | {f(r['min_clearance'], '.3f')} | "
-                     f"{f(r['max_defect'], '.2e')} |")
+
+        lines.append(
+            f"| {r['case']} | {'on' if r['speed_band'] else 'off'} | {r['status']} "
+            f"| {f(r['tf'], '.1f')} | {f(r['solve_time'], '.2f')} | "
+            f"{r['iterations']} | {f(r['min_clearance'], '.3f')} | "
+            f"{f(r['max_defect'], '.2e')} |"
+        )
     bad = [r for r in rows if r["status"] not in ("optimal", "feasible")]
     if bad:
         lines += ["", "## Not solved", ""]
-        lines += [f"- case {r['case']} band {'on' if r['speed_band'] else 'off'}: "
-                  f"{r['reason']}" for r in bad]
+        lines += [
+            f"- case {r['case']} band {'on' if r['speed_band'] else 'off'}: {r['reason']}"
+            for r in bad
+        ]
     (out / "summary.md").write_text("\n".join(lines) + "\n")
     return rows

@@ -40,8 +40,13 @@ from ..simulate import simulate
 #: The paper's base state x (its order x0, u, y0, v_m, psi, r equals our lab order).
 BASE_STATE = np.array([24.0, 0.29, -5.0, 0.0, 3.14, 0.0])
 #: Algorithm 1 ranges of the multipliers v1, v2, v3, v4, v6.
-V_RANGES = {"v1": (0.2, 3.0), "v2": (0.2, 2.54), "v3": (-6.0, 4.0), "v4": (0.1, 1.0),
-            "v6": (0.1, 1.0)}
+V_RANGES = {
+    "v1": (0.2, 3.0),
+    "v2": (0.2, 2.54),
+    "v3": (-6.0, 4.0),
+    "v4": (0.1, 1.0),
+    "v6": (0.1, 1.0),
+}
 #: Feasible share after each attempt in the paper (first try, then up to 3 recomputations).
 PAPER_SHARES = (50.0, 62.5, 71.0, 75.0)
 STRATEGIES = ("relaxed_then_full", "stretched_corridor", "other_n", "margin_homotopy")
@@ -65,13 +70,20 @@ class StudyConfig:
         object.__setattr__(self, "strategies", tuple(self.strategies))  # from JSON: a list
         unknown = [s for s in self.strategies if s not in STRATEGIES]
         if unknown or len(set(self.strategies)) < len(self.strategies):
-            raise InputError("strategies", f"expected distinct names from "
-                             f"{', '.join(STRATEGIES)}"
-                             + (f"; unknown: {', '.join(unknown)}" if unknown else ""))
+            raise InputError(
+                "strategies",
+                f"expected distinct names from "
+                f"{', '.join(STRATEGIES)}"
+                + (f"; unknown: {', '.join(unknown)}" if unknown else ""),
+            )
 
     def options(self, **kw) -> PlannerOptions:
-        return PlannerOptions(n_segments=self.n_segments, max_solve_time=self.max_solve_time,
-                              max_iter=self.max_iter, **kw).validated()
+        return PlannerOptions(
+            n_segments=self.n_segments,
+            max_solve_time=self.max_solve_time,
+            max_iter=self.max_iter,
+            **kw,
+        ).validated()
 
 
 def multiplier(rng: np.random.Generator) -> np.ndarray:
@@ -112,8 +124,14 @@ def random_case(index: int, seed: int, ship: str = "A") -> dict:
             break
     wind_dir_deg = float(rng.uniform(0.0, 360.0))
     wind_speed = float(rng.uniform(0.0, 1.0))
-    return {"case": index, "start": [float(v) for v in x], "wind_speed": wind_speed,
-            "wind_direction_deg": wind_dir_deg, "draws": draws, "distance": D}
+    return {
+        "case": index,
+        "start": [float(v) for v in x],
+        "wind_speed": wind_speed,
+        "wind_direction_deg": wind_dir_deg,
+        "draws": draws,
+        "distance": D,
+    }
 
 
 # -- solving one case (runs in a worker process) ----------------------------------------
@@ -121,8 +139,13 @@ _PLANNERS: dict[tuple, Planner] = {}
 
 
 def _planner(cfg: StudyConfig, **kw) -> Planner:
-    key = (cfg.ship, cfg.n_segments, cfg.max_solve_time, cfg.max_iter,
-           tuple(sorted(kw.items(), key=lambda i: i[0])))
+    key = (
+        cfg.ship,
+        cfg.n_segments,
+        cfg.max_solve_time,
+        cfg.max_iter,
+        tuple(sorted(kw.items(), key=lambda i: i[0])),
+    )
     if key not in _PLANNERS:
         kw = dict(kw)
         n = kw.pop("n_segments", cfg.n_segments)
@@ -132,9 +155,15 @@ def _planner(cfg: StudyConfig, **kw) -> Planner:
 
 
 def _attempt_record(strategy: str, res, elapsed: float) -> dict:
-    return {"strategy": strategy, "status": res.status, "feasible": res.ok,
-            "solve_time": round(elapsed, 3), "iterations": res.iterations,
-            "tf": res.tf, "reason": res.reason}
+    return {
+        "strategy": strategy,
+        "status": res.status,
+        "feasible": res.ok,
+        "solve_time": round(elapsed, 3),
+        "iterations": res.iterations,
+        "tf": res.tf,
+        "reason": res.reason,
+    }
 
 
 def _homotopy(cfg: StudyConfig, relaxed_kw: dict, case: dict):
@@ -150,8 +179,9 @@ def _homotopy(cfg: StudyConfig, relaxed_kw: dict, case: dict):
 
 
 def _request(planner: Planner, case: dict):
-    return planner.request(case["start"], case["wind_speed"],
-                           math.radians(case["wind_direction_deg"]))
+    return planner.request(
+        case["start"], case["wind_speed"], math.radians(case["wind_direction_deg"])
+    )
 
 
 def braking_check(cfg: StudyConfig, case: dict, duration: float = 120.0) -> dict:
@@ -170,16 +200,26 @@ def braking_check(cfg: StudyConfig, case: dict, duration: float = 120.0) -> dict
         a[names.index("n_prop")] = lim.lo[names.index("n_prop")]
     dt = 0.25
     n = int(duration / dt)
-    sim = simulate(model, case["start"], pl._neutral(lim.neutral()), np.tile(a, (n, 1)), dt,
-                   (case["wind_speed"], math.radians(case["wind_direction_deg"])))
+    sim = simulate(
+        model,
+        case["start"],
+        pl._neutral(lim.neutral()),
+        np.tile(a, (n, 1)),
+        dt,
+        (case["wind_speed"], math.radians(case["wind_direction_deg"])),
+    )
     X = sim.states
     stop = np.argmax(np.abs(X[:, IU]) < 0.02) if np.any(np.abs(X[:, IU]) < 0.02) else n
     water = pl.port.water
-    inside = all(water.contains(shapely.Polygon(ship_outline(X[k, IX], X[k, IY], X[k, IPSI],
-                                                             pl.L, pl.B)))
-                 for k in range(0, int(stop) + 1, 4))
-    return {"stops_in_water": bool(inside), "stop_time": float(stop * dt),
-            "stop_distance": float(np.hypot(X[stop, IX] - X[0, IX], X[stop, IY] - X[0, IY]))}
+    inside = all(
+        water.contains(shapely.Polygon(ship_outline(X[k, IX], X[k, IY], X[k, IPSI], pl.L, pl.B)))
+        for k in range(0, int(stop) + 1, 4)
+    )
+    return {
+        "stops_in_water": bool(inside),
+        "stop_time": float(stop * dt),
+        "stop_distance": float(np.hypot(X[stop, IX] - X[0, IX], X[stop, IY] - X[0, IY])),
+    }
 
 
 def _cold(cfg: StudyConfig, case: dict, **kw):
@@ -216,10 +256,17 @@ def solve_case(case: dict, cfg: StudyConfig) -> dict:
         try:
             res = _attempt(cfg, strategy, case)
         except Exception as exc:  # a bug must not end a 200-case study: record it
-            attempts.append({"strategy": label, "status": "error", "feasible": False,
-                             "solve_time": round(time.perf_counter() - t0, 3),
-                             "iterations": 0, "tf": None,
-                             "reason": f"error: {type(exc).__name__}: {exc}"})
+            attempts.append(
+                {
+                    "strategy": label,
+                    "status": "error",
+                    "feasible": False,
+                    "solve_time": round(time.perf_counter() - t0, 3),
+                    "iterations": 0,
+                    "tf": None,
+                    "reason": f"error: {type(exc).__name__}: {exc}",
+                }
+            )
             continue
         attempts.append(_attempt_record(label, res, time.perf_counter() - t0))
         if res.plan is not None:
@@ -227,13 +274,16 @@ def solve_case(case: dict, cfg: StudyConfig) -> dict:
         if res.ok:
             break
     ok = attempts[-1]["feasible"]
-    record = {**case, "feasible": ok,
-              "attempt": len(attempts) - 1 if ok else None,
-              "strategy": attempts[-1]["strategy"] if ok else None,
-              "attempts": attempts, "plan": plan}
+    record = {
+        **case,
+        "feasible": ok,
+        "attempt": len(attempts) - 1 if ok else None,
+        "strategy": attempts[-1]["strategy"] if ok else None,
+        "attempts": attempts,
+        "plan": plan,
+    }
     if not ok:
-        record["explanation"] = {"binding": attempts[-1]["reason"],
-                                 **braking_check(cfg, case)}
+        record["explanation"] = {"binding": attempts[-1]["reason"], **braking_check(cfg, case)}
     return record
 
 

@@ -30,8 +30,10 @@ class SlsqpPlanner(Planner):
         if self._fns is None:
             nlp = self.transcription.nlp
             V, P = nlp["x"], nlp["p"]
-            self._fns = (ca.Function("f", [V, P], [nlp["f"], ca.gradient(nlp["f"], V)]),
-                         ca.Function("g", [V, P], [nlp["g"], ca.jacobian(nlp["g"], V)]))
+            self._fns = (
+                ca.Function("f", [V, P], [nlp["f"], ca.gradient(nlp["f"], V)]),
+                ca.Function("g", [V, P], [nlp["g"], ca.jacobian(nlp["g"], V)]),
+            )
         return self._fns
 
     def _solve(self, req, guess, P, a0, tf_bounds, deadline=math.inf, excess=0.0):
@@ -39,10 +41,12 @@ class SlsqpPlanner(Planner):
 
         tr = self.transcription
         lbx, ubx = self._bounds(req, a0, tf_bounds)
-        x0 = np.clip(tr.layout.pack(guess.X, guess.A, float(np.clip(guess.tf, *tf_bounds)),
-                                    tr.a_scale), lbx, ubx)
-        lbg, ubg = tr.lbg, self._ubg(req, float(np.clip(guess.tf, *tf_bounds)), guess.X,
-                                     excess)
+        x0 = np.clip(
+            tr.layout.pack(guess.X, guess.A, float(np.clip(guess.tf, *tf_bounds)), tr.a_scale),
+            lbx,
+            ubx,
+        )
+        lbg, ubg = tr.lbg, self._ubg(req, float(np.clip(guess.tf, *tf_bounds)), guess.X, excess)
         fg, gj = self._functions()
         eq = np.isfinite(lbg) & (lbg == ubg)
         up = np.isfinite(ubg) & ~eq
@@ -78,18 +82,34 @@ class SlsqpPlanner(Planner):
 
         status = "Solve_Succeeded"
         try:
-            res = minimize(f, x0, jac=df, method="SLSQP", bounds=list(zip(lbx, ubx, strict=True)),
-                           constraints=[{"type": "ineq", "fun": g_ineq, "jac": j_ineq},
-                                        {"type": "eq", "fun": g_eq, "jac": j_eq}],
-                           callback=callback,
-                           options={"maxiter": self.options.max_iter, "ftol": 1e-8})
+            res = minimize(
+                f,
+                x0,
+                jac=df,
+                method="SLSQP",
+                bounds=list(zip(lbx, ubx, strict=True)),
+                constraints=[
+                    {"type": "ineq", "fun": g_ineq, "jac": j_ineq},
+                    {"type": "eq", "fun": g_eq, "jac": j_eq},
+                ],
+                callback=callback,
+                options={"maxiter": self.options.max_iter, "ftol": 1e-8},
+            )
             V, nit = res.x, res.nit
             if not res.success:
-                status = ("Maximum_Iterations_Exceeded" if res.status == 9
-                          else "Infeasible_Problem_Detected" if res.status == 4
-                          else f"SLSQP_{res.status}")
+                status = (
+                    "Maximum_Iterations_Exceeded"
+                    if res.status == 9
+                    else "Infeasible_Problem_Detected"
+                    if res.status == 4
+                    else f"SLSQP_{res.status}"
+                )
         except _DeadlineError:
             V, nit, status = last["x"], last["nit"], "Maximum_WallTime_Exceeded"
-        stats = {"return_status": status, "iter_count": nit,
-                 "wall": time.perf_counter() - t0, "warm": False}
+        stats = {
+            "return_status": status,
+            "iter_count": nit,
+            "wall": time.perf_counter() - t0,
+            "warm": False,
+        }
         return np.asarray(V, float), stats

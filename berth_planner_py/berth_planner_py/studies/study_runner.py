@@ -34,8 +34,9 @@ def _progress(total: int, enabled: bool):
     return tqdm(total=total, unit="case", dynamic_ncols=True)
 
 
-def _run_local(cases: list[dict], cfg: StudyConfig, workers: int,
-               on_result: Callable[[dict], None]) -> None:
+def _run_local(
+    cases: list[dict], cfg: StudyConfig, workers: int, on_result: Callable[[dict], None]
+) -> None:
     if workers <= 1:
         for c in cases:
             on_result(solve_case(c, cfg))
@@ -47,20 +48,26 @@ def _run_local(cases: list[dict], cfg: StudyConfig, workers: int,
             on_result(f.result())
 
 
-def _run_dask(cases: list[dict], cfg: StudyConfig, scheduler,
-              on_result: Callable[[dict], None]) -> None:
+def _run_dask(
+    cases: list[dict], cfg: StudyConfig, scheduler, on_result: Callable[[dict], None]
+) -> None:
     """On an existing Dask cluster (address string or a ``distributed.Client``). A task
     whose worker dies is re-run elsewhere (``retries``)."""
     try:
         from distributed import Client
         from distributed import as_completed as dask_completed
     except ImportError as exc:  # pragma: no cover - depends on the installation
-        raise RuntimeError("--scheduler needs dask.distributed (pip install distributed)") \
-            from exc
+        raise RuntimeError("--scheduler needs dask.distributed (pip install distributed)") from exc
     client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
     try:
-        futs = client.map(solve_case, cases, cfg=cfg, pure=False, retries=2,
-                          key=[f"berth-case-{c['case']}-{id(cases)}" for c in cases])
+        futs = client.map(
+            solve_case,
+            cases,
+            cfg=cfg,
+            pure=False,
+            retries=2,
+            key=[f"berth-case-{c['case']}-{id(cases)}" for c in cases],
+        )
         for fut in dask_completed(futs):
             on_result(fut.result())
     finally:
@@ -68,9 +75,17 @@ def _run_dask(cases: list[dict], cfg: StudyConfig, scheduler,
             client.close()
 
 
-def run_study(n: int, retries: int = 3, seed: int = 0, workers: int = 1, scheduler=None,
-              cfg: StudyConfig | None = None, out: Path | None = None,
-              progress: bool = True, log: Callable[[str], None] = print) -> dict:
+def run_study(
+    n: int,
+    retries: int = 3,
+    seed: int = 0,
+    workers: int = 1,
+    scheduler=None,
+    cfg: StudyConfig | None = None,
+    out: Path | None = None,
+    progress: bool = True,
+    log: Callable[[str], None] = print,
+) -> dict:
     """Generate ``n`` cases from ``seed``, solve them (``workers`` processes, or on the
     Dask ``scheduler``), write ``out`` (report.json, report.md, plots, one plan per case)
     and return the report."""
@@ -92,8 +107,10 @@ def run_study(n: int, retries: int = 3, seed: int = 0, workers: int = 1, schedul
             bar.update(1)
             bar.set_postfix(feasible=sum(r["feasible"] for r in results))
         elif progress:
-            log(f"[{len(results)}/{n}] case {rec['case']}: "
-                f"{'feasible' if rec['feasible'] else 'infeasible'}")
+            log(
+                f"[{len(results)}/{n}] case {rec['case']}: "
+                f"{'feasible' if rec['feasible'] else 'infeasible'}"
+            )
 
     if scheduler is not None:
         _run_dask(cases, cfg, scheduler, on_result)
@@ -103,55 +120,87 @@ def run_study(n: int, retries: int = 3, seed: int = 0, workers: int = 1, schedul
         bar.close()
     wall = time.perf_counter() - t0
     results.sort(key=lambda r: r["case"])
-    report = build_report(results, cfg, seed, wall,
-                          executor="dask" if scheduler is not None else f"local:{workers}")
+    report = build_report(
+        results, cfg, seed, wall, executor="dask" if scheduler is not None else f"local:{workers}"
+    )
     if out is not None:
         write_report(report, results, out)
     return report
 
 
-def build_report(results: list[dict], cfg: StudyConfig, seed: int, wall: float,
-                 executor: str) -> dict:
+def build_report(
+    results: list[dict], cfg: StudyConfig, seed: int, wall: float, executor: str
+) -> dict:
     n = len(results)
     shares = []
     for k in range(cfg.retries + 1):
         ok = sum(1 for r in results if r["feasible"] and r["attempt"] <= k)
         shares.append(round(100.0 * ok / max(n, 1), 2))
-    outcomes = [{"case": r["case"], "start": r["start"], "wind_speed": r["wind_speed"],
-                 "wind_direction_deg": r["wind_direction_deg"], "feasible": r["feasible"],
-                 "attempt": r["attempt"], "strategy": r["strategy"],
-                 "statuses": [a["status"] for a in r["attempts"]],
-                 "explanation": _explanation(r)} for r in results]
+    outcomes = [
+        {
+            "case": r["case"],
+            "start": r["start"],
+            "wind_speed": r["wind_speed"],
+            "wind_direction_deg": r["wind_direction_deg"],
+            "feasible": r["feasible"],
+            "attempt": r["attempt"],
+            "strategy": r["strategy"],
+            "statuses": [a["status"] for a in r["attempts"]],
+            "explanation": _explanation(r),
+        }
+        for r in results
+    ]
     first = [r["attempts"][0]["solve_time"] for r in results]
     total = [sum(a["solve_time"] for a in r["attempts"]) for r in results]
     by_strategy: dict[str, int] = {}
     for r in results:
         if r["feasible"]:
             by_strategy[r["strategy"]] = by_strategy.get(r["strategy"], 0) + 1
-    attempts = [{"attempt": k, "feasible": sum(1 for r in results if r["feasible"]
-                                              and r["attempt"] <= k), "share": shares[k]}
-                for k in range(cfg.retries + 1)]
-    cases = [{"id": r["case"], "start": dict(zip(STATE_NAMES, r["start"], strict=True)),
-              "wind": {"speed": r["wind_speed"],
-                       "direction": math.radians(r["wind_direction_deg"])},
-              "outcome": "feasible" if r["feasible"] else "infeasible",
-              "attempt": r["attempt"], "strategy": r["strategy"],
-              "plan": f"cases/{r['case']}.json" if r.get("plan") is not None else None}
-             for r in results]
+    attempts = [
+        {
+            "attempt": k,
+            "feasible": sum(1 for r in results if r["feasible"] and r["attempt"] <= k),
+            "share": shares[k],
+        }
+        for k in range(cfg.retries + 1)
+    ]
+    cases = [
+        {
+            "id": r["case"],
+            "start": dict(zip(STATE_NAMES, r["start"], strict=True)),
+            "wind": {"speed": r["wind_speed"], "direction": math.radians(r["wind_direction_deg"])},
+            "outcome": "feasible" if r["feasible"] else "infeasible",
+            "attempt": r["attempt"],
+            "strategy": r["strategy"],
+            "plan": f"cases/{r['case']}.json" if r.get("plan") is not None else None,
+        }
+        for r in results
+    ]
     return {
         "schema": "berth_planner/FeasibilityReport/1",
-        "seed": seed, "n": n, "config": config_dict(cfg),
-        "attempts": attempts, "final_share": shares[-1], "wall_time": round(wall, 2),
-        "solve_time": _stats(first), "cases": cases,
+        "seed": seed,
+        "n": n,
+        "config": config_dict(cfg),
+        "attempts": attempts,
+        "final_share": shares[-1],
+        "wall_time": round(wall, 2),
+        "solve_time": _stats(first),
+        "cases": cases,
         "feasible_share_after_attempt": shares,
         "paper_share_after_attempt": list(PAPER_SHARES[: cfg.retries + 1]),
         "feasible_by_strategy": by_strategy,
         "outcomes": outcomes,
-        "timing": {"executor": executor, "wall": round(wall, 2), "cpus": os.cpu_count(),
-                   "first_attempt": _stats(first), "all_attempts": _stats(total),
-                   "per_case": [{"case": r["case"],
-                                 "solve_times": [a["solve_time"] for a in r["attempts"]]}
-                                for r in results]},
+        "timing": {
+            "executor": executor,
+            "wall": round(wall, 2),
+            "cpus": os.cpu_count(),
+            "first_attempt": _stats(first),
+            "all_attempts": _stats(total),
+            "per_case": [
+                {"case": r["case"], "solve_times": [a["solve_time"] for a in r["attempts"]]}
+                for r in results
+            ],
+        },
     }
 
 
@@ -159,23 +208,41 @@ def _explanation(r: dict) -> dict | None:
     e = r.get("explanation")
     if e is None:
         return None
-    return {"binding": e["binding"], "stops_in_water": e["stops_in_water"],
-            "stop_distance": round(e["stop_distance"], 2)}
+    return {
+        "binding": e["binding"],
+        "stops_in_water": e["stops_in_water"],
+        "stop_distance": round(e["stop_distance"], 2),
+    }
 
 
 def _stats(t: Iterable[float]) -> dict:
     a = np.asarray(list(t), float)
     if a.size == 0:
         return {"n": 0}
-    return {"n": int(a.size), "median": float(np.median(a)),
-            "p95": float(np.percentile(a, 95)), "max": float(a.max()),
-            "mean": float(a.mean())}
+    return {
+        "n": int(a.size),
+        "median": float(np.median(a)),
+        "p95": float(np.percentile(a, 95)),
+        "max": float(a.max()),
+        "mean": float(a.mean()),
+    }
 
 
 def comparable(report: dict) -> dict:
     """The part of a report that must match between executors for the same seed."""
-    return {k: report[k] for k in ("seed", "n", "config", "attempts", "final_share",
-                                   "feasible_by_strategy", "cases", "outcomes")}
+    return {
+        k: report[k]
+        for k in (
+            "seed",
+            "n",
+            "config",
+            "attempts",
+            "final_share",
+            "feasible_by_strategy",
+            "cases",
+            "outcomes",
+        )
+    }
 
 
 def write_report(report: dict, results: list[dict], out: Path) -> None:
@@ -190,30 +257,43 @@ def write_report(report: dict, results: list[dict], out: Path) -> None:
 
 def _markdown(rep: dict) -> str:
     t = rep["timing"]
-    lines = [f"# Feasibility study: ship {rep['config']['ship']}, {rep['n']} cases, "
-             f"seed {rep['seed']}", "",
-             f"Executor {t['executor']}, wall time {t['wall']:.1f} s on {t['cpus']} CPUs.", "",
-             "| attempt | feasible here (%) | paper (%) |", "|---|---|---|"]
+    lines = [
+        f"# Feasibility study: ship {rep['config']['ship']}, {rep['n']} cases, seed {rep['seed']}",
+        "",
+        f"Executor {t['executor']}, wall time {t['wall']:.1f} s on {t['cpus']} CPUs.",
+        "",
+        "| attempt | feasible here (%) | paper (%) |",
+        "|---|---|---|",
+    ]
     for k, s in enumerate(rep["feasible_share_after_attempt"]):
-        p = rep["paper_share_after_attempt"][k] if k < len(rep["paper_share_after_attempt"]) \
-            else ""
+        p = rep["paper_share_after_attempt"][k] if k < len(rep["paper_share_after_attempt"]) else ""
         lines.append(f"| {k} | {s:.1f} | {p} |")
     f, a = t["first_attempt"], t["all_attempts"]
     if f.get("n"):
-        lines += ["", f"First-attempt solve time: median {f['median']:.1f} s, p95 "
-                  f"{f['p95']:.1f} s, max {f['max']:.1f} s; all attempts per case: median "
-                  f"{a['median']:.1f} s, max {a['max']:.1f} s.",
-                  "", f"Feasible by strategy: {rep['feasible_by_strategy']}"]
+        lines += [
+            "",
+            f"First-attempt solve time: median {f['median']:.1f} s, p95 "
+            f"{f['p95']:.1f} s, max {f['max']:.1f} s; all attempts per case: median "
+            f"{a['median']:.1f} s, max {a['max']:.1f} s.",
+            "",
+            f"Feasible by strategy: {rep['feasible_by_strategy']}",
+        ]
     bad = [o for o in rep["outcomes"] if not o["feasible"]]
     if bad:
-        lines += ["", "## Infeasible cases", "",
-                  "| case | start x, u, y, psi | binding | stops in water when braking |",
-                  "|---|---|---|---|"]
+        lines += [
+            "",
+            "## Infeasible cases",
+            "",
+            "| case | start x, u, y, psi | binding | stops in water when braking |",
+            "|---|---|---|---|",
+        ]
         for o in bad:
             s = o["start"]
             e = o["explanation"] or {}
-            lines.append(f"| {o['case']} | {s[0]:.1f}, {s[1]:.2f}, {s[2]:.1f}, {s[4]:.2f} | "
-                         f"{e.get('binding', '')} | {e.get('stops_in_water')} |")
+            lines.append(
+                f"| {o['case']} | {s[0]:.1f}, {s[1]:.2f}, {s[2]:.1f}, {s[4]:.2f} | "
+                f"{e.get('binding', '')} | {e.get('stops_in_water')} |"
+            )
     return "\n".join(lines) + "\n"
 
 
@@ -233,10 +313,15 @@ def _plots(rep: dict, results: list[dict], out: Path) -> None:
         ax.plot(x, y, "k-", lw=0.8)
         for o in rep["outcomes"]:
             ok = o["feasible"] and o["attempt"] <= k
-            ax.plot(o["start"][0], o["start"][2], "o", ms=3,
-                    color="tab:green" if ok else "tab:red")
-            ax.arrow(o["start"][0], o["start"][2], 2 * math.cos(o["start"][4]),
-                     2 * math.sin(o["start"][4]), width=0.05, color="0.5")
+            ax.plot(o["start"][0], o["start"][2], "o", ms=3, color="tab:green" if ok else "tab:red")
+            ax.arrow(
+                o["start"][0],
+                o["start"][2],
+                2 * math.cos(o["start"][4]),
+                2 * math.sin(o["start"][4]),
+                width=0.05,
+                color="0.5",
+            )
         ax.set_title(f"after attempt {k}: {rep['feasible_share_after_attempt'][k]:.0f} %")
         ax.set_aspect("equal")
         ax.invert_yaxis()  # MMG: y0 to starboard, drawn downwards like the paper

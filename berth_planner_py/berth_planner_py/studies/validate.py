@@ -56,9 +56,13 @@ class Scored:
         """A berthing, not just a low cost: the end within DOCKING_ACCEPTANCE (speed per
         component, as a plan bounds u and v) and the ship domain never outside the water."""
         e, tol = self.terminal, DOCKING_ACCEPTANCE
-        return bool(e) and (e["position"] <= tol.position and e["heading"] <= tol.heading
-                            and e["speed"] <= tol.speed and e["yaw_rate"] <= tol.yaw_rate
-                            and e["outside_area"] == 0.0)
+        return bool(e) and (
+            e["position"] <= tol.position
+            and e["heading"] <= tol.heading
+            and e["speed"] <= tol.speed
+            and e["yaw_rate"] <= tol.yaw_rate
+            and e["outside_area"] == 0.0
+        )
 
 
 def score(planner: Planner, req, tf: float, A: np.ndarray, fine: bool = False) -> Scored:
@@ -68,24 +72,33 @@ def score(planner: Planner, req, tf: float, A: np.ndarray, fine: bool = False) -
     lim = planner.limits
     tk = np.linspace(0.0, tf, A.shape[1])
     steps = max(N_STEPS, math.ceil(tf / REPORT_DT)) if fine else N_STEPS
-    t, X = replay(planner.model, req.start, tk, A.T, tf / steps,
-                  (req.wind_speed, req.wind_direction))
+    t, X = replay(
+        planner.model, req.start, tk, A.T, tf / steps, (req.wind_speed, req.wind_direction)
+    )
     if not np.all(np.isfinite(X)):
         return Scored(1e6, tf, 1e6, t, X)
     g = req.goal
     xN = X[-1]
-    terminal = {"position": float(math.hypot(xN[IX] - g.x, xN[IY] - g.y)),
-                "heading": abs(float(wrap_angle(xN[IPSI] - g.psi))),
-                "speed": float(max(abs(xN[IU]), abs(xN[IV]))), "yaw_rate": abs(float(xN[IR]))}
-    pen = (W_POS * terminal["position"] ** 2 + W_HEAD * terminal["heading"] ** 2
-           + W_SPEED * (xN[IU] ** 2 + xN[IV] ** 2) + W_YAW * terminal["yaw_rate"] ** 2)
+    terminal = {
+        "position": float(math.hypot(xN[IX] - g.x, xN[IY] - g.y)),
+        "heading": abs(float(wrap_angle(xN[IPSI] - g.psi))),
+        "speed": float(max(abs(xN[IU]), abs(xN[IV]))),
+        "yaw_rate": abs(float(xN[IR])),
+    }
+    pen = (
+        W_POS * terminal["position"] ** 2
+        + W_HEAD * terminal["heading"] ** 2
+        + W_SPEED * (xN[IU] ** 2 + xN[IV] ** 2)
+        + W_YAW * terminal["yaw_rate"] ** 2
+    )
     dA = np.abs(np.diff(A, axis=1)) / (tf / (A.shape[1] - 1))
     free = np.array([f is None for f in lim.fixed])
     excess = np.maximum(dA[free] / lim.plan_rate[free, None] - 1.0, 0.0)
     pen += W_RATE * float(np.sum(excess))
     G = X[::4]
-    polys = shapely.polygons(domain_vertices(planner.dom, G[:, IX], G[:, IY], G[:, IPSI],
-                                             G[:, IU], G[:, IV]))
+    polys = shapely.polygons(
+        domain_vertices(planner.dom, G[:, IX], G[:, IY], G[:, IPSI], G[:, IU], G[:, IV])
+    )
     water = planner.port.water
     outside = ~shapely.contains(water, polys)
     terminal["outside_area"] = 0.0
@@ -100,9 +113,11 @@ def _berthing(sc: Scored) -> str:
     e = sc.terminal
     if not e:
         return "not berthed (the re-simulation diverged)"
-    return (("berthed" if sc.berthed else "not berthed") + f" (ends {e['position']:.2f} m, "
-            f"{e['heading']:.3f} rad, {e['speed']:.3f} m/s off; domain outside "
-            f"{e['outside_area']:.2f} m^2)")
+    return (
+        ("berthed" if sc.berthed else "not berthed") + f" (ends {e['position']:.2f} m, "
+        f"{e['heading']:.3f} rad, {e['speed']:.3f} m/s off; domain outside "
+        f"{e['outside_area']:.2f} m^2)"
+    )
 
 
 def _decode(z: np.ndarray, planner: Planner, tf_bounds) -> tuple[float, np.ndarray]:
@@ -127,18 +142,25 @@ def run_cmaes(planner: Planner, req, time_cap: float, seed: int, x0=None) -> dic
     if x0 is None:
         x0 = np.full(dim, 0.5)
         x0[0] = (150.0 - tf_bounds[0]) / (tf_bounds[1] - tf_bounds[0])
-    es = cma.CMAEvolutionStrategy(list(x0), 0.25, {"bounds": [0.0, 1.0], "seed": seed,
-                                                   "verbose": -9, "maxfevals": 200_000})
+    es = cma.CMAEvolutionStrategy(
+        list(x0), 0.25, {"bounds": [0.0, 1.0], "seed": seed, "verbose": -9, "maxfevals": 200_000}
+    )
     t0 = time.perf_counter()
     evals = 0
     while not es.stop() and time.perf_counter() - t0 < time_cap:
         Z = es.ask()
-        es.tell(Z, [score(planner, req, *_decode(np.asarray(z), planner, tf_bounds)).cost
-                    for z in Z])
+        es.tell(
+            Z, [score(planner, req, *_decode(np.asarray(z), planner, tf_bounds)).cost for z in Z]
+        )
         evals += len(Z)
     tf, A = _decode(np.asarray(es.result.xbest), planner, tf_bounds)
-    return {"tf": tf, "A": A, "time": time.perf_counter() - t0, "evaluations": evals,
-            "generations": int(es.countiter)}
+    return {
+        "tf": tf,
+        "A": A,
+        "time": time.perf_counter() - t0,
+        "evaluations": evals,
+        "generations": int(es.countiter),
+    }
 
 
 def _plan_from_knots(planner: Planner, req, tf: float, A: np.ndarray, sc: Scored) -> dict:
@@ -146,16 +168,27 @@ def _plan_from_knots(planner: Planner, req, tf: float, A: np.ndarray, sc: Scored
     N = planner.options.n_segments
     t = np.linspace(0.0, tf, N + 1)
     tk = np.linspace(0.0, tf, A.shape[1])
-    return {"t": t.tolist(), "stamp": req.stamp,
-            "states": {n: np.interp(t, sc.t, sc.states[:, i]).tolist()
-                       for i, n in enumerate(STATE_NAMES)},
-            "actuators": {n: np.interp(t, tk, A[j]).tolist()
-                          for j, n in enumerate(planner.limits.names)}}
+    return {
+        "t": t.tolist(),
+        "stamp": req.stamp,
+        "states": {
+            n: np.interp(t, sc.t, sc.states[:, i]).tolist() for i, n in enumerate(STATE_NAMES)
+        },
+        "actuators": {
+            n: np.interp(t, tk, A[j]).tolist() for j, n in enumerate(planner.limits.names)
+        },
+    }
 
 
-def run_validation(ship: str, out: Path, time_cap: float = 120.0, seed: int = 1,
-                   log=print, n_segments: int = 30,
-                   wind: tuple[float, float] = (0.0, 0.0)) -> dict:
+def run_validation(
+    ship: str,
+    out: Path,
+    time_cap: float = 120.0,
+    seed: int = 1,
+    log=print,
+    n_segments: int = 30,
+    wind: tuple[float, float] = (0.0, 0.0),
+) -> dict:
     """CMA-ES vs the planner (linear guess, and started from CMA-ES), one figure + JSON;
     ``n_segments``: the planner's N (ship B needs 40 for its longer manoeuvres); ``wind``:
     (speed [m/s], direction it comes from [rad]), frozen, for every method."""
@@ -168,8 +201,10 @@ def run_validation(ship: str, out: Path, time_cap: float = 120.0, seed: int = 1,
 
     cm = run_cmaes(planner, req, time_cap, seed)
     sc_cm = score(planner, req, cm["tf"], cm["A"], fine=True)
-    log(f"CMA-ES: cost {sc_cm.cost:.1f} (tf {sc_cm.tf:.1f} s + penalty {sc_cm.penalty:.2f}), "
-        f"{cm['evaluations']} evaluations, {cm['time']:.1f} s; {_berthing(sc_cm)}")
+    log(
+        f"CMA-ES: cost {sc_cm.cost:.1f} (tf {sc_cm.tf:.1f} s + penalty {sc_cm.penalty:.2f}), "
+        f"{cm['evaluations']} evaluations, {cm['time']:.1f} s; {_berthing(sc_cm)}"
+    )
 
     def ours(previous, label):
         planner.last = None
@@ -178,12 +213,21 @@ def run_validation(ship: str, out: Path, time_cap: float = 120.0, seed: int = 1,
             return {"status": res.status, "time": res.solve_time, "cost": math.inf}, None
         A = np.stack([res.plan["actuators"][n] for n in planner.limits.names])
         sc = score(planner, req, res.tf, A, fine=True)
-        log(f"planner ({label}): {res.status}, cost {sc.cost:.1f} (tf {res.tf:.1f} s + "
+        log(
+            f"planner ({label}): {res.status}, cost {sc.cost:.1f} (tf {res.tf:.1f} s + "
             f"penalty {sc.penalty:.3f}), {res.solve_time:.2f} s, {res.iterations} it; "
-            f"{_berthing(sc)}")
-        return {"status": res.status, "time": res.solve_time, "cost": sc.cost, "tf": res.tf,
-                "penalty": sc.penalty, "iterations": res.iterations,
-                "terminal": sc.terminal, "berthed": sc.berthed}, sc
+            f"{_berthing(sc)}"
+        )
+        return {
+            "status": res.status,
+            "time": res.solve_time,
+            "cost": sc.cost,
+            "tf": res.tf,
+            "penalty": sc.penalty,
+            "iterations": res.iterations,
+            "terminal": sc.terminal,
+            "berthed": sc.berthed,
+        }, sc
 
     lin, sc_lin = ours(None, "linear guess")
     warm, sc_warm = ours(_plan_from_knots(planner, req, cm["tf"], cm["A"], sc_cm), "from CMA-ES")
@@ -191,29 +235,46 @@ def run_validation(ship: str, out: Path, time_cap: float = 120.0, seed: int = 1,
     if sc_warm is not None:
         t = np.linspace(0, 1, 400)
         p1 = np.stack([np.interp(t, sc_cm.t / sc_cm.t[-1], sc_cm.states[:, i]) for i in (IX, IY)])
-        p2 = np.stack([np.interp(t, sc_warm.t / sc_warm.t[-1], sc_warm.states[:, i])
-                       for i in (IX, IY)])
+        p2 = np.stack(
+            [np.interp(t, sc_warm.t / sc_warm.t[-1], sc_warm.states[:, i]) for i in (IX, IY)]
+        )
         diff = float(np.max(np.hypot(*(p1 - p2))))
     # a speed-up only counts for a verified plan of ours (a failed run is no result)
     ok = [r for r in (lin, warm) if r["status"] in ("optimal", "feasible")]
     best_ours = min((r["time"] for r in ok), default=math.inf)
-    rep = {"ship": ship, "case": VALIDATION_CASE, "speed_band": False, "seed": seed,
-           "wind": {"speed": req.wind_speed, "direction": req.wind_direction},
-           "cmaes": {"cost": sc_cm.cost, "tf": sc_cm.tf, "penalty": sc_cm.penalty,
-                     "terminal": sc_cm.terminal, "berthed": sc_cm.berthed,
-                     "time": cm["time"], "evaluations": cm["evaluations"],
-                     "time_cap": time_cap},
-           "planner_linear": lin, "planner_from_cmaes": warm,
-           "max_position_difference": diff,
-           "speedup": cm["time"] / best_ours if 0 < best_ours < math.inf else None,
-           "planner_cost_not_above_cmaes": any(r["cost"] <= sc_cm.cost for r in ok),
-           # the fair comparison when CMA-ES found no berthing: ours berthed, CMA-ES not
-           "planner_berthed_where_cmaes_did_not": (not sc_cm.berthed
-                                                   and any(r.get("berthed") for r in ok)),
-           "score": "tf + penalties of the re-simulated actuator knots (validate.score)"}
+    rep = {
+        "ship": ship,
+        "case": VALIDATION_CASE,
+        "speed_band": False,
+        "seed": seed,
+        "wind": {"speed": req.wind_speed, "direction": req.wind_direction},
+        "cmaes": {
+            "cost": sc_cm.cost,
+            "tf": sc_cm.tf,
+            "penalty": sc_cm.penalty,
+            "terminal": sc_cm.terminal,
+            "berthed": sc_cm.berthed,
+            "time": cm["time"],
+            "evaluations": cm["evaluations"],
+            "time_cap": time_cap,
+        },
+        "planner_linear": lin,
+        "planner_from_cmaes": warm,
+        "max_position_difference": diff,
+        "speedup": cm["time"] / best_ours if 0 < best_ours < math.inf else None,
+        "planner_cost_not_above_cmaes": any(r["cost"] <= sc_cm.cost for r in ok),
+        # the fair comparison when CMA-ES found no berthing: ours berthed, CMA-ES not
+        "planner_berthed_where_cmaes_did_not": (
+            not sc_cm.berthed and any(r.get("berthed") for r in ok)
+        ),
+        "score": "tf + penalties of the re-simulated actuator knots (validate.score)",
+    }
     (out / "report.json").write_text(json.dumps(rep, indent=1, default=float))
-    _figure(planner, [("CMA-ES", sc_cm), ("planner (linear guess)", sc_lin),
-                      ("planner (from CMA-ES)", sc_warm)], out / "validation.png")
+    _figure(
+        planner,
+        [("CMA-ES", sc_cm), ("planner (linear guess)", sc_lin), ("planner (from CMA-ES)", sc_warm)],
+        out / "validation.png",
+    )
     return rep
 
 

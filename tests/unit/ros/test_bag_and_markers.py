@@ -20,8 +20,12 @@ from berth_planner_ros.bag import BagWriter, message_definition
 
 def test_message_definition_carries_its_dependencies():
     text = message_definition("nav_msgs/msg/Odometry")
-    for dep in ("std_msgs/Header", "geometry_msgs/PoseWithCovariance",
-                "geometry_msgs/Quaternion", "builtin_interfaces/Time"):
+    for dep in (
+        "std_msgs/Header",
+        "geometry_msgs/PoseWithCovariance",
+        "geometry_msgs/Quaternion",
+        "builtin_interfaces/Time",
+    ):
         assert f"MSG: {dep}\n" in text
     with pytest.raises(FileNotFoundError, match="NoSuchType"):
         message_definition("nav_msgs/msg/NoSuchType")

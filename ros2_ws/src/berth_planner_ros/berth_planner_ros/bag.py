@@ -14,8 +14,23 @@ from pathlib import Path
 from mcap.writer import Writer
 from rclpy.serialization import serialize_message
 
-BUILTIN = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16",
-           "int32", "uint32", "int64", "uint64", "string", "wstring"}
+BUILTIN = {
+    "bool",
+    "byte",
+    "char",
+    "float32",
+    "float64",
+    "int8",
+    "uint8",
+    "int16",
+    "uint16",
+    "int32",
+    "uint32",
+    "int64",
+    "uint64",
+    "string",
+    "wstring",
+}
 SEPARATOR = "=" * 80
 
 
@@ -29,8 +44,9 @@ def _msg_file(pkg: str, name: str) -> Path:
         f = prefix / "share" / pkg / "msg" / f"{name}.msg"
         if f.exists():
             return f
-    raise FileNotFoundError(f"interface file {pkg}/msg/{name}.msg not found under "
-                            f"{[str(p) for p in _prefixes()]}")
+    raise FileNotFoundError(
+        f"interface file {pkg}/msg/{name}.msg not found under {[str(p) for p in _prefixes()]}"
+    )
 
 
 def _dependencies(pkg: str, text: str) -> list[tuple[str, str]]:
@@ -41,7 +57,7 @@ def _dependencies(pkg: str, text: str) -> list[tuple[str, str]]:
         if not line:
             continue
         ftype = line.split()[0]
-        if re.match(r"^[A-Z][A-Z0-9_]*\s*=", line[len(ftype):].strip()):
+        if re.match(r"^[A-Z][A-Z0-9_]*\s*=", line[len(ftype) :].strip()):
             continue  # a constant
         base = re.sub(r"\[.*\]$", "", ftype)
         base = re.sub(r"<=\d+$", "", base)
@@ -86,15 +102,21 @@ class BagWriter:
         """Register ``topic`` with type ``pkg/msg/Type``."""
         if datatype not in self._schemas:
             self._schemas[datatype] = self._w.register_schema(
-                name=datatype, encoding="ros2msg",
-                data=message_definition(datatype).encode())
+                name=datatype, encoding="ros2msg", data=message_definition(datatype).encode()
+            )
         self._channels[topic] = self._w.register_channel(
-            topic=topic, message_encoding="cdr", schema_id=self._schemas[datatype])
+            topic=topic, message_encoding="cdr", schema_id=self._schemas[datatype]
+        )
 
     def write(self, topic: str, msg, stamp_ns: int | None = None) -> None:
         t = time.time_ns() if stamp_ns is None else stamp_ns
-        self._w.add_message(channel_id=self._channels[topic], log_time=t, publish_time=t,
-                            data=serialize_message(msg), sequence=self.count)
+        self._w.add_message(
+            channel_id=self._channels[topic],
+            log_time=t,
+            publish_time=t,
+            data=serialize_message(msg),
+            sequence=self.count,
+        )
         self.count += 1
 
     def close(self) -> None:

@@ -47,8 +47,13 @@ def odom_to_state(msg: Odometry) -> tuple[float, ...]:
     return (float(x0), float(u), float(y0), float(v), float(psi), float(r))
 
 
-def state_to_odom(state: Sequence[float], stamp: float, frame_id: str,
-                  child_frame_id: str, noise: Sequence[float] | None = None) -> Odometry:
+def state_to_odom(
+    state: Sequence[float],
+    stamp: float,
+    frame_id: str,
+    child_frame_id: str,
+    noise: Sequence[float] | None = None,
+) -> Odometry:
     """MMG state (lab order) -> Odometry with pose in ENU and twist in FLU. ``noise``
     (1-sigma of position, heading, speed, yaw rate) raises the covariance diagonal."""
     x, y, yaw = frames.mmg_pose_to_enu(state[IX], state[IY], state[IPSI])
@@ -80,8 +85,7 @@ def wind_msg_to_mmg(msg: Vector3Stamped) -> tuple[float, float]:
     return float(speed), float(direction)
 
 
-def mmg_wind_to_msg(speed: float, direction: float, stamp: float,
-                    frame_id: str) -> Vector3Stamped:
+def mmg_wind_to_msg(speed: float, direction: float, stamp: float, frame_id: str) -> Vector3Stamped:
     """(speed, direction) in the paper's convention -> true-wind velocity in ENU."""
     vx, vy = frames.wind_mmg_to_enu_vector(speed, direction)
     msg = Vector3Stamped()
@@ -110,7 +114,6 @@ def plan_to_path(plan: dict, frame_id: str) -> Path:
         ps.pose.orientation.z, ps.pose.orientation.w = float(qz[k]), float(qw[k])
         path.poses.append(ps)
     return path
-
 
 
 def pose_msg_to_goal(msg: PoseStamped) -> tuple[float, float, float]:
@@ -143,14 +146,15 @@ def port_markers(water, goal, domain_polygon, frame_id: str):
     from visualization_msgs.msg import Marker, MarkerArray
 
     arr = MarkerArray()
-    arr.markers.append(_line_marker("port", 0, list(water.exterior.coords), frame_id,
-                                    (0.1, 0.3, 0.9, 1.0), 0.15))
+    arr.markers.append(
+        _line_marker("port", 0, list(water.exterior.coords), frame_id, (0.1, 0.3, 0.9, 1.0), 0.15)
+    )
     for k, ring in enumerate(water.interiors):
-        arr.markers.append(_line_marker("pier", k, list(ring.coords), frame_id,
-                                        (0.4, 0.4, 0.4, 1.0), 0.15))
+        arr.markers.append(
+            _line_marker("pier", k, list(ring.coords), frame_id, (0.4, 0.4, 0.4, 1.0), 0.15)
+        )
     dom = [tuple(p) for p in domain_polygon] + [tuple(domain_polygon[0])]
-    arr.markers.append(_line_marker("ship_domain", 0, dom, frame_id, (0.9, 0.2, 0.2, 1.0),
-                                    0.05))
+    arr.markers.append(_line_marker("ship_domain", 0, dom, frame_id, (0.9, 0.2, 0.2, 1.0), 0.05))
     g = Marker()
     g.header.frame_id = frame_id
     g.ns, g.id, g.type, g.action = "goal", 0, Marker.ARROW, Marker.ADD

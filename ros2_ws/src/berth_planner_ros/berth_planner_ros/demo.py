@@ -34,17 +34,23 @@ from berth_planner_py.studies.cases import PAPER_CASES
 from . import conversions as conv
 
 PACKAGE = "berth_planner_ros"
-TOPICS = {"odom": "nav_msgs/msg/Odometry", "wind": "geometry_msgs/msg/Vector3Stamped",
-          "plan": "std_msgs/msg/String", "plan_path": "nav_msgs/msg/Path"}
+TOPICS = {
+    "odom": "nav_msgs/msg/Odometry",
+    "wind": "geometry_msgs/msg/Vector3Stamped",
+    "plan": "std_msgs/msg/String",
+    "plan_path": "nav_msgs/msg/Path",
+}
 
 
 def check_environment() -> None:
     """Refuse to start ROS processes unless discovery is restricted to this machine."""
     rng = os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "")
     if rng != "LOCALHOST":
-        raise InputError("ROS_AUTOMATIC_DISCOVERY_RANGE",
-                         f"is {rng or 'unset'}; the demo runs only with LOCALHOST "
-                         "(export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST)")
+        raise InputError(
+            "ROS_AUTOMATIC_DISCOVERY_RANGE",
+            f"is {rng or 'unset'}; the demo runs only with LOCALHOST "
+            "(export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST)",
+        )
 
 
 def fastdds_profile() -> Path | None:
@@ -65,8 +71,11 @@ def _executable(name: str) -> str:
     local = Path(sys.executable).parent / name
     found = str(local) if local.exists() else shutil.which(name)
     if found is None:
-        raise InputError("executables", f"{name} not found (pip install -e "
-                         "ros2_ws/src/berth_planner_ros, or source a colcon install)")
+        raise InputError(
+            "executables",
+            f"{name} not found (pip install -e "
+            "ros2_ws/src/berth_planner_ros, or source a colcon install)",
+        )
     return found
 
 
@@ -94,8 +103,11 @@ class _Monitor:
         self.ctx = rclpy.Context()
         rclpy.init(context=self.ctx)
         self.node = rclpy.create_node("berth_demo_monitor", context=self.ctx)
-        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        latched = QoSProfile(
+            depth=1,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL,
+        )
         self.bag, self.goal = bag, goal
         self.t: list[float] = []
         self.states: list[tuple[float, ...]] = []
@@ -106,8 +118,7 @@ class _Monitor:
         n.create_subscription(Odometry, "odom", self._odom, 20)
         n.create_subscription(Vector3Stamped, "wind", self._wind, 20)
         n.create_subscription(String, "plan", self._plan, latched)
-        n.create_subscription(PathMsg, "plan_path", lambda m: bag.write("plan_path", m),
-                              latched)
+        n.create_subscription(PathMsg, "plan_path", lambda m: bag.write("plan_path", m), latched)
         from rclpy.executors import SingleThreadedExecutor
 
         self.executor = SingleThreadedExecutor(context=self.ctx)
@@ -135,15 +146,22 @@ class _Monitor:
             return None
         x, u, y, v, psi, r = self.states[-1]
         g = self.goal
-        return {"position": math.hypot(x - g.x, y - g.y),
-                "heading": abs(float(wrap_angle(psi - g.psi))),
-                "speed": math.hypot(u, v), "yaw_rate": abs(r)}
+        return {
+            "position": math.hypot(x - g.x, y - g.y),
+            "heading": abs(float(wrap_angle(psi - g.psi))),
+            "speed": math.hypot(u, v),
+            "yaw_rate": abs(r),
+        }
 
     def berthed(self) -> bool:
         e = self.errors()
         tol = DOCKING_ACCEPTANCE
-        return e is not None and (e["position"] <= tol.position and e["heading"] <= tol.heading
-                                  and e["speed"] <= tol.speed and e["yaw_rate"] <= tol.yaw_rate)
+        return e is not None and (
+            e["position"] <= tol.position
+            and e["heading"] <= tol.heading
+            and e["speed"] <= tol.speed
+            and e["yaw_rate"] <= tol.yaw_rate
+        )
 
     def spin(self, seconds: float) -> None:
         end = time.monotonic() + seconds
@@ -170,9 +188,18 @@ def _stop(procs: dict[str, subprocess.Popen]) -> None:
             p.wait(timeout=5)
 
 
-def run_demo(out: Path, case: int = 6, ship: str = "A", replan_period: float = 10.0,
-             max_time: float = 600.0, time_scale: float = 1.0, model_mismatch: float = 1.0,
-             n_segments: int = 30, log=print, noise=(0.0, 0.0, 0.0, 0.0)) -> dict:
+def run_demo(
+    out: Path,
+    case: int = 6,
+    ship: str = "A",
+    replan_period: float = 10.0,
+    max_time: float = 600.0,
+    time_scale: float = 1.0,
+    model_mismatch: float = 1.0,
+    n_segments: int = 30,
+    log=print,
+    noise=(0.0, 0.0, 0.0, 0.0),
+) -> dict:
     """Berth from a paper case over ROS; returns the summary (also in summary.json).
     ``noise``: the mock ship's odometry 1-sigma (position m, heading rad, speed m/s, yaw
     rate rad/s); ``time_scale`` != 1 runs the graph on the mock ship's /clock."""
@@ -198,8 +225,10 @@ def run_demo(out: Path, case: int = 6, ship: str = "A", replan_period: float = 1
     # own build is then a cache hit, and the port/domain are at hand for the summary
     planner = Planner(ship, options=PlannerOptions(n_segments=n_segments))
     setup = planner.prepare()
-    log(f"NLP ready in {setup:.1f} s (ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}, "
-        "discovery LOCALHOST)")
+    log(
+        f"NLP ready in {setup:.1f} s (ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}, "
+        "discovery LOCALHOST)"
+    )
     wall0 = time.perf_counter()  # the run proper: from starting the nodes
     start, wind_dir_deg, wind_speed = PAPER_CASES[case]
     # faster than real time: the mock ship is the clock (/clock), the planner follows it
@@ -208,42 +237,58 @@ def run_demo(out: Path, case: int = 6, ship: str = "A", replan_period: float = 1
     logs.mkdir(exist_ok=True)
     procs: dict[str, subprocess.Popen] = {}
     cmds = {
-        "mock_ship": [_executable("berth-mock-ship-node"), "--ros-args",
-                      *_param("ship", ship), *_param("initial_state", list(start)),
-                      *_param("wind_speed", float(wind_speed)),
-                      *_param("wind_direction", math.radians(wind_dir_deg)),
-                      *_param("time_scale", float(time_scale)),
-                      *_param("publish_clock", sim_clock), *_param("noise", noise),
-                      *_param("model_mismatch", float(model_mismatch))],
-        "planner": [_executable("berth-planner-node"), "--ros-args", *_param("ship", ship),
-                    *_param("n_segments", int(n_segments)),
-                    *_param("use_sim_time", sim_clock),
-                    *_param("replan_period", float(replan_period))],
+        "mock_ship": [
+            _executable("berth-mock-ship-node"),
+            "--ros-args",
+            *_param("ship", ship),
+            *_param("initial_state", list(start)),
+            *_param("wind_speed", float(wind_speed)),
+            *_param("wind_direction", math.radians(wind_dir_deg)),
+            *_param("time_scale", float(time_scale)),
+            *_param("publish_clock", sim_clock),
+            *_param("noise", noise),
+            *_param("model_mismatch", float(model_mismatch)),
+        ],
+        "planner": [
+            _executable("berth-planner-node"),
+            "--ros-args",
+            *_param("ship", ship),
+            *_param("n_segments", int(n_segments)),
+            *_param("use_sim_time", sim_clock),
+            *_param("replan_period", float(replan_period)),
+        ],
     }
     bag = BagWriter(out / "run.mcap")
     monitor = None
     try:
         monitor = _Monitor(bag, planner.goal)
         for name, cmd in cmds.items():
-            procs[name] = subprocess.Popen(cmd, stdout=open(logs / f"{name}.log", "w"),
-                                           stderr=subprocess.STDOUT, env=dict(os.environ))
+            procs[name] = subprocess.Popen(
+                cmd,
+                stdout=open(logs / f"{name}.log", "w"),
+                stderr=subprocess.STDOUT,
+                env=dict(os.environ),
+            )
         t_first, last_report, n_plans = None, 0.0, 0
         reason = "timeout"
         while True:
             monitor.spin(0.5)
             for name, p in procs.items():
                 if p.poll() is not None:
-                    raise RuntimeError(f"{name} exited with {p.returncode}; see "
-                                       f"{logs / (name + '.log')}")
+                    raise RuntimeError(
+                        f"{name} exited with {p.returncode}; see {logs / (name + '.log')}"
+                    )
             if monitor.t and t_first is None:
                 t_first = monitor.t[0]
             sim = (monitor.t[-1] - t_first) if monitor.t else 0.0
             if len(monitor.plans) != n_plans or time.monotonic() - last_report > 15:
                 n_plans, last_report = len(monitor.plans), time.monotonic()
                 e = monitor.errors() or {}
-                log(f"t={sim:6.1f} s  plans={n_plans:3d}  distance to berth="
+                log(
+                    f"t={sim:6.1f} s  plans={n_plans:3d}  distance to berth="
                     f"{e.get('position', float('nan')):.2f} m  speed="
-                    f"{e.get('speed', float('nan')):.3f} m/s")
+                    f"{e.get('speed', float('nan')):.3f} m/s"
+                )
             if monitor.plans and monitor.berthed():
                 reason = "berthed"
                 break
@@ -254,40 +299,85 @@ def run_demo(out: Path, case: int = 6, ship: str = "A", replan_period: float = 1
         if monitor is not None:
             monitor.close()
         bag.close()
-    summary = _summary(monitor, planner, reason, time.perf_counter() - wall0, out, case,
-                       ship, model_mismatch, time_scale)
+    summary = _summary(
+        monitor,
+        planner,
+        reason,
+        time.perf_counter() - wall0,
+        out,
+        case,
+        ship,
+        model_mismatch,
+        time_scale,
+    )
     summary["setup_time"] = round(setup, 2)  # NLP build (a compile on a fresh machine)
     summary["odometry_noise"] = noise
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     _plot(monitor, planner, summary, out)
-    log(f"{'berthed' if summary['berthed'] else 'NOT berthed'} after "
+    log(
+        f"{'berthed' if summary['berthed'] else 'NOT berthed'} after "
         f"{summary['sim_time']:.1f} s simulated, {summary['replans']} plans, wall "
-        f"{summary['wall_time']:.0f} s -> {out / 'summary.json'}")
+        f"{summary['wall_time']:.0f} s -> {out / 'summary.json'}"
+    )
     return summary
 
 
-def _summary(monitor: _Monitor, planner: Planner, reason: str, wall: float, out: Path,
-             case: int, ship: str, mismatch: float, time_scale: float) -> dict:
+def _summary(
+    monitor: _Monitor,
+    planner: Planner,
+    reason: str,
+    wall: float,
+    out: Path,
+    case: int,
+    ship: str,
+    mismatch: float,
+    time_scale: float,
+) -> dict:
     S = np.array(monitor.states) if monitor.states else np.zeros((0, 6))
     boundary = planner.port.water.exterior
-    clear = [float(boundary.distance(shapely.Polygon(ship_outline(s[0], s[2], s[4],
-                                                                   planner.L, planner.B))))
-             * (1 if planner.port.water.contains(shapely.Point(s[0], s[2])) else -1)
-             for s in S[:: max(1, len(S) // 400)]] if len(S) else []
+    clear = (
+        [
+            float(
+                boundary.distance(
+                    shapely.Polygon(ship_outline(s[0], s[2], s[4], planner.L, planner.B))
+                )
+            )
+            * (1 if planner.port.water.contains(shapely.Point(s[0], s[2])) else -1)
+            for s in S[:: max(1, len(S) // 400)]
+        ]
+        if len(S)
+        else []
+    )
     solve = [p.get("solver", {}).get("solve_time", float("nan")) for p in monitor.plans]
     tol = DOCKING_ACCEPTANCE
     return {
-        "berthed": reason == "berthed", "stop_reason": reason, "case": case, "ship": ship,
+        "berthed": reason == "berthed",
+        "stop_reason": reason,
+        "case": case,
+        "ship": ship,
         "sim_time": float(monitor.t[-1] - monitor.t[0]) if monitor.t else 0.0,
-        "wall_time": round(wall, 2), "replans": len(monitor.plans),
+        "wall_time": round(wall, 2),
+        "replans": len(monitor.plans),
         "final_error": monitor.errors(),
-        "acceptance": {"position": tol.position, "heading": tol.heading,
-                       "speed": tol.speed, "yaw_rate": tol.yaw_rate},
-        "solve_time": ({"median": float(np.median(solve)),
-                        "p95": float(np.percentile(solve, 95)), "max": float(np.max(solve)),
-                        "n": len(solve)} if solve else None),
+        "acceptance": {
+            "position": tol.position,
+            "heading": tol.heading,
+            "speed": tol.speed,
+            "yaw_rate": tol.yaw_rate,
+        },
+        "solve_time": (
+            {
+                "median": float(np.median(solve)),
+                "p95": float(np.percentile(solve, 95)),
+                "max": float(np.max(solve)),
+                "n": len(solve),
+            }
+            if solve
+            else None
+        ),
         "min_clearance": min(clear) if clear else None,
-        "model_mismatch": mismatch, "time_scale": time_scale,
+        "model_mismatch": mismatch,
+        "time_scale": time_scale,
         "ros_domain_id": int(os.environ["ROS_DOMAIN_ID"]),
         "bag": "run.mcap",
     }
@@ -301,6 +391,12 @@ def _plot(monitor: _Monitor, planner: Planner, summary: dict, out: Path) -> None
     matplotlib.use("Agg")
     from berth_planner_py.plots import plot_closed_loop
 
-    res = LoopResult(np.array(monitor.t), np.array(monitor.states), monitor.plans, summary,
-                     planner.port, planner.dom)
+    res = LoopResult(
+        np.array(monitor.t),
+        np.array(monitor.states),
+        monitor.plans,
+        summary,
+        planner.port,
+        planner.dom,
+    )
     plot_closed_loop(res, planner.port, out / "trajectory.png", planner.dom)

@@ -61,21 +61,32 @@ class MockShipNode(Node):
         super().__init__("mock_ship")
         p = self._declare
         self.ship = p("ship", "A", "ship model: 'A' or 'B'")
-        start = p("initial_state", DEFAULT_START,
-                  "start state in the MMG frame, lab order x, u, y, v, psi, r")
+        start = p(
+            "initial_state",
+            DEFAULT_START,
+            "start state in the MMG frame, lab order x, u, y, v, psi, r",
+        )
         self.wind_speed = p("wind_speed", 0.0, "true wind speed, m/s")
-        self.wind_direction = p("wind_direction", 0.0,
-                                "rad, where the wind comes FROM, clockwise from x0 (paper)")
+        self.wind_direction = p(
+            "wind_direction", 0.0, "rad, where the wind comes FROM, clockwise from x0 (paper)"
+        )
         self.rate = p("rate", 10.0, "Hz of odom and wind")
         self.time_scale = p("time_scale", 1.0, "simulated seconds per wall-clock second")
-        self.publish_clock = p("publish_clock", False,
-                               "publish the simulation time on /clock (for nodes with "
-                               "use_sim_time; needed when time_scale != 1)")
+        self.publish_clock = p(
+            "publish_clock",
+            False,
+            "publish the simulation time on /clock (for nodes with "
+            "use_sim_time; needed when time_scale != 1)",
+        )
         mismatch = p("model_mismatch", 1.0, "factor on the hull coefficients (1 = exact)")
-        self.wait_for_plan = p("wait_for_plan", True,
-                               "hold the initial state (and the clock) until the first plan")
-        noise = p("noise", [0.0, 0.0, 0.0, 0.0], "odometry noise, 1-sigma: position m, "
-                  "heading rad, speed m/s, yaw rate rad/s")
+        self.wait_for_plan = p(
+            "wait_for_plan", True, "hold the initial state (and the clock) until the first plan"
+        )
+        noise = p(
+            "noise",
+            [0.0, 0.0, 0.0, 0.0],
+            "odometry noise, 1-sigma: position m, heading rad, speed m/s, yaw rate rad/s",
+        )
         self.noise_rng = np.random.default_rng(p("noise_seed", 0, "seed of the noise"))
         self.map_frame = p("map_frame", "map", "ENU frame of odom and wind")
         self.base_frame = p("base_frame", "base_link", "FLU body frame of odom")
@@ -85,8 +96,9 @@ class MockShipNode(Node):
         if self.rate <= 0.0 or self.time_scale <= 0.0:
             raise ValueError("rate and time_scale must be > 0")
 
-        self.model = build_model(self.ship, None,
-                                 {"hull": float(mismatch)} if mismatch != 1.0 else None)
+        self.model = build_model(
+            self.ship, None, {"hull": float(mismatch)} if mismatch != 1.0 else None
+        )
         self.lim = limits(self.model)
         self.x = np.array(start, dtype=float)
         self.a = self.lim.neutral()
@@ -99,15 +111,16 @@ class MockShipNode(Node):
         self.h = dt_sim / self.n_sub
         self.t_sim = self.get_clock().now().nanoseconds * 1e-9
 
-        self.clock_pub = (self.create_publisher(Clock, "/clock", 10)
-                          if self.publish_clock else None)
+        self.clock_pub = self.create_publisher(Clock, "/clock", 10) if self.publish_clock else None
         self.odom_pub = self.create_publisher(Odometry, "odom", 10)
         self.wind_pub = self.create_publisher(Vector3Stamped, "wind", 10)
         self.create_subscription(String, "plan", self._on_plan, latched_qos())
         self.create_timer(1.0 / self.rate, self._step)
         self._publish()
-        self.get_logger().info(f"ship {self.ship} at {list(start)}, wind "
-                               f"{self.wind_speed} m/s from {self.wind_direction} rad")
+        self.get_logger().info(
+            f"ship {self.ship} at {list(start)}, wind "
+            f"{self.wind_speed} m/s from {self.wind_direction} rad"
+        )
 
     def _declare(self, name, default, description):
         desc = ParameterDescriptor(description=description)
@@ -117,24 +130,28 @@ class MockShipNode(Node):
         try:
             plan = decode(msg.data, Plan)
         except MessageError as exc:
-            self.get_logger().warning(f"ignoring a malformed plan ({exc}); keeping the "
-                                      "previous one")
+            self.get_logger().warning(
+                f"ignoring a malformed plan ({exc}); keeping the previous one"
+            )
             return
         if plan.status not in ("optimal", "feasible"):
-            self.get_logger().warning(f"ignoring plan {plan.plan_id} with status "
-                                      f"{plan.status}")
+            self.get_logger().warning(f"ignoring plan {plan.plan_id} with status {plan.status}")
             return
         if set(plan.actuators) != set(self.lim.names):
-            self.get_logger().warning(f"ignoring plan {plan.plan_id}: actuators "
-                                      f"{sorted(plan.actuators)} are not {self.lim.names}")
+            self.get_logger().warning(
+                f"ignoring plan {plan.plan_id}: actuators "
+                f"{sorted(plan.actuators)} are not {self.lim.names}"
+            )
             return
         doc = json.loads(msg.data)
         if doc["stamp"] > self.t_sim:  # planned for a future instant: switch then
             # a pending plan that starts earlier is still followed until this one starts:
             # the planner predicted this plan's start state along it
             self.pending = schedule(self.pending, doc)
-            self.get_logger().info(f"plan {plan.plan_id} starts in "
-                                   f"{doc['stamp'] - self.t_sim:.1f} s (tf={plan.tf:.1f} s)")
+            self.get_logger().info(
+                f"plan {plan.plan_id} starts in "
+                f"{doc['stamp'] - self.t_sim:.1f} s (tf={plan.tf:.1f} s)"
+            )
         else:
             self.plan, self.pending = doc, []
             self.get_logger().info(f"following plan {plan.plan_id} (tf={plan.tf:.1f} s)")
@@ -154,16 +171,18 @@ class MockShipNode(Node):
     def _advance(self) -> None:
         while self.pending and self.t_sim >= self.pending[0]["stamp"]:
             self.plan = self.pending.pop(0)
-            self.get_logger().info(f"following plan {self.plan['plan_id']} "
-                                   f"(tf={self.plan['tf']:.1f} s)")
+            self.get_logger().info(
+                f"following plan {self.plan['plan_id']} (tf={self.plan['tf']:.1f} s)"
+            )
         t = self.t_sim + self.h * np.arange(self.n_sub)
         if self.plan is not None:
             C = follow_plan(self.plan, self.lim.names, self.lim.lag, t)
             self.hold = C[-1].copy()
         else:
             C = np.tile(self.hold, (self.n_sub, 1))
-        sim = simulate(self.model, self.x, self.a, C, self.h,
-                       (self.wind_speed, self.wind_direction))
+        sim = simulate(
+            self.model, self.x, self.a, C, self.h, (self.wind_speed, self.wind_direction)
+        )
         x, a = sim.states[-1], sim.actuators[-1]
         if np.all(np.isfinite(x)) and np.all(np.isfinite(a)):
             self.x, self.a = x.copy(), a.copy()
@@ -177,10 +196,12 @@ class MockShipNode(Node):
         x = self.x
         if any(self.noise):
             x = measured_state(x, self.noise, self.noise_rng)
-        self.odom_pub.publish(conv.state_to_odom(x, self.t_sim, self.map_frame,
-                                                 self.base_frame, self.noise))
-        self.wind_pub.publish(conv.mmg_wind_to_msg(self.wind_speed, self.wind_direction,
-                                                   self.t_sim, self.map_frame))
+        self.odom_pub.publish(
+            conv.state_to_odom(x, self.t_sim, self.map_frame, self.base_frame, self.noise)
+        )
+        self.wind_pub.publish(
+            conv.mmg_wind_to_msg(self.wind_speed, self.wind_direction, self.t_sim, self.map_frame)
+        )
 
 
 def main(args=None) -> int:

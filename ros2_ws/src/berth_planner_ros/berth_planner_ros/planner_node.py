@@ -64,9 +64,12 @@ class OdomSample:
 
 def latched_qos() -> QoSProfile:
     """Reliable, transient-local, depth 1: late subscribers get the last valid plan."""
-    return QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
-                      reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    return QoSProfile(
+        depth=1,
+        history=HistoryPolicy.KEEP_LAST,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL,
+    )
 
 
 class PlannerNode(LifecycleNode):
@@ -80,31 +83,48 @@ class PlannerNode(LifecycleNode):
         p = self._declare
         self.autostart = p("autostart", True, "configure and activate by itself at start")
         self.ship = p("ship", "A", "ship model: 'A' or 'B'")
-        self.n_segments = p("n_segments", 30, "number of shooting segments of the NLP",
-                            (2, 400))
-        self.max_solve_time = p("max_solve_time", 60.0,
-                                "wall-time bound of a plan call without a valid plan to "
-                                "follow (the first one), s", (0.1, 3600.0))
-        self.replan_solve_time = p("replan_solve_time", 15.0,
-                                   "wall-time bound of a replan while the ship follows a "
-                                   "valid plan, s", (0.1, 3600.0))
-        self.replan_period = p("replan_period", 0.0,
-                               "s between automatic replans (at most RETRY_PERIOD = 2 s "
-                               "after one that failed); 0 = only on request",
-                               (0.0, 3600.0))
+        self.n_segments = p("n_segments", 30, "number of shooting segments of the NLP", (2, 400))
+        self.max_solve_time = p(
+            "max_solve_time",
+            60.0,
+            "wall-time bound of a plan call without a valid plan to follow (the first one), s",
+            (0.1, 3600.0),
+        )
+        self.replan_solve_time = p(
+            "replan_solve_time",
+            15.0,
+            "wall-time bound of a replan while the ship follows a valid plan, s",
+            (0.1, 3600.0),
+        )
+        self.replan_period = p(
+            "replan_period",
+            0.0,
+            "s between automatic replans (at most RETRY_PERIOD = 2 s "
+            "after one that failed); 0 = only on request",
+            (0.0, 3600.0),
+        )
         self.map_frame = p("map_frame", "map", "ENU frame of plan_path")
-        self.stale_timeout = p("stale_odom_timeout", 2.0,
-                               "odometry older than this (node clock, s) is stale",
-                               (0.0, 3600.0))
-        self.lead_time = p("lead_time", -1.0,
-                           "s ahead of the odometry stamp a plan starts (the ship follows "
-                           "its current plan meanwhile); < 0: 1.3 x the longest of the "
-                           "last three successful replans, at most replan_solve_time "
-                           "(in node-clock seconds: x the clock rate under use_sim_time)",
-                           (-1.0, 3600.0))
-        self.first_lead_time = p("first_lead_time", 0.0,
-                                 "lead time of the first plan when lead_time < 0, s",
-                                 (0.0, 3600.0))
+        self.stale_timeout = p(
+            "stale_odom_timeout",
+            2.0,
+            "odometry older than this (node clock, s) is stale",
+            (0.0, 3600.0),
+        )
+        self.lead_time = p(
+            "lead_time",
+            -1.0,
+            "s ahead of the odometry stamp a plan starts (the ship follows "
+            "its current plan meanwhile); < 0: 1.3 x the longest of the "
+            "last three successful replans, at most replan_solve_time "
+            "(in node-clock seconds: x the clock rate under use_sim_time)",
+            (-1.0, 3600.0),
+        )
+        self.first_lead_time = p(
+            "first_lead_time",
+            0.0,
+            "lead time of the first plan when lead_time < 0, s",
+            (0.0, 3600.0),
+        )
         self.planner: Planner | None = None
         # the plans published, as a follower switches between them (closed_loop.schedule)
         self._published: list[dict] = []
@@ -128,18 +148,18 @@ class PlannerNode(LifecycleNode):
         # frozen, e.g. by a mock ship that waits for the first plan
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         if self.autostart:
-            self._boot = self.create_timer(0.0, self._autostart,
-                                           callback_group=self._solve_group,
-                                           clock=self._steady)
+            self._boot = self.create_timer(
+                0.0, self._autostart, callback_group=self._solve_group, clock=self._steady
+            )
 
     def _declare(self, name, default, description, bounds=None):
         desc = ParameterDescriptor(description=description)
         if bounds is not None and isinstance(default, int) and not isinstance(default, bool):
-            desc.integer_range = [IntegerRange(from_value=bounds[0], to_value=bounds[1],
-                                               step=1)]
+            desc.integer_range = [IntegerRange(from_value=bounds[0], to_value=bounds[1], step=1)]
         elif bounds is not None:
-            desc.floating_point_range = [FloatingPointRange(from_value=float(bounds[0]),
-                                                            to_value=float(bounds[1]))]
+            desc.floating_point_range = [
+                FloatingPointRange(from_value=float(bounds[0]), to_value=float(bounds[1]))
+            ]
         return self.declare_parameter(name, default, desc).value
 
     # -- lifecycle ------------------------------------------------------------------
@@ -150,23 +170,25 @@ class PlannerNode(LifecycleNode):
 
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
         try:
-            options = PlannerOptions(n_segments=int(self.n_segments),
-                                     max_solve_time=float(self.max_solve_time))
+            options = PlannerOptions(
+                n_segments=int(self.n_segments), max_solve_time=float(self.max_solve_time)
+            )
             planner = Planner(ship=self.ship, options=options)
             t = planner.prepare()
         except Exception as exc:  # a bad ship name or options: stay unconfigured, say why
             self.get_logger().error(f"configure failed: {exc}")
             return TransitionCallbackReturn.FAILURE
         self.planner = planner
-        self.get_logger().info(f"NLP for ship {self.ship} with N={self.n_segments} "
-                               f"built in {t:.1f} s")
+        self.get_logger().info(
+            f"NLP for ship {self.ship} with N={self.n_segments} built in {t:.1f} s"
+        )
         io = self._io
         self._subs = [
             self.create_subscription(Odometry, "odom", self._on_odom, 10, callback_group=io),
-            self.create_subscription(Vector3Stamped, "wind", self._on_wind, 10,
-                                     callback_group=io),
-            self.create_subscription(PoseStamped, "berth_goal", self._on_goal, 10,
-                                     callback_group=io),
+            self.create_subscription(Vector3Stamped, "wind", self._on_wind, 10, callback_group=io),
+            self.create_subscription(
+                PoseStamped, "berth_goal", self._on_goal, 10, callback_group=io
+            ),
         ]
         pub = self.create_lifecycle_publisher
         self.markers_pub = pub(MarkerArray, "port_markers", latched_qos())
@@ -178,21 +200,25 @@ class PlannerNode(LifecycleNode):
 
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
         ret = super().on_activate(state)  # enables the lifecycle publishers
-        self._service = self.create_service(Trigger, "replan", self._on_replan,
-                                            callback_group=self._solve_group)
+        self._service = self.create_service(
+            Trigger, "replan", self._on_replan, callback_group=self._solve_group
+        )
         if self.replan_period > 0.0:
             # poll often: plan as soon as odometry first arrives, then every period
-            self._timer = self.create_timer(min(0.5, float(self.replan_period)),
-                                            self._on_timer,
-                                            callback_group=self._solve_group,
-                                            clock=self._steady)
+            self._timer = self.create_timer(
+                min(0.5, float(self.replan_period)),
+                self._on_timer,
+                callback_group=self._solve_group,
+                clock=self._steady,
+            )
         self._publish_markers()
         last = self.planner.last_valid_plan
         if last is not None:  # re-activated: the last valid plan is still the plan
             self.plan_pub.publish(String(data=encode(from_dict(last, Plan))))
-        self.get_logger().info("active: serving 'replan'"
-                               + (f", replanning every {self.replan_period:g} s"
-                                  if self._timer is not None else ""))
+        self.get_logger().info(
+            "active: serving 'replan'"
+            + (f", replanning every {self.replan_period:g} s" if self._timer is not None else "")
+        )
         return ret
 
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
@@ -256,8 +282,10 @@ class PlannerNode(LifecycleNode):
             return
         dom = shapely.Polygon(domain_vertices(self.planner.dom, x0, y0, psi, 0.0, 0.0))
         if not self.planner.port.water.contains(dom):
-            self.get_logger().warning(f"ignoring berth_goal x0={x0:.2f}, y0={y0:.2f} m: the "
-                                      "ship domain there is not inside the water")
+            self.get_logger().warning(
+                f"ignoring berth_goal x0={x0:.2f}, y0={y0:.2f} m: the "
+                "ship domain there is not inside the water"
+            )
             return
         with self._lock:
             self.planner.goal = DockingPose(x0, y0, psi)
@@ -268,8 +296,9 @@ class PlannerNode(LifecycleNode):
     def _publish_markers(self) -> None:
         g = self.planner.goal
         dom = domain_vertices(self.planner.dom, g.x, g.y, g.psi, 0.0, 0.0)
-        self.markers_pub.publish(conv.port_markers(self.planner.port.water,
-                                                   (g.x, g.y, g.psi), dom, self.map_frame))
+        self.markers_pub.publish(
+            conv.port_markers(self.planner.port.water, (g.x, g.y, g.psi), dom, self.map_frame)
+        )
 
     # -- planning -------------------------------------------------------------------
     def _on_replan(self, request, response):
@@ -277,8 +306,13 @@ class PlannerNode(LifecycleNode):
             status = self.replan()
         except Exception as exc:  # an exception here would stop the executor: answer instead
             self.get_logger().error(f"replan failed: {exc!r}")
-            status = PlanStatus(plan_id="", status="failed", solve_time=0.0, tf=None,
-                                reason=f"internal error: {exc}")
+            status = PlanStatus(
+                plan_id="",
+                status="failed",
+                solve_time=0.0,
+                tf=None,
+                reason=f"internal error: {exc}",
+            )
         response.success = status.status in ("optimal", "feasible")
         response.message = encode(status)
         return response
@@ -290,8 +324,7 @@ class PlannerNode(LifecycleNode):
             return
         never = self.planner.last_valid_plan is None
         # after a failed replan the ship follows an ageing plan: try again soon
-        period = (min(self.replan_period, RETRY_PERIOD) if self._last_failed
-                  else self.replan_period)
+        period = min(self.replan_period, RETRY_PERIOD) if self._last_failed else self.replan_period
         if not has_odom or (not never and self._now() - self._last_request < period):
             return
         try:
@@ -313,8 +346,10 @@ class PlannerNode(LifecycleNode):
             return self._reject("no odometry received yet on 'odom'")
         age = now - odom.received
         if age > self.stale_timeout:
-            return self._reject(f"odometry is stale: last message {age:.1f} s ago "
-                                f"(limit {self.stale_timeout:.1f} s)")
+            return self._reject(
+                f"odometry is stale: last message {age:.1f} s ago "
+                f"(limit {self.stale_timeout:.1f} s)"
+            )
         self._last_request = now
         t0 = time.perf_counter()
         lead = 0.0
@@ -324,12 +359,12 @@ class PlannerNode(LifecycleNode):
             req, lead = self._request(odom, wind)
             # while the ship follows a valid plan a replan gets the shorter budget: a long
             # solve leaves the ship on an old plan in open loop
-            res = self.planner.plan(req, time_budget=(float(self.replan_solve_time)
-                                                      if following else None))
+            res = self.planner.plan(
+                req, time_budget=(float(self.replan_solve_time) if following else None)
+            )
         except Exception as exc:  # the node must survive any solver failure
             self.get_logger().error(f"planner raised: {exc!r}")
-            res = PlanResult("failed", f"planner error: {exc}",
-                             solve_time=time.perf_counter() - t0)
+            res = PlanResult("failed", f"planner error: {exc}", solve_time=time.perf_counter() - t0)
         if res.ok:  # a rejection took no solve, a timeout says nothing about the next one
             wall = time.perf_counter() - t0  # the solver's cost; the lead scales it
             late = self.lateness(odom.stamp + lead)
@@ -342,15 +377,20 @@ class PlannerNode(LifecycleNode):
                 # state is no longer the start this plan was made for. Keep the plan it
                 # follows (the solution still warm-starts the retry, RETRY_PERIOD later)
                 self.planner.last_valid_plan = kept
-                res = PlanResult("failed", f"discarded: the plan would start {late:.1f} s "
-                                 f"in the past (limit {MAX_LATE:g} s x clock rate; solve "
-                                 f"{wall:.1f} s, lead {lead:.1f} s); the ship keeps its plan",
-                                 solve_time=res.solve_time, iterations=res.iterations,
-                                 stats=res.stats)
+                res = PlanResult(
+                    "failed",
+                    f"discarded: the plan would start {late:.1f} s "
+                    f"in the past (limit {MAX_LATE:g} s x clock rate; solve "
+                    f"{wall:.1f} s, lead {lead:.1f} s); the ship keeps its plan",
+                    solve_time=res.solve_time,
+                    iterations=res.iterations,
+                    stats=res.stats,
+                )
             elif lead > 0.0 and late > 0.0:
                 self.get_logger().warning(
                     f"the plan starts {late:.1f} s in the past: the solve took {wall:.1f} s "
-                    f"(wall), the lead was {lead:.1f} s (node clock)")
+                    f"(wall), the lead was {lead:.1f} s (node clock)"
+                )
         return self._publish_result(res)
 
     def lateness(self, start: float) -> float:
@@ -400,12 +440,11 @@ class PlannerNode(LifecycleNode):
         pl = self.planner
         plans = self._published
         if plans:  # from the one followed at the odometry stamp on
-            plans = plans[int(active_plan_index([p["stamp"] for p in plans],
-                                                [odom.stamp])[0]):]
-        x, a = predict(pl.model, pl.limits, odom.state, odom.stamp, lead, plans,
-                       pl.limits.neutral(), wind)
-        return pl.request(x, wind[0], wind[1], stamp=odom.stamp + lead,
-                          start_actuators=a), lead
+            plans = plans[int(active_plan_index([p["stamp"] for p in plans], [odom.stamp])[0]) :]
+        x, a = predict(
+            pl.model, pl.limits, odom.state, odom.stamp, lead, plans, pl.limits.neutral(), wind
+        )
+        return pl.request(x, wind[0], wind[1], stamp=odom.stamp + lead, start_actuators=a), lead
 
     def _publish_result(self, res: PlanResult) -> PlanStatus:
         plan_id, tf, status, reason = "", None, res.status, res.reason
@@ -420,8 +459,15 @@ class PlannerNode(LifecycleNode):
                 self.path_pub.publish(conv.plan_to_path(res.plan, self.map_frame))
                 plan_id, tf = res.plan["plan_id"], float(res.tf)
         init = res.stats.get("init") if res.stats else None
-        st = PlanStatus(plan_id=plan_id, status=status, solve_time=max(res.solve_time, 0.0),
-                        tf=tf, reason=reason, iterations=int(res.iterations), init=init)
+        st = PlanStatus(
+            plan_id=plan_id,
+            status=status,
+            solve_time=max(res.solve_time, 0.0),
+            tf=tf,
+            reason=reason,
+            iterations=int(res.iterations),
+            init=init,
+        )
         text = f"replan: {st.status} ({st.reason}) solve={st.solve_time:.2f} s tf={tf}"
         if st.status in ("optimal", "feasible"):
             self.get_logger().info(text)
@@ -431,8 +477,7 @@ class PlannerNode(LifecycleNode):
         return st
 
     def _reject(self, reason: str) -> PlanStatus:
-        st = PlanStatus(plan_id="", status="rejected", solve_time=0.0, tf=None,
-                        reason=reason)
+        st = PlanStatus(plan_id="", status="rejected", solve_time=0.0, tf=None, reason=reason)
         self.get_logger().warning(f"replan rejected: {reason}")
         self._diagnose(st)
         return st
@@ -448,11 +493,15 @@ class PlannerNode(LifecycleNode):
         d.hardware_id = f"ship {self.ship}"
         d.message = f"{st.status}: {st.reason}"
         last = self.planner.last_valid_plan
-        values = {"status": st.status, "reason": st.reason, "plan_id": st.plan_id,
-                  "solve_time": f"{st.solve_time:.3f}",
-                  "tf": "" if st.tf is None else f"{st.tf:.3f}",
-                  "replans": str(self.replans),
-                  "last_valid_plan": "" if last is None else last["plan_id"]}
+        values = {
+            "status": st.status,
+            "reason": st.reason,
+            "plan_id": st.plan_id,
+            "solve_time": f"{st.solve_time:.3f}",
+            "tf": "" if st.tf is None else f"{st.tf:.3f}",
+            "replans": str(self.replans),
+            "last_valid_plan": "" if last is None else last["plan_id"],
+        }
         d.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         arr.status = [d]
         self.diag_pub.publish(arr)

@@ -35,8 +35,9 @@ def run_node(make_node, threads: int = 1, args=None) -> int:
         except (ParameterException, ValueError) as exc:  # out of range, or a node's own check
             print(f"error: bad parameter: {exc}", file=sys.stderr)
             return 2
-        executor = (MultiThreadedExecutor(num_threads=threads) if threads > 1
-                    else SingleThreadedExecutor())
+        executor = (
+            MultiThreadedExecutor(num_threads=threads) if threads > 1 else SingleThreadedExecutor()
+        )
         executor.add_node(node)
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -25,11 +25,25 @@ def _nodes(context):
     case = int(LaunchConfiguration("case").perform(context))
     start, wind_deg, wind_speed = PAPER_CASES[case]
     return [
-        Node(package="berth_planner_ros", executable="mock_ship_node", name="mock_ship",
-             parameters=[params, {"initial_state": list(start), "wind_speed": wind_speed,
-                                  "wind_direction": math.radians(wind_deg)}]),
-        Node(package="berth_planner_ros", executable="planner_node", name="berth_planner",
-             parameters=[params, {"replan_period": 10.0}]),
+        Node(
+            package="berth_planner_ros",
+            executable="mock_ship_node",
+            name="mock_ship",
+            parameters=[
+                params,
+                {
+                    "initial_state": list(start),
+                    "wind_speed": wind_speed,
+                    "wind_direction": math.radians(wind_deg),
+                },
+            ],
+        ),
+        Node(
+            package="berth_planner_ros",
+            executable="planner_node",
+            name="berth_planner",
+            parameters=[params, {"replan_period": 10.0}],
+        ),
     ]
 
 
@@ -41,8 +55,10 @@ def generate_launch_description():
         env.append(SetEnvironmentVariable("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST"))
     if not os.environ.get("FASTRTPS_DEFAULT_PROFILES_FILE"):
         env.append(SetEnvironmentVariable("FASTRTPS_DEFAULT_PROFILES_FILE", profile))
-    return LaunchDescription([
-        DeclareLaunchArgument("case", default_value="6", description="paper case 1-6"),
-        *env,
-        OpaqueFunction(function=_nodes),
-    ])
+    return LaunchDescription(
+        [
+            DeclareLaunchArgument("case", default_value="6", description="paper case 1-6"),
+            *env,
+            OpaqueFunction(function=_nodes),
+        ]
+    )
