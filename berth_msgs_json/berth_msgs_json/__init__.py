@@ -1,8 +1,8 @@
 """ROS-free JSON messages of the berthing planner: encode, decode, validate, JSON Schema.
 
-Messages (schema ids ``berth_msgs_json/<Type>/<version>``): Plan, PlanStatus, PlanRequest,
-ShipState, Wind. Units are SI and radians; positions are in the MMG earth frame
-("mmg_earth": x0 forward/"north", y0 starboard/"east", psi clockwise from x0).
+Messages (schema ids ``berth_msgs_json/<Type>/<version>``): Plan, PlanStatus, Wind. Units
+are SI and radians; positions are in the MMG earth frame ("mmg_earth": x0 forward/"north",
+y0 starboard/"east", psi clockwise from x0).
 """
 
 from .codec import decode, encode, from_dict, to_dict
@@ -14,15 +14,10 @@ from .messages import (
     PROBLEM_KEYS,
     REPLY_STATUSES,
     Checks,
-    KinematicState,
     Message,
     Plan,
-    PlanOptions,
-    PlanRequest,
     PlanStatus,
-    Pose2D,
     Record,
-    ShipState,
     SolverInfo,
     States,
     Wind,
@@ -38,16 +33,11 @@ __all__ = [
     "PROBLEM_KEYS",
     "REPLY_STATUSES",
     "Checks",
-    "KinematicState",
     "Message",
     "MessageError",
     "Plan",
-    "PlanOptions",
-    "PlanRequest",
     "PlanStatus",
-    "Pose2D",
     "Record",
-    "ShipState",
     "SolverInfo",
     "States",
     "Wind",

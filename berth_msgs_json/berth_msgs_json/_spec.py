@@ -86,11 +86,8 @@ class Spec:
 class Number(Spec):
     """A finite JSON number (bool rejected); normalised to ``float``."""
 
-    def __init__(
-        self, *, minimum: float | None = None, exclusive_minimum: float | None = None
-    ) -> None:
+    def __init__(self, *, minimum: float | None = None) -> None:
         self.minimum = minimum
-        self.exclusive_minimum = exclusive_minimum
 
     def check(self, value: Any, path: str) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -103,16 +100,12 @@ class Number(Spec):
             raise MessageError(where(path), "not a finite number")
         if self.minimum is not None and number < self.minimum:
             raise MessageError(where(path), f"must be >= {self.minimum:g}, got {number!r}")
-        if self.exclusive_minimum is not None and number <= self.exclusive_minimum:
-            raise MessageError(where(path), f"must be > {self.exclusive_minimum:g}, got {number!r}")
         return number
 
     def schema(self) -> dict[str, Any]:
         out: dict[str, Any] = {"type": "number"}
         if self.minimum is not None:
             out["minimum"] = self.minimum
-        if self.exclusive_minimum is not None:
-            out["exclusiveMinimum"] = self.exclusive_minimum
         return out
 
 

@@ -6,13 +6,8 @@ import math
 
 from .messages import (
     Checks,
-    KinematicState,
     Plan,
-    PlanOptions,
-    PlanRequest,
     PlanStatus,
-    Pose2D,
-    ShipState,
     SolverInfo,
     States,
     Wind,
@@ -22,9 +17,7 @@ __all__ = [
     "SHIP_A_ACTUATORS",
     "SHIP_B_ACTUATORS",
     "example_plan",
-    "example_plan_request",
     "example_plan_status",
-    "example_ship_state",
     "example_wind",
 ]
 
@@ -34,22 +27,6 @@ SHIP_B_ACTUATORS = ("delta", "n_prop")
 
 def example_wind() -> Wind:
     return Wind(speed=0.5, direction=0.785)
-
-
-def example_ship_state() -> ShipState:
-    return ShipState(stamp=12.5, x=24.0, y=-5.0, psi=math.pi, u=0.29, v=0.0, r=0.0)
-
-
-def example_plan_request() -> PlanRequest:
-    return PlanRequest(
-        request_id="req-1",
-        stamp=12.5,
-        ship="A",
-        start=KinematicState(x=24.0, y=-5.0, psi=math.pi, u=0.29, v=0.0, r=0.0),
-        goal=Pose2D(x=-3.0, y=-1.0, psi=math.pi),
-        wind=example_wind(),
-        options=PlanOptions(n_segments=50, speed_limit=True, objective="min_time"),
-    )
 
 
 def example_plan_status() -> PlanStatus:

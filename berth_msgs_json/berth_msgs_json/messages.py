@@ -46,15 +46,10 @@ __all__ = [
     "REPLY_STATUSES",
     "SCHEMA_PREFIX",
     "Checks",
-    "KinematicState",
     "Message",
     "Plan",
-    "PlanOptions",
-    "PlanRequest",
     "PlanStatus",
-    "Pose2D",
     "Record",
-    "ShipState",
     "SolverInfo",
     "States",
     "Wind",
@@ -113,13 +108,12 @@ def _field(
     optional: bool = False,
     extras: bool = False,
     default: Any = dataclasses.MISSING,
-    default_factory: Any = dataclasses.MISSING,
 ) -> Any:
     """A dataclass field described by ``spec``.
 
     ``optional``: the JSON key may be absent (``None`` in Python, omitted when encoding).
     ``extras``: the field collects unknown JSON keys of the object (flattened when encoding).
-    ``default``/``default_factory``: Python convenience only; the JSON key stays required.
+    ``default``: Python convenience only; the JSON key stays required.
     """
     metadata = {"spec": spec, "doc": doc, "optional": optional, "extras": extras}
     kwargs: dict[str, Any] = {"metadata": metadata}
@@ -131,8 +125,6 @@ def _field(
         kwargs["default"] = None
     elif default is not dataclasses.MISSING:
         kwargs["default"] = default
-    elif default_factory is not dataclasses.MISSING:
-        kwargs["default_factory"] = default_factory
     return field(**kwargs)
 
 
@@ -286,7 +278,6 @@ class Message(Record):
 
 _NUM = Number()
 _NONNEG = Number(minimum=0.0)
-_POSITIVE = Number(exclusive_minimum=0.0)
 _NUMS = Array(_NUM)
 _FRAME = String(enum=(FRAME_MMG_EARTH,))
 _NAME = String(nonempty=True)
@@ -297,7 +288,7 @@ _NAME = String(nonempty=True)
 
 @dataclass(frozen=True, kw_only=True)
 class Wind(Message):
-    """Steady true wind (paper convention), as a message and inside Plan/PlanRequest.
+    """Steady true wind (paper convention), as a message and inside Plan.
 
     speed: U_T in m/s (>= 0). direction: where the wind comes FROM, clockwise from the
     MMG earth x0 axis, rad (direction == psi is a head wind).
@@ -308,103 +299,6 @@ class Wind(Message):
     speed: float = _field(_NONNEG, "true wind speed U_T, m/s, >= 0")
     direction: float = _field(
         _NUM, "direction the wind comes FROM, clockwise from x0 (mmg_earth), rad"
-    )
-
-
-@dataclass(frozen=True, kw_only=True)
-class ShipState(Message):
-    """Ship pose and velocity at time ``stamp``, MMG earth frame.
-
-    x, y: position of midship along x0 (forward/"north") and y0 (starboard/"east"), m.
-    psi: heading clockwise from x0, rad. u, v: surge (forward) and sway (starboard) speed in
-    the ship frame, m/s. r: yaw rate, clockwise positive, rad/s.
-    """
-
-    SCHEMA_ID: ClassVar[str] = "berth_msgs_json/ShipState/1"
-
-    stamp: float = _field(_NUM, "time of the state, s (clock of the publisher)")
-    frame: str = _field(_FRAME, "frame of x, y, psi; always 'mmg_earth'", default=FRAME_MMG_EARTH)
-    x: float = _field(_NUM, "x0 position of midship (forward/'north'), m")
-    y: float = _field(_NUM, "y0 position of midship (starboard/'east'), m")
-    psi: float = _field(_NUM, "heading, clockwise from x0, rad")
-    u: float = _field(_NUM, "surge speed, ship frame forward, m/s")
-    v: float = _field(_NUM, "sway speed at midship, ship frame starboard, m/s")
-    r: float = _field(_NUM, "yaw rate, clockwise, rad/s")
-
-
-@dataclass(frozen=True, kw_only=True)
-class KinematicState(Record):
-    """State (x, y, psi, u, v, r) in the MMG earth frame, as in PlanRequest.start.
-
-    m, m, rad (clockwise from x0), m/s forward, m/s starboard, rad/s clockwise.
-    """
-
-    x: float = _field(_NUM, "x0 position of midship, m")
-    y: float = _field(_NUM, "y0 position of midship, m")
-    psi: float = _field(_NUM, "heading, clockwise from x0, rad")
-    u: float = _field(_NUM, "surge speed, m/s")
-    v: float = _field(_NUM, "sway speed at midship, m/s")
-    r: float = _field(_NUM, "yaw rate, clockwise, rad/s")
-
-
-@dataclass(frozen=True, kw_only=True)
-class Pose2D(Record):
-    """A pose in the MMG earth frame: x, y in m, psi in rad clockwise from x0."""
-
-    x: float = _field(_NUM, "x0 position of midship, m")
-    y: float = _field(_NUM, "y0 position of midship, m")
-    psi: float = _field(_NUM, "heading, clockwise from x0, rad")
-
-
-@dataclass(frozen=True, kw_only=True)
-class PlanOptions(Record):
-    """Per-request overrides of the planner's configuration; absent keys keep the defaults.
-
-    Unknown keys are rejected.
-    """
-
-    n_segments: int | None = _field(
-        Integer(minimum=2), "number of shooting segments N (>= 2)", optional=True
-    )
-    max_solve_time: float | None = _field(
-        _POSITIVE, "wall-clock bound on the solve, s (> 0)", optional=True
-    )
-    speed_limit: bool | None = _field(Boolean(), "enforce the speed-reduction band", optional=True)
-    collision_avoidance: bool | None = _field(
-        Boolean(), "keep the ship domain inside the port", optional=True
-    )
-    objective: str | None = _field(
-        String(enum=("min_time", "paper")), "objective: 'min_time' or 'paper'", optional=True
-    )
-    solver: str | None = _field(_NAME, "NLP solver name, e.g. 'ipopt'", optional=True)
-    warm_start: bool | None = _field(
-        Boolean(), "warm start from the previous plan when there is one", optional=True
-    )
-
-
-@dataclass(frozen=True, kw_only=True)
-class PlanRequest(Message):
-    """A request to plan from start to goal under wind (frozen at the request stamp).
-
-    All poses and velocities in the MMG earth frame (see KinematicState).
-    """
-
-    SCHEMA_ID: ClassVar[str] = "berth_msgs_json/PlanRequest/1"
-
-    request_id: str = _field(_NAME, "identifier chosen by the requester")
-    stamp: float = _field(_NUM, "request time, s; the plan's t = 0")
-    ship: str = _field(_NAME, "ship model name, e.g. 'A' or 'B'")
-    start: KinematicState = _field(Struct(KinematicState), "initial state, mmg_earth")
-    goal: Pose2D | None = _field(
-        Nullable(Struct(Pose2D)),
-        "berth pose (stopped); absent or null = the planner's configured goal",
-        optional=True,
-    )
-    wind: Wind = _field(Struct(Wind), "true wind, held constant over the plan")
-    options: PlanOptions = _field(
-        Struct(PlanOptions),
-        "overrides of planner settings (may be {})",
-        default_factory=PlanOptions,
     )
 
 
@@ -589,9 +483,7 @@ class Plan(Message):
 # --------------------------------------------------------------------------- registry
 
 #: The top-level message types, by schema id.
-MESSAGE_TYPES: dict[str, type[Message]] = {
-    cls.SCHEMA_ID: cls for cls in (Plan, PlanStatus, PlanRequest, ShipState, Wind)
-}
+MESSAGE_TYPES: dict[str, type[Message]] = {cls.SCHEMA_ID: cls for cls in (Plan, PlanStatus, Wind)}
 _ID_PATTERN = re.compile(rf"{SCHEMA_PREFIX}/([A-Za-z][A-Za-z0-9]*)/([0-9]+)")
 M = TypeVar("M", bound=Message)
 

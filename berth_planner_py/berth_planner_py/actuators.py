@@ -1,8 +1,8 @@
 """Actuator dynamics and limits, shared by the planner, the simulator and the mock ship.
 
 Physical actuator (simulator, mock ship): the actual position y follows the command c
-through a smooth rate-limited first-order lag (ship_model.md §8, after
-AmaneSakanashi/test_SI_MMG ``response_models.py``):
+through a smooth rate-limited first-order lag (docs/ship_model.md,
+"Actuators", after AmaneSakanashi/test_SI_MMG ``response_models.py``):
 
     dy/dt = K tanh((c - y) / (K T))
 

@@ -106,8 +106,26 @@ def _port_goal(args):
     return port, goal
 
 
+def _read_warm_start(path: str, planner):
+    """The warm start in a Plan file of this planner's ship and n_segments."""
+    from berth_msgs_json import MessageError
+
+    from .plan_message import from_plan_dict
+    from .trajectory import WarmStart
+
+    try:
+        traj = from_plan_dict(json.loads(Path(path).read_text()))
+    except (OSError, json.JSONDecodeError, MessageError) as exc:
+        raise InputError("warm_start", f"cannot read {path}: {exc}") from None
+    n = planner.options.n_segments
+    if set(traj.actuator_names) != set(planner.limits.names) or traj.X.shape[1] != n + 1:
+        raise InputError("warm_start", "not a Plan of this ship with the same n_segments")
+    return WarmStart.from_trajectory(traj, planner.limits.names)
+
+
 def cmd_plan(args) -> int:
     from . import simulation_io as sio
+    from .plan_message import to_plan_dict
     from .planner import Planner
     from .studies.cases import PAPER_CASES, case_request
 
@@ -125,28 +143,21 @@ def cmd_plan(args) -> int:
     else:
         w = _wind(args)
         req = planner.request(sio.parse_start(args.start), w[0], w[1])
-    previous = None
+    warm = None
     if args.warm_start:
-        try:
-            previous = json.loads(Path(args.warm_start).read_text())
-        except (OSError, json.JSONDecodeError) as exc:
-            raise InputError("warm_start", f"cannot read {args.warm_start}: {exc}") from None
-        if planner._previous(previous) is None:
-            raise InputError("warm_start", "not a Plan of this ship with the same n_segments")
-        req = planner.request(
-            req.start, req.wind_speed, req.wind_direction, stamp=float(previous.get("stamp", 0.0))
-        )
-    res = planner.plan(req, warm=previous is not None, previous=previous)
+        warm = _read_warm_start(args.warm_start, planner)
+        req = planner.request(req.start, req.wind_speed, req.wind_direction, stamp=warm.stamp)
+    res = planner.plan(req, warm_start=warm)
     if res.status == "rejected":
         raise InputError("request", res.reason)
-    _write_json(args.out, res.plan)
+    _write_json(args.out, to_plan_dict(res.trajectory))
     if args.plot:
         from .plots import plot_plan
 
-        plot_plan(res.plan, planner.port, args.plot, planner.dom)
+        plot_plan(res.trajectory, planner.port, args.plot, planner.dom)
     print(
         f"{res.status}: tf={res.tf:.1f} s, solve {res.solve_time:.2f} s, "
-        f"{res.iterations} iterations, init {res.plan['solver']['init']} -> {args.out}"
+        f"{res.iterations} iterations, init {res.trajectory.solver.init} -> {args.out}"
     )
     if not res.ok:
         print(f"reason: {res.reason}", file=sys.stderr)

@@ -11,16 +11,15 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import shapely
 
-from .actuators import plan_command
-from .domain import domain_vertices
-from .frames import wrap_angle
+from .acceptance import DOCKING_ACCEPTANCE, clearance, domain_polygons, terminal_error, within
+from .following import follow_plan
 from .planner import Planner
-from .problem import DOCKING_ACCEPTANCE, PlannerOptions
-from .ships.model import IPSI, IU, IV, IX, IY, STATE_NAMES, build_model
+from .problem import PlannerOptions
+from .ships.model import STATE_NAMES, build_model
 from .simulate import limits, simulate
 from .studies.cases import case_request
+from .trajectory import Trajectory
 
 
 @dataclass
@@ -34,59 +33,6 @@ class LoopResult:
     summary: dict = field(default_factory=dict)
     port: object = None
     dom: object = None
-
-
-def follow_plan(plan: dict, names, lag, t_abs: np.ndarray) -> np.ndarray:
-    """Actuator commands (len(t_abs), n_act) that make a ship follow a Plan dict at absolute
-    times ``t_abs`` [s, same clock as the plan's ``stamp``]; held after the plan ends."""
-    tk = np.asarray(plan["t"]) + plan["stamp"]
-    A = np.stack([np.asarray(plan["actuators"][n]) for n in names], axis=1)
-    return plan_command(tk, A, lag, t_abs)
-
-
-def active_plan_index(stamps, t_abs) -> np.ndarray:
-    """For each time in ``t_abs``, the index of the plan a ship follows then: the latest
-    stamp (ascending ``stamps``) not after it, the first plan before all of them."""
-    return np.maximum(np.searchsorted(np.asarray(stamps, float), t_abs, side="right") - 1, 0)
-
-
-def follow_plans(plans: list[dict], names, lag, t_abs: np.ndarray) -> np.ndarray:
-    """Commands of a ship that switches to each plan (ascending ``stamp``) at its stamp."""
-    t_abs = np.atleast_1d(np.asarray(t_abs, float))
-    idx = active_plan_index([p["stamp"] for p in plans], t_abs)
-    C = np.empty((t_abs.size, len(names)))
-    for i in np.unique(idx):
-        C[idx == i] = follow_plan(plans[i], names, lag, t_abs[idx == i])
-    return C
-
-
-def schedule(plans: list[dict], plan: dict) -> list[dict]:
-    """The plans a ship will follow after receiving ``plan``: those that start before it
-    (each followed until the next one starts), then ``plan``; the ones it supersedes (that
-    start at or after its stamp) are dropped. Stamps ascend."""
-    return [p for p in plans if p["stamp"] < plan["stamp"]] + [plan]
-
-
-def predict(
-    model, lim, x0, t0: float, lead: float, plans: list[dict], hold, wind, dt: float = 0.1
-) -> tuple[np.ndarray, np.ndarray]:
-    """State and actuator positions ``lead`` seconds after ``t0`` [s, the plans' clock] of
-    a ship at ``x0`` that follows ``plans`` (ascending stamps; each from its stamp on, as
-    the mock ship does), or holds the commands ``hold`` when there is none. A planner
-    requests its plan for that future instant, so the solve time is not lost (the ship
-    keeps following its current plan meanwhile)."""
-    n = max(1, round(lead / dt))
-    t = t0 + dt * np.arange(n)
-    if plans:
-        C = follow_plans(plans, lim.names, lim.lag, t)
-        p = plans[int(active_plan_index([q["stamp"] for q in plans], [t0])[0])]
-        tk = np.asarray(p["t"]) + p["stamp"]
-        a0 = np.array([np.interp(t0, tk, p["actuators"][nm]) for nm in lim.names])
-    else:
-        C = np.tile(np.asarray(hold, float), (n, 1))
-        a0 = np.asarray(hold, float)
-    sim = simulate(model, np.asarray(x0, float), a0, C, lead / n, wind)
-    return sim.states[-1], sim.actuators[-1]
 
 
 def run_closed_loop(
@@ -107,22 +53,22 @@ def run_closed_loop(
     lim = limits(truth)
     tol = DOCKING_ACCEPTANCE
     req0 = case_request(planner, case)
+    goal, wind = req0.goal, (req0.wind_speed, req0.wind_direction)
     x = np.array(req0.start)
-    a = planner._start_actuators(req0)
+    a = planner.start_actuators(req0)
     t_sim = 0.0
     T, S = [0.0], [x.copy()]
-    plans, solve_times = [], []
-    plan = None
+    plans: list[Trajectory] = []
+    solve_times = []
+    plan = warm = None
     berthed = False
     err = {}
     while t_sim < max_time:
-        req = planner.request(
-            x, req0.wind_speed, req0.wind_direction, stamp=t_sim, start_actuators=a
-        )
-        remaining = (plan["stamp"] + plan["tf"] - t_sim) if plan else math.inf
+        req = planner.request(x, *wind, stamp=t_sim, start_actuators=a)
+        remaining = (plan.end - t_sim) if plan else math.inf
         # replan while the horizon is long, and again whenever a plan ran out unberthed
         if remaining > planner.options.tf_min + 1.0 or remaining <= 0.0:
-            res = planner.plan(req)
+            res = planner.plan(req, warm_start=warm)
             solve_times.append(res.solve_time)
             log(
                 f"t={t_sim:6.1f} s replan {len(solve_times)}: {res.status} "
@@ -130,27 +76,23 @@ def run_closed_loop(
                 f"({res.stats.get('init', '-')})"
             )
             if res.ok:
-                plan = res.plan
+                plan, warm = res.trajectory, res.warm_start
                 plans.append(plan)
         if plan is None:
             log("no valid plan: stopping")
             break
         n = max(1, round(replan_period / dt))
         C = follow_plan(plan, lim.names, lim.lag, t_sim + dt * np.arange(n))
-        sim = simulate(truth, x, a, C, dt, (req0.wind_speed, req0.wind_direction))
-        g = req0.goal
-        Xs = sim.states
-        pos = np.hypot(Xs[:, IX] - g.x, Xs[:, IY] - g.y)
-        head = np.abs(wrap_angle(Xs[:, IPSI] - g.psi))
-        spd = np.hypot(Xs[:, IU], Xs[:, IV])
-        ok = (pos <= tol.position) & (head <= tol.heading) & (spd <= tol.speed)
-        j = int(np.argmax(ok)) if ok[1:].any() else len(Xs) - 1
+        sim = simulate(truth, x, a, C, dt, wind)
+        errors = terminal_error(sim.states, goal)
+        ok = within(errors, tol)
+        j = int(np.argmax(ok)) if ok[1:].any() else len(sim.states) - 1
         j = max(j, 1)
-        x, a = Xs[j].copy(), sim.actuators[j].copy()
+        x, a = sim.states[j].copy(), sim.actuators[j].copy()
         T.extend((t_sim + sim.t[1 : j + 1]).tolist())
-        S.extend(Xs[1 : j + 1])
+        S.extend(sim.states[1 : j + 1])
         t_sim += j * dt
-        err = {"position": float(pos[j]), "heading": float(head[j]), "speed": float(spd[j])}
+        err = {k: float(v[j]) for k, v in errors.items()}
         if ok[j]:
             berthed = True
             log(f"t={t_sim:6.1f} s berthed: {err}")
@@ -159,22 +101,19 @@ def run_closed_loop(
     T = np.array(T)
     dom = planner.dom
     step = max(1, round(0.5 / dt))
-    G = S[::step]
-    polys = [
-        shapely.Polygon(p)
-        for p in domain_vertices(dom, G[:, IX], G[:, IY], G[:, IPSI], G[:, IU], G[:, IV])
-    ]
-    water = planner.port.water
-    clear = shapely.distance(water.boundary, polys) * np.where(
-        shapely.contains(water, polys), 1.0, -1.0
-    )
+    clear = clearance(planner.port.water, domain_polygons(dom, S[::step]))
     st = np.array(solve_times) if solve_times else np.array([np.nan])
     summary = {
         "berthed": berthed,
         "case": case,
         "ship": ship,
         "final_error": err,
-        "tolerance": {"position": tol.position, "heading": tol.heading, "speed": tol.speed},
+        "tolerance": {
+            "position": tol.position,
+            "heading": tol.heading,
+            "speed": tol.speed,
+            "yaw_rate": tol.yaw_rate,
+        },
         "replans": len(solve_times),
         "solve_time": {
             "median": float(np.median(st)),

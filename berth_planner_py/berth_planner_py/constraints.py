@@ -1,13 +1,14 @@
 """Path constraints of the NLP as small CasADi functions: speed band and ship domain.
 
-Collision avoidance (planner_notes §5): the paper's winding-number equality has a zero
-gradient almost everywhere. Here each sampled pose must keep the whole elliptical ship
-domain inside a convex free region of the water (half-planes n_i . z <= beta_i chosen along
-the route, ``corridor.py``). For an ellipse the test is exact and smooth through its support
-function: n . c + h(n) <= beta, h(n) = sqrt(a(n)^2 (n.e1)^2 + b^2 (n.e2)^2), with a = a_f on
-the bow side (n.e1 > 0) and a_a astern; e1, e2 the ship's forward and starboard axes. The
-lab's 10-vertex domain polygon is inscribed in this ellipse, so the constraint implies it.
-The exact inside-port test (shapely) stays the verification (``verify.py``).
+Collision avoidance (docs/nlp.md, "Ship domain and collision avoidance"): the paper's
+winding-number equality has a zero gradient almost everywhere. Here each sampled pose must
+keep the whole elliptical ship domain inside a convex free region of the water (half-planes
+n_i . z <= beta_i chosen along the route, ``corridor.py``). For an ellipse the test is exact
+and smooth through its support function: n . c + h(n) <= beta,
+h(n) = sqrt(a(n)^2 (n.e1)^2 + b^2 (n.e2)^2), with a = a_f on the bow side (n.e1 > 0) and a_a
+astern; e1, e2 the ship's forward and starboard axes. The lab's 10-vertex domain polygon is
+inscribed in this ellipse, so the constraint implies it. The exact inside-port test
+(shapely) stays the verification (``verify.py``).
 """
 
 from __future__ import annotations
@@ -55,7 +56,8 @@ def winding_function(dom: DomainParams, rings: list[np.ndarray]) -> ca.Function:
     vertex, the angle [rad] the water's boundary winds around it (exterior ring minus
     holes; ``rings[0]`` the exterior, each an (n, 2) array of vertices). It is 2 pi inside
     the water and 0 outside, piecewise constant: its gradient is zero wherever it is
-    defined (planner_notes §5), which is what the benchmark shows."""
+    defined (docs/nlp.md, "Ship domain and collision avoidance"), which is what the benchmark
+    shows."""
     x = ca.SX.sym("x", 6)
     V = domain_vertices(dom, x[IX], x[IY], x[IPSI], x[IU], x[IV])  # (n_vertices x 2)
 

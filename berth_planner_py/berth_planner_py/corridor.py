@@ -1,13 +1,13 @@
 """Collision formulation helper for the NLP: a corridor of convex free-water regions.
 
-planner_notes.md §5 and §9: half-plane constraints over convex regions along a route
-chosen by a cheap graph search ("solved 18/20", against 11-12/20 for a smooth-min
-distance and 1-2/20 for the literal winding number). Pipeline:
+Half-plane constraints over convex regions along a route found by a cheap graph search
+(``route.py``); docs/nlp.md, "Ship domain and collision avoidance", gives the reasons and
+the measurements. Pipeline:
 
-  shortest_route(port, start, goal, margin)   visibility graph + Dijkstra in shrunk water
   corridor(port, route, spacing)              seeds along the route -> ConvexRegion list
   assign_regions(regions, points)             monotone region index per knot
   stacked_halfplanes(regions, idx, m)         padded (A, b) per knot, as NLP parameters
+  plan_corridor / sample_halfplanes           the same for a planner's guess and samples
 
 In the NLP, every ship-domain vertex z of knot k must satisfy A_k z <= b_k (rows are unit
 normals, so A z - b is the signed distance to each face, in metres).
@@ -29,6 +29,7 @@ from shapely.geometry import LineString, Point, Polygon
 from shapely.geometry.polygon import orient
 from shapely.ops import nearest_points
 
+from .domain import domain_vertices
 from .port import Port
 
 __all__ = [
@@ -36,8 +37,10 @@ __all__ = [
     "assign_regions",
     "corridor",
     "free_region",
+    "plan_corridor",
     "region_polygon",
-    "shortest_route",
+    "sample_assignment",
+    "sample_halfplanes",
     "stacked_halfplanes",
 ]
 
@@ -604,3 +607,95 @@ def stacked_halfplanes(
     A = np.stack([r.A for r in padded]) if padded else np.zeros((0, m, 2))
     b = np.stack([r.b for r in padded]) if padded else np.zeros((0, m))
     return A, b
+
+
+# --- the planner's corridor ----------------------------------------------------------------
+
+#: Spacing [m] of the corridor's seeds along the route.
+CORRIDOR_SPACING = 4.0
+#: A warm start keeps the previous corridor while its guess fits it to this [m].
+CORRIDOR_REUSE_TOL = 0.02
+#: Offset [m] of the half-planes of a sample without a region (they never bind).
+UNBOUNDED = 1e5
+
+
+def _samples(X: np.ndarray, tf: float, S: int) -> list[np.ndarray]:
+    """The knot states X (6, N+1) of a trajectory lasting tf [s], interpolated at the S
+    uniformly spaced collision samples (lab order)."""
+    ts = np.linspace(0.0, tf, S)
+    tk = np.linspace(0.0, tf, X.shape[1])
+    return [np.interp(ts, tk, X[i]) for i in range(6)]
+
+
+def sample_assignment(
+    regions: list[ConvexRegion], X: np.ndarray, tf: float, S: int, dom
+) -> tuple[list[int], float]:
+    """Region of each of the S collision samples of a trajectory (knots X (6, N+1), tf
+    [s]), monotone along the corridor, and the worst excess [m] of a sample's ship domain
+    (``dom``: DomainParams) over its region (the start excluded)."""
+    x, u, y, v, psi, _ = _samples(X, tf, S)
+    shapes = domain_vertices(dom, x, y, psi, u, v)
+    idx = assign_regions(regions, shapes, pin_ends=False)
+    ia = np.asarray(idx)
+    fit = max(
+        float(np.max(regions[i].signed_distance(shapes[1:][ia[1:] == i])))
+        for i in np.unique(ia[1:])
+    )
+    return idx, fit
+
+
+def _knot_path(port: Port, X: np.ndarray, route: np.ndarray) -> np.ndarray:
+    """The knot positions of X as a polyline, or ``route`` where it leaves the water."""
+    path = np.column_stack([X[0], X[2]])
+    keep = np.concatenate([[True], np.hypot(*np.diff(path, axis=0).T) > 0.05])
+    path = path[keep]
+    if len(path) < 2 or not port.water.contains(LineString(path)):
+        return route
+    return path
+
+
+def plan_corridor(
+    port: Port,
+    route: np.ndarray,
+    X: np.ndarray,
+    tf: float,
+    S: int,
+    dom,
+    options,
+    shifted: bool,
+    previous: list[ConvexRegion] | None = None,
+) -> tuple[list[ConvexRegion], list[int] | None]:
+    """Convex free regions for a guess (knots X (6, N+1), tf [s]) and, when known, its
+    samples' region assignment (None: assign later). A ``shifted`` guess (a previous
+    plan) keeps the ``previous`` corridor while it still fits it (every sample's domain
+    within CORRIDOR_REUSE_TOL of its region: growing a corridor costs ~60 ms), else gets
+    one grown along its own path; a linear guess one along the ``route``. ``options``:
+    the PlannerOptions (halfplanes, corridor_aspect)."""
+    if shifted and previous is not None:
+        idx, fit = sample_assignment(previous, X, tf, S, dom)
+        if fit <= CORRIDOR_REUSE_TOL:
+            return previous, idx
+    path = _knot_path(port, X, route) if shifted else route
+    regions = corridor(
+        port,
+        path,
+        CORRIDOR_SPACING,
+        max_halfplanes=options.halfplanes,
+        aspect=options.corridor_aspect,
+    )
+    return regions, None
+
+
+def sample_halfplanes(
+    regions: list[ConvexRegion] | None, idx: list[int] | None, S: int, m: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """(normals (S, m, 2), offsets (S, m)): each sample's m half-planes, from its region
+    ``idx[s]``; the start (data) and every sample without regions get ones that never
+    bind."""
+    if regions is None:
+        return np.tile(np.array([1.0, 0.0]), (S, m, 1)), np.full((S, m), UNBOUNDED)
+    normals, offsets = stacked_halfplanes(regions, idx, m)  # (S, m, 2), (S, m)
+    normals, offsets = normals.copy(), offsets.copy()
+    normals[0] = [1.0, 0.0]  # the start is data: no constraint on it
+    offsets[0] = UNBOUNDED
+    return normals, offsets

@@ -1,9 +1,9 @@
-"""Miyauchi speed-dependent elliptical ship domain (ship_model.md §10).
+"""Miyauchi speed-dependent elliptical ship domain (docs/ship_model.md, "Ship domain").
 
 Source: Miyauchi et al. 2022 (Ocean Eng. 245:110390) as implemented by the lab in
 pyshipsim ``obj_ship_mmg/utils/hull_shape.py::ship_domain_miyauchi_poly``, restated in
-ship_model.md §10. Frames: MMG earth (x0, y0) [m], psi clockwise from x0 [rad], body
-velocities u, v_m [m/s].
+docs/ship_model.md, "Ship domain". Frames: MMG earth (x0, y0) [m], psi clockwise from x0
+[rad], body velocities u, v_m [m/s].
 
 One implementation, two flavours: with floats/numpy arrays the speed clip is exact; with
 casadi SX/MX/DM arguments a softplus-smoothed clip (width ``smooth_width`` m/s) gives the
@@ -33,7 +33,7 @@ class DomainParams:
     L, B: ship length and breadth [m]; lam: scale L_model / L_full [-];
     W: minimum passage width at model scale [m]; n_vertices: polygon vertices;
     smooth_width: clip smoothing for casadi [m/s]; speed_eps: epsilon inside the casadi
-    speed norm, sqrt(u^2 + v^2 + eps^2) [m/s] (ship_model.md §1).
+    speed norm, sqrt(u^2 + v^2 + eps^2) [m/s] (docs/ship_model.md, "State and frames").
     """
 
     L: float

@@ -1,20 +1,21 @@
 """Frame conventions: the ONLY module that knows both the MMG and the ROS conventions.
 
-MMG (inside the planner; ship_model.md §1, interfaces.md "Frames and units"):
+MMG (inside the planner; docs/ship_model.md, "State and frames"):
   earth frame O0-x0y0: x0 forward ("north"), y0 starboard ("east", 90 deg clockwise
   from x0), heading psi clockwise from x0 [rad]; ship frame: u forward, v_m starboard
   [m/s], r clockwise (bow to starboard) [rad/s].
-ROS (REP-103/105, at every ROS interface): ``map``/``odom`` ENU, ``base_link`` FLU.
+ROS (REP-103/105, at every ROS interface; docs/ros_interface.md, "Frames"): ``map``/``odom``
+ENU, ``base_link`` FLU.
 
   x_enu = y0,  y_enu = x0,  yaw_enu = pi/2 - psi
   u_flu = u,   v_flu = -v_m, r_flu = -r
 
-The relation of the pond's x0 axis to true north is not published (ship_model.md §14.11);
-x0 is treated as "north" (planner_notes.md §1).
+The relation of the pond's x0 axis to true north is not published; x0 is treated as
+"north" (docs/ship_model.md, "State and frames").
 
 Wind: ROS carries the true wind *velocity* (where the air moves TO) in ENU [m/s]. Inside,
 (U_T [m/s], gamma_T [rad]) with gamma_T the direction the wind blows FROM, clockwise from
-x0, so gamma_T = psi is a head wind (ship_model.md §1).
+x0, so gamma_T = psi is a head wind (docs/ship_model.md, "State and frames").
 
 All functions accept floats or numpy arrays (broadcasting); floats in give floats out.
 """

@@ -158,35 +158,3 @@ def surge_balanced_actuators(model, limits, X: np.ndarray, tf: float, wind) -> n
     err = np.abs(Xsum.reshape(N + 1, K) - need[:, None])
     best = cand[np.argmin(err, axis=1)]
     return acts(best)
-
-
-def turn_then_straight(
-    start_xy, psi0: float, goal_xy, radius: float, n_arc: int = 24
-) -> np.ndarray | None:
-    """A path that leaves the start along its heading on a circle of ``radius`` [m], turning
-    toward the goal until the tangent points at it, then runs straight (a Dubins-like
-    'turn, straight' path in the MMG frame: heading psi means direction (cos psi, sin psi)).
-    None when the turn is below 10 degrees or the goal lies inside the turning circle."""
-    p = np.asarray(start_xy, float)
-    g = np.asarray(goal_xy, float)
-    bearing = np.arctan2(g[1] - p[1], g[0] - p[0])
-    turn = float(wrap_angle(bearing - psi0))
-    if abs(turn) < np.radians(10.0):
-        return None
-    side = np.sign(turn)  # +1: turn to starboard (psi increasing, clockwise)
-    # centre of the turning circle: starboard side is (-sin psi, cos psi) in (x0, y0)
-    c = p + side * radius * np.array([-np.sin(psi0), np.cos(psi0)])
-    dc = g - c
-    dist = float(np.hypot(*dc))
-    if dist <= radius * 1.05:
-        return None
-    # heading on the circle advances from psi0; find where the tangent points at the goal
-    phis = psi0 + side * np.linspace(0.0, 2 * np.pi, 721)
-    pts = c + side * radius * np.stack([np.sin(phis), -np.cos(phis)], axis=1)
-    to_goal = np.arctan2(g[1] - pts[:, 1], g[0] - pts[:, 0])
-    mis = np.abs(wrap_angle(to_goal - phis))
-    j = int(np.argmax(mis < np.radians(0.5)))
-    if mis[j] >= np.radians(0.5) or j == 0:
-        return None
-    arc = pts[np.linspace(0, j, n_arc).astype(int)]
-    return np.vstack([arc, g])

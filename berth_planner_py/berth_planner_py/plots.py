@@ -11,6 +11,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from .ships.model import STATE_NAMES
+from .trajectory import Trajectory
+
 _UNITS = {"x": "m", "y": "m", "psi": "deg", "u": "m/s", "v": "m/s", "r": "deg/s"}
 
 
@@ -50,16 +53,16 @@ def plot_simulation(doc: dict, path: str | Path) -> None:
     plt.close(fig)
 
 
-def plot_plan(plan: dict, port, path, dom=None, band=None) -> None:
+def plot_plan(plan: Trajectory, port, path, dom=None) -> None:
     """A figure like the paper's: trajectory with ship outlines and domains in the port
     (x0 up, y0 right), surge speed against the band, actuators against time."""
     from .domain import domain_vertices
     from .port import ship_outline
     from .problem import SpeedBand
 
-    st = plan["states"]
-    t = np.asarray(plan["t"])
-    prob = plan.get("problem", {})
+    st = {n: plan.state(n) for n in STATE_NAMES}
+    t = plan.t
+    prob = plan.problem
     L = prob.get("ship", {}).get("L", 3.0)
     B = prob.get("ship", {}).get("B", 0.48)
     fig = plt.figure(figsize=(14, 8))
@@ -88,7 +91,7 @@ def plot_plan(plan: dict, port, path, dom=None, band=None) -> None:
     ax.set_aspect("equal")
     ax.set_xlabel("y0 [m]")
     ax.set_ylabel("x0 [m]")
-    ax.set_title(f"ship {plan['ship']}: {plan['status']}, tf = {plan['tf']:.1f} s")
+    ax.set_title(f"ship {plan.ship}: {plan.status}, tf = {plan.tf:.1f} s")
     a = fig.add_subplot(3, 2, 2)
     sb = prob.get("speed_band", {})
     if g and sb:
@@ -102,13 +105,13 @@ def plot_plan(plan: dict, port, path, dom=None, band=None) -> None:
     a.set_ylabel("u [m/s]")
     a.legend(fontsize=7)
     a = fig.add_subplot(3, 2, 4)
-    for name, vals in plan["actuators"].items():
+    for name, vals in zip(plan.actuator_names, plan.A, strict=True):
         if name.startswith("delta"):
             a.plot(t, np.degrees(vals), label=name)
     a.set_ylabel("rudder [deg]")
     a.legend(fontsize=7)
     a = fig.add_subplot(3, 2, 6)
-    for name, vals in plan["actuators"].items():
+    for name, vals in zip(plan.actuator_names, plan.A, strict=True):
         if not name.startswith("delta"):
             a.plot(t, vals, label=name)
     a.set_ylabel("[rps]")
@@ -127,7 +130,7 @@ def plot_closed_loop(res, port, path, dom=None) -> None:
     ax.fill(ys, xs, color="#d8ecf7", zorder=0)
     ax.plot(ys, xs, "k-", lw=1)
     for plan, style in ((res.plans[0], "b--"), (res.plans[-1], "g--")) if res.plans else ():
-        ax.plot(plan["states"]["y"], plan["states"]["x"], style, lw=1)
+        ax.plot(plan.state("y"), plan.state("x"), style, lw=1)
     S = res.states
     ax.plot(S[:, 2], S[:, 0], "k-", lw=1.5, label="executed")
     if dom is not None:

@@ -1,6 +1,7 @@
 """Port geometry: water polygon (holes = islands/piers), GeoJSON in/out, exact inside tests.
 
-Coordinates are (x0, y0) in the MMG earth frame, metres (ship_model.md §1, frames.py).
+Coordinates are (x0, y0) in the MMG earth frame, metres (docs/ship_model.md,
+"State and frames"; frames.py).
 Orientation is normalised to shapely's ``orient(sign=+1)`` in (x0, y0) coordinates: the
 exterior has positive signed area, holes negative. (Drawn the lab's way, x0 up and y0 to
 the right, that exterior looks clockwise.)
@@ -108,7 +109,7 @@ class Port:
 class DockingPose:
     """Berthing goal in the MMG frame: x, y = (x0, y0) [m] of midship, psi [rad], u, v, r.
 
-    Field names follow the Plan JSON ``goal`` block (interfaces.md).
+    Field names follow the Plan JSON ``goal`` block (docs/ros_interface.md, "JSON messages").
     """
 
     x: float
@@ -126,7 +127,7 @@ class DockingPose:
 
 # Inukai pond boundary, (x0, y0) [m]. Source: NAOE-5thLab/mmg-1p1r-simulator
 # pyshipsim/obj_obstacle/inukai.py (identical in AmaneSakanashi/test_SI_MMG), as restated
-# in ship_model.md §9.
+# in docs/ship_model.md, "Ship outline and the pond".
 INUKAI_SOURCE = "NAOE-5thLab/mmg-1p1r-simulator pyshipsim/obj_obstacle/inukai.py"
 
 # SURROUNDING vertices 0..19: the shoreline of the water (20..26 are the outer land box).
@@ -216,9 +217,9 @@ def _face_end(
 def default_goal() -> DockingPose:
     """Default berthing pose in Inukai pond: alongside the pier's west face (y0 ~ -0.1).
 
-    Midship (x0, y0) = (-3.0, -1.0) m, heading pi (toward -x0), stopped (planner_notes.md
-    §2). The minimum ship domain of either ship (0.75 L = 2.25 m fore/aft, B ~ 0.49 m
-    abeam) then keeps about 0.44 m from the pier face (tested).
+    Midship (x0, y0) = (-3.0, -1.0) m, heading pi (toward -x0), stopped (docs/ship_model.md,
+    "Ship outline and the pond"). The minimum ship domain of either ship (0.75 L = 2.25 m
+    fore/aft, B ~ 0.49 m abeam) then keeps about 0.44 m from the pier face (tested).
     """
     return DockingPose(x=-3.0, y=-1.0, psi=math.pi)
 
@@ -227,8 +228,8 @@ def default_goal() -> DockingPose:
 
 
 def ship_outline(x0, y0, psi, L: float, B: float) -> np.ndarray:
-    """The lab's "simple_ship" outline (ship_model.md §9) in the earth frame, (5, 2) [m]
-    (inputs of shape S broadcast: S + (5, 2)).
+    """The lab's "simple_ship" outline (docs/ship_model.md, "Ship outline and the pond") in
+    the earth frame, (5, 2) [m] (inputs of shape S broadcast: S + (5, 2)).
 
     Body vertices (x/L, y/B): (-0.5,-0.5), (0.3,-0.5), (0.5,0), (0.3,0.5), (-0.5,0.5),
     rotated by psi (clockwise from x0) and translated to midship (x0, y0).

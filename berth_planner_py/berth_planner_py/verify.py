@@ -8,12 +8,19 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
+from .acceptance import (
+    clearance,
+    domain_polygons,
+    hull_polygons,
+    plan_end_tolerance,
+    terminal_error,
+    within,
+)
 from .actuators import ActuatorLimits, plan_command
-from .domain import DomainParams, domain_vertices
-from .frames import wrap_angle
-from .port import Port, ship_outline
+from .domain import DomainParams
+from .port import Port
 from .problem import GoalTolerance, PlanRequest, SpeedBand, band_allowance, domain_allowance
-from .ships.model import IPSI, IR, IU, IV, IX, IY, ShipModel
+from .ships.model import IU, IX, IY, ShipModel
 from .simulate import knot_steps, replay, simulate
 
 #: Largest spacing of the checks' fine time grid [s] and the tolerance of the band check
@@ -181,35 +188,21 @@ def verify(
         )
     else:
         viol = 0.0
-    polys = shapely.polygons(
-        domain_vertices(dom, G[:, IX], G[:, IY], G[:, IPSI], G[:, IU], G[:, IV])
-    )
-    hulls = shapely.polygons(ship_outline(G[:, IX], G[:, IY], G[:, IPSI], L, B))
+    polys = domain_polygons(dom, G)
+    hulls = hull_polygons(L, B, G)
     water = port.water
     contained = shapely.contains(water, polys)
     inside = bool(np.all(contained))
     hull_inside = bool(np.all(shapely.contains(water, hulls)))
-    dist = shapely.distance(water.boundary, polys)
-    sign = np.where(contained, 1.0, -1.0)
-    min_clear = float(np.min(dist * sign))
+    min_clear = float(np.min(clearance(water, polys)))
     if not inside and domain_excess > 0.0:
         out = np.flatnonzero(~contained)
         verts = [np.asarray(polys[i].exterior.coords) for i in out]
         reach = np.array([np.max(shapely.distance(water, shapely.points(v))) for v in verts])
         inside = bool(np.all(reach <= domain_allowance(domain_excess, tg[out]) + RECOVERY_TOL))
         min_clear = min(min_clear, -float(np.max(reach)))
-    end = G[-1]
-    err = {
-        "position": float(np.hypot(end[IX] - req.goal.x, end[IY] - req.goal.y)),
-        "heading": float(abs(wrap_angle(end[IPSI] - req.goal.psi))),
-        "speed": float(np.hypot(end[IU], end[IV])),
-        "yaw_rate": float(abs(end[IR])),
-    }
-    term_ok = (
-        err["position"] <= tol.position * 1.05 + 0.01
-        and err["heading"] <= tol.heading * 1.05 + 1e-3
-        and err["speed"] <= np.sqrt(2) * tol.speed + 1e-3
-    )
+    err = terminal_error(G[-1], req.goal)
+    term_ok = within(err, plan_end_tolerance(tol))
     return Checks(
         max_defect,
         drift,

@@ -25,14 +25,9 @@ from berth_msgs_json import (
     PROBLEM_KEYS,
     REPLY_STATUSES,
     Checks,
-    KinematicState,
     MessageError,
     Plan,
-    PlanOptions,
-    PlanRequest,
     PlanStatus,
-    Pose2D,
-    ShipState,
     SolverInfo,
     States,
     Wind,
@@ -76,34 +71,6 @@ def floats_list(n: int) -> st.SearchStrategy[list[float]]:
 
 
 winds = st.builds(Wind, speed=nonneg, direction=finite)
-ship_states = st.builds(
-    ShipState, stamp=finite, x=finite, y=finite, psi=finite, u=finite, v=finite, r=finite
-)
-kinematic_states = st.builds(
-    KinematicState, x=finite, y=finite, psi=finite, u=finite, v=finite, r=finite
-)
-poses = st.builds(Pose2D, x=finite, y=finite, psi=finite)
-plan_options = st.builds(
-    PlanOptions,
-    n_segments=st.none() | st.integers(min_value=2, max_value=2**63 - 1),
-    max_solve_time=st.none()
-    | st.floats(min_value=0.0, exclude_min=True, allow_nan=False, allow_infinity=False),
-    speed_limit=st.none() | st.booleans(),
-    collision_avoidance=st.none() | st.booleans(),
-    objective=st.none() | st.sampled_from(["min_time", "paper"]),
-    solver=st.none() | names,
-    warm_start=st.none() | st.booleans(),
-)
-plan_requests = st.builds(
-    PlanRequest,
-    request_id=names,
-    stamp=finite,
-    ship=names,
-    start=kinematic_states,
-    goal=st.none() | poses,
-    wind=winds,
-    options=plan_options,
-)
 
 
 @st.composite
@@ -173,8 +140,6 @@ def plans(draw: st.DrawFn) -> Plan:
 MESSAGES = {
     Plan: plans(),
     PlanStatus: plan_statuses(),
-    PlanRequest: plan_requests,
-    ShipState: ship_states,
     Wind: winds,
 }
 any_message = st.one_of(*MESSAGES.values())

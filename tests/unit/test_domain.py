@@ -18,7 +18,7 @@ SHIPS = pytest.mark.parametrize("p", [SHIP_A, SHIP_B], ids=["A", "B"])
 
 
 def test_speed_bounds() -> None:
-    # ship_model.md §10: Ship B U_min = 0.0494, U_max = 0.297 m/s
+    # docs/ship_model.md, "Ship domain": Ship B U_min = 0.0494, U_max = 0.297 m/s
     assert SHIP_B.U_min == pytest.approx(0.0494, abs=1e-4)
     assert SHIP_B.U_max == pytest.approx(0.297, abs=1e-3)
     assert SHIP_A.U_min == pytest.approx(0.5144 / math.sqrt(47.0))
@@ -29,7 +29,7 @@ def test_speed_bounds() -> None:
 def test_semi_axes_at_bounds(p: dm.DomainParams) -> None:
     for U in (0.0, 0.5 * p.U_min, p.U_min):
         assert dm.semi_axes(p, U) == pytest.approx((2.25, 2.25, p.B))
-    # spec: a_f to 5.63 m, a_a to 3.75 m, b to 1.875 m
+    # docs/ship_model.md, "Ship domain": a_f to 5.625 m, a_a to 3.75 m, b to 1.875 m
     for U in (p.U_max, 2 * p.U_max, 10.0):
         assert dm.semi_axes(p, U) == pytest.approx((5.625, 3.75, 1.875))
     mid = 0.5 * (p.U_min + p.U_max)

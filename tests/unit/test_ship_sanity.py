@@ -1,4 +1,5 @@
-"""The sanity table of ship_model.md §12, reproduced through the (smoothed) CasADi model."""
+"""The sanity table (docs/ship_model.md, "Sanity table"), reproduced through the (smoothed)
+CasADi model."""
 
 from __future__ import annotations
 

@@ -1,5 +1,6 @@
 """The literal winding-number collision test (the benchmark's baseline): right values, and
-the property that makes it useless to a gradient-based solver (planner_notes §5)."""
+the property that makes it useless to a gradient-based solver (docs/nlp.md,
+"Ship domain and collision avoidance")."""
 
 from __future__ import annotations
 

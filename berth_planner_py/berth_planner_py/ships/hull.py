@@ -1,4 +1,7 @@
-"""Hull forces about midship: the lab's form of Yoshimura et al. 2009 (ship_model.md §3)."""
+"""Hull forces about midship: the lab's form of Yoshimura et al. 2009.
+
+See docs/ship_model.md, "Hull forces".
+"""
 
 from __future__ import annotations
 
@@ -7,8 +10,8 @@ import numpy as np
 
 from .smooth import sabs, spos
 
-# 12-node Gauss-Legendre rule on [-1/2, 1/2] for the cross-flow integrals (spec §3: matches
-# the closed forms within 1e-4 relative).
+# 12-node Gauss-Legendre rule on [-1/2, 1/2] for the cross-flow integrals (docs/ship_model.md,
+# "Hull forces": matches the closed forms within 1e-4 relative).
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
 XI = 0.5 * _GL_X
 WXI = 0.5 * _GL_W

@@ -1,10 +1,11 @@
 """The ship model, written once as CasADi functions and shared by the NLP, the simulator and
 the mock ship.
 
-State (lab order, ship_model.md §1): x = [x0, u, y0, v, psi, r] (m, m/s, m, m/s, rad, rad/s)
-in the MMG earth frame / ship frame at midship. Actuator positions ``a`` in the order of
-:attr:`ShipModel.actuator_names` (rad, rps). Wind ``w`` = [U_T, psi_T]: true wind speed [m/s]
-and the direction it blows from, clockwise from x0 [rad], frozen for a plan.
+State (lab order; docs/ship_model.md, "State and frames"): x = [x0, u, y0, v, psi, r]
+(m, m/s, m, m/s, rad, rad/s) in the MMG earth frame / ship frame at midship. Actuator
+positions ``a`` in the order of :attr:`ShipModel.actuator_names` (rad, rps). Wind ``w`` =
+[U_T, psi_T]: true wind speed [m/s] and the direction it blows from, clockwise from x0
+[rad], frozen for a plan.
 """
 
 from __future__ import annotations
@@ -45,7 +46,8 @@ FORCE_NAMES = (
 
 
 def mass_properties(p: ShipParams) -> dict[str, float]:
-    """Dimensional m, m_x, m_y [kg], I_zG + J_z [kg m^2], x_G [m] (ship_model.md §2)."""
+    """Dimensional m, m_x, m_y [kg], I_zG + J_z [kg m^2], x_G [m]
+    (docs/ship_model.md, "Equations of motion")."""
     pr, am = p["principal"], p["added_mass"]
     q = 0.5 * pr["rho"] * pr["L"] ** 2 * pr["d"]
     return {

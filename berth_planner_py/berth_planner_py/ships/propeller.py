@@ -1,4 +1,4 @@
-"""Propeller forces (ship_model.md §4).
+"""Propeller forces (docs/ship_model.md, "Propeller").
 
 Forces are written with n² K_T(J) expanded into n², n·u and u² terms where the published
 model is a polynomial in J, so they stay finite and smooth through n = 0.
@@ -11,8 +11,9 @@ from .smooth import EPS_CLIP, W_REV, W_SURGE, blend, sabs, sclip, sigmoid, smax,
 #: Regularisation of J_s = u n / (D (n² + EPS_N²)) near n = 0 [rps].
 EPS_N = 0.1
 #: Blend centres across u = 0 [m/s]: the published model uses "no wake, no thrust deduction"
-#: for u <= 0 and the J >= 0 K_T polynomial at J = 0 (bollard, spec §12 #7); the blends are
-#: centred slightly off zero so that both branch choices hold exactly at u = 0.
+#: for u <= 0 and the J >= 0 K_T polynomial at J = 0 (bollard: docs/ship_model.md,
+#: "Sanity table", row 7); the blends are centred slightly off zero so that both branch
+#: choices hold exactly at u = 0.
 U_WAKE_CENTRE = 3.0 * W_SURGE
 U_KT_CENTRE = -3.0 * W_SURGE
 

@@ -1,4 +1,7 @@
-"""Single conventional rudder (ship B): Yoshimura low-speed form, Fujii lift slope (§5.1)."""
+"""Single conventional rudder (ship B): Yoshimura low-speed form, Fujii lift slope.
+
+See docs/ship_model.md, "Rudders".
+"""
 
 from __future__ import annotations
 

@@ -1,4 +1,6 @@
-"""VecTwin rudder pair (ship A), Kang et al. 2008 style with the lab's regressions (§5.2).
+"""VecTwin rudder pair (ship A), Kang et al. 2008 style with the lab's regressions.
+
+See docs/ship_model.md, "Rudders".
 
 Angles in rad; delta_S starboard, delta_P port blade, positive = trailing edge to starboard.
 Every if/clip of the published model is a smooth blend here (widths in ``smooth.py``).

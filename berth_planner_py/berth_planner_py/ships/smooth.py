@@ -1,19 +1,22 @@
 """Smooth replacements for kinks and branches of the MMG model (one place for all of them).
 
 Every function accepts CasADi SX/MX/DM or plain floats. The widths are physical
-(m/s, rad, rps) and chosen so that the sanity table of ``ship_model.md`` §12 moves by
-less than its tolerance (see ``tests/unit/test_ship_sanity.py``).
+(m/s, rad, rps) and chosen so that the sanity table (``docs/ship_model.md``,
+"Sanity table") moves by less than its tolerance (see ``tests/unit/test_ship_sanity.py``).
+The constants and the reasons for their values: ``docs/ship_model.md``, "Smoothing".
 """
 
 from __future__ import annotations
 
 import casadi as ca
 
-#: Floor of the speed norm U_eps = sqrt(u^2 + v^2 + EPS_SPEED^2) [m/s] (ship_model.md §1).
+#: Floor of the speed norm U_eps = sqrt(u^2 + v^2 + EPS_SPEED^2) [m/s]
+#: (docs/ship_model.md, "State and frames").
 EPS_SPEED = 1e-3
 #: Width of the smooth |x| for velocities [m/s].
 EPS_ABS_VEL = 1e-3
-#: Width of sigmoid blends across u = 0 (propeller wake/K_T branches) [m/s] (§4.2: ~0.01).
+#: Width of sigmoid blends across u = 0 (propeller wake/K_T branches) [m/s]
+#: (docs/ship_model.md, "Propeller": about 0.01).
 W_SURGE = 0.01
 #: Width of sigmoid blends on angles (rudder branch selectors) [rad], about 1.1 deg.
 W_ANGLE = 0.02

@@ -1,4 +1,4 @@
-"""Bow thruster with forward-speed reduction and cut-off (ship_model.md §6)."""
+"""Bow thruster with forward-speed reduction and cut-off (docs/ship_model.md, "Bow thruster")."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Wind forces after Fujiwara, Ueno & Nimura 1998 (J. SNAJ 183), ship_model.md §7.
+"""Wind forces after Fujiwara, Ueno & Nimura 1998 (J. SNAJ 183); docs/ship_model.md, "Wind".
 
 True wind (speed U_T, direction psi_T it blows FROM, clockwise from x0) is converted to the
 apparent wind in body axes; the cos/sin of multiples of the apparent angle are computed

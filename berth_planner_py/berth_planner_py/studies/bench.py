@@ -72,7 +72,7 @@ def run_bench(
     cold_t, cold_ok, warm_t, warm_ok, rows = [], [], [], [], []
     for c in cases:
         req = case_request(planner, c)
-        res = planner.plan(req, warm=False)
+        res = planner.plan(req)
         cold_t.append(res.solve_time)
         cold_ok.append(res.ok)
         row = {
@@ -80,18 +80,19 @@ def run_bench(
             "cold": {"status": res.status, "time": res.solve_time, "iterations": res.iterations},
         }
         if res.ok:
-            p = res.plan
-            s = np.array([np.interp(1.0, p["t"], p["states"][n]) for n in STATE_NAMES])
+            p = res.trajectory
+            s = np.array([np.interp(1.0, p.t, p.state(n)) for n in STATE_NAMES])
             s += rng.normal(size=6) * PERTURB
-            a = [np.interp(1.0, p["t"], p["actuators"][n]) for n in planner.limits.names]
-            r2 = planner.plan(
-                planner.request(s, req.wind_speed, req.wind_direction, stamp=1.0, start_actuators=a)
+            a = [np.interp(1.0, p.t, p.actuator(n)) for n in planner.limits.names]
+            req2 = planner.request(
+                s, req.wind_speed, req.wind_direction, stamp=1.0, start_actuators=a
             )
+            r2 = planner.plan(req2, warm_start=res.warm_start)
             warm_t.append(r2.solve_time)
             warm_ok.append(r2.ok)
             row["warm"] = {"status": r2.status, "time": r2.solve_time, "iterations": r2.iterations}
         if exact is not None:
-            rx = exact.plan(case_request(exact, c), warm=False)
+            rx = exact.plan(case_request(exact, c))
             ex_t.append(rx.solve_time)
             ex_ok.append(rx.ok)
             row["cold_exact_hessian"] = {
@@ -113,13 +114,13 @@ def run_bench(
         )
     baselines, ratios = {}, {}
     if baseline_cases:
-        from .slsqp_baseline import SlsqpPlanner
-
         cold = {r["case"]: r["cold"] for r in rows}
         p_t = [cold[c]["time"] for c in baseline_cases]
         p_ok = [cold[c]["status"] in ("optimal", "feasible") for c in baseline_cases]
         # SLSQP on the same NLP, and the paper's literal collision test (winding number at
-        # the knots) in the same transcription, solver and verification (planner_notes §5)
+        # the knots) in the same transcription, solver and verification (docs/nlp.md,
+        # "Ship domain and collision avoidance"); each bounded by baseline_cap per plan call
+        slsqp = Planner(ship, options=PlannerOptions(solver="slsqp", max_solve_time=baseline_cap))
         wp = Planner(
             ship,
             options=PlannerOptions(
@@ -127,10 +128,10 @@ def run_bench(
             ),
         )
         wp.prepare()
-        for name, bp in (("slsqp", SlsqpPlanner(ship, time_cap=baseline_cap)), ("winding", wp)):
+        for name, bp in (("slsqp", slsqp), ("winding", wp)):
             b_t, b_ok = [], []
             for c in baseline_cases:
-                res = bp.plan(case_request(bp, c), warm=False)
+                res = bp.plan(case_request(bp, c))
                 b_t.append(res.solve_time)
                 b_ok.append(res.ok)
                 log(
@@ -157,7 +158,7 @@ def run_bench(
             ship, options=PlannerOptions(n_segments=n, max_solve_time=600.0, hessian=hessian)
         )
         t_build = pl.prepare()
-        res = pl.plan(case_request(pl, scaling_case), warm=False)
+        res = pl.plan(case_request(pl, scaling_case))
         nlp = res.stats.get("nlp_time", res.solve_time)
         per_it = nlp / max(res.iterations, 1)
         scale.append(

@@ -40,6 +40,7 @@ def run_cases(
     log=print,
 ) -> list[dict]:
     """Plan every case with and without the speed band; write plans, plots and summaries."""
+    from ..plan_message import to_plan_dict
     from ..plots import plot_plan
     from ..port import port_to_geojson
 
@@ -52,7 +53,7 @@ def run_cases(
         if band_on:
             (out / "port.geojson").write_text(json.dumps(port_to_geojson(planner.port)))
         for c in cases:
-            res = planner.plan(case_request(planner, c), warm=False)
+            res = planner.plan(case_request(planner, c))
             tag = f"case{c}_{'band' if band_on else 'noband'}"
             ck = res.checks.to_dict() if res.checks else {}
             row = {
@@ -72,10 +73,10 @@ def run_cases(
                 f"{tag}: {res.status} tf={res.tf or float('nan'):.1f} s "
                 f"solve={res.solve_time:.2f} s it={res.iterations}"
             )
-            if res.plan is not None:
-                (out / f"{tag}.json").write_text(json.dumps(res.plan))
+            if res.trajectory is not None:
+                (out / f"{tag}.json").write_text(json.dumps(to_plan_dict(res.trajectory)))
                 if plot:
-                    plot_plan(res.plan, planner.port, out / f"{tag}.png", planner.dom)
+                    plot_plan(res.trajectory, planner.port, out / f"{tag}.png", planner.dom)
     cols = [
         "case",
         "ship",

@@ -9,7 +9,8 @@ degrees and speed uniform in [0, 1] m/s.
 Every case has its own random stream (``SeedSequence(seed).spawn``), so a case's start does
 not depend on how many workers run or in which order. A case is a pure function of
 (case, config): the same seed gives the same outcomes locally, in a process pool or on a
-Dask cluster. "Feasible" means converged (or acceptable) AND verified (planner_notes §8).
+Dask cluster. "Feasible" means converged (or acceptable) AND verified (docs/nlp.md,
+"Statuses").
 
 Recomputation strategies (the paper only changed the control guess), tried in the order
 of ``StudyConfig.strategies``: ``relaxed_then_full`` (solve without the speed band,
@@ -18,7 +19,7 @@ metric of an ellipse STRETCHED_ASPECT times longer along the route: they reach p
 shoreline corners a region grown with circles stops at), ``other_n`` (a coarser
 discretisation, N = 20), ``margin_homotopy`` (solve with the ship domain allowed 0.3 m
 outside the water, warm-start the full problem from it; not in the default three: it
-saved no case of the 200-case studies of sessions 4-5).
+saved no case of the 200-case studies, docs/decisions.md "Feasibility").
 """
 
 from __future__ import annotations
@@ -31,11 +32,13 @@ import shapely
 
 from ..domain import domain_vertices
 from ..errors import InputError
+from ..plan_message import to_plan_dict
 from ..planner import Planner, domain_params
 from ..port import default_goal, default_port, ship_outline
 from ..problem import PlannerOptions, SpeedBand
 from ..ships.model import IPSI, IU, IV, IX, IY, build_model
 from ..simulate import simulate
+from ..trajectory import WarmStart
 
 #: The paper's base state x (its order x0, u, y0, v_m, psi, r equals our lab order).
 BASE_STATE = np.array([24.0, 0.29, -5.0, 0.0, 3.14, 0.0])
@@ -171,11 +174,11 @@ def _homotopy(cfg: StudyConfig, relaxed_kw: dict, case: dict):
     relaxed = _planner(cfg, **relaxed_kw)
     full = _planner(cfg)
     req = _request(full, case)
-    first = relaxed.plan(_request(relaxed, case), warm=False)
-    if first.plan is None or first.status in ("failed", "rejected"):
+    first = relaxed.plan(_request(relaxed, case))
+    if first.trajectory is None or first.status in ("failed", "rejected"):
         return first
-    full.last = None
-    return full.plan(req, warm=True, previous=first.plan)
+    # another problem's solution: handed in, it starts the cold solver
+    return full.plan(req, warm_start=WarmStart.from_trajectory(first.trajectory, full.limits.names))
 
 
 def _request(planner: Planner, case: dict):
@@ -203,7 +206,7 @@ def braking_check(cfg: StudyConfig, case: dict, duration: float = 120.0) -> dict
     sim = simulate(
         model,
         case["start"],
-        pl._neutral(lim.neutral()),
+        pl.default_actuators(),
         np.tile(a, (n, 1)),
         dt,
         (case["wind_speed"], math.radians(case["wind_direction_deg"])),
@@ -225,8 +228,7 @@ def braking_check(cfg: StudyConfig, case: dict, duration: float = 120.0) -> dict
 def _cold(cfg: StudyConfig, case: dict, **kw):
     """A cold plan (linear guess) with the study's options changed by ``kw``."""
     pl = _planner(cfg, **kw)
-    pl.last = None
-    return pl.plan(_request(pl, case), warm=False)
+    return pl.plan(_request(pl, case))
 
 
 def _attempt(cfg: StudyConfig, strategy: str | None, case: dict):
@@ -269,8 +271,8 @@ def solve_case(case: dict, cfg: StudyConfig) -> dict:
             )
             continue
         attempts.append(_attempt_record(label, res, time.perf_counter() - t0))
-        if res.plan is not None:
-            plan = res.plan
+        if res.trajectory is not None:
+            plan = to_plan_dict(res.trajectory)
         if res.ok:
             break
     ok = attempts[-1]["feasible"]

@@ -21,12 +21,12 @@ from pathlib import Path
 import numpy as np
 import shapely
 
-from ..domain import domain_vertices
-from ..frames import wrap_angle
+from ..acceptance import DOCKING_ACCEPTANCE, domain_polygons, terminal_error, within
 from ..planner import Planner
-from ..problem import DOCKING_ACCEPTANCE, PlannerOptions, SpeedBand
-from ..ships.model import IPSI, IR, IU, IV, IX, IY, STATE_NAMES
+from ..problem import PlannerOptions, SpeedBand
+from ..ships.model import IU, IV, IX, IY, STATE_NAMES
 from ..simulate import replay
+from ..trajectory import WarmStart
 from .cases import case_request
 
 #: Validation start: paper case 6's start, calm by default, band off (paper: wind and speed
@@ -47,22 +47,16 @@ class Scored:
     penalty: float
     t: np.ndarray
     states: np.ndarray
-    #: at tf: position [m], heading [rad], speed (the larger of |u|, |v|) [m/s], yaw-rate
-    #: [rad/s] errors; domain area outside the water summed over the checked instants [m^2]
+    #: at tf: ``acceptance.terminal_error`` (position m, heading rad, speed m/s, yaw rate
+    #: rad/s); domain area outside the water summed over the checked instants [m^2]
     terminal: dict = field(default_factory=dict)
 
     @property
     def berthed(self) -> bool:
-        """A berthing, not just a low cost: the end within DOCKING_ACCEPTANCE (speed per
-        component, as a plan bounds u and v) and the ship domain never outside the water."""
-        e, tol = self.terminal, DOCKING_ACCEPTANCE
-        return bool(e) and (
-            e["position"] <= tol.position
-            and e["heading"] <= tol.heading
-            and e["speed"] <= tol.speed
-            and e["yaw_rate"] <= tol.yaw_rate
-            and e["outside_area"] == 0.0
-        )
+        """A berthing, not just a low cost: the end berthed (``acceptance``) and the ship
+        domain never outside the water."""
+        e = self.terminal
+        return bool(e) and bool(within(e, DOCKING_ACCEPTANCE)) and e["outside_area"] == 0.0
 
 
 def score(planner: Planner, req, tf: float, A: np.ndarray, fine: bool = False) -> Scored:
@@ -79,12 +73,7 @@ def score(planner: Planner, req, tf: float, A: np.ndarray, fine: bool = False) -
         return Scored(1e6, tf, 1e6, t, X)
     g = req.goal
     xN = X[-1]
-    terminal = {
-        "position": float(math.hypot(xN[IX] - g.x, xN[IY] - g.y)),
-        "heading": abs(float(wrap_angle(xN[IPSI] - g.psi))),
-        "speed": float(max(abs(xN[IU]), abs(xN[IV]))),
-        "yaw_rate": abs(float(xN[IR])),
-    }
+    terminal = terminal_error(xN, g)
     pen = (
         W_POS * terminal["position"] ** 2
         + W_HEAD * terminal["heading"] ** 2
@@ -95,10 +84,7 @@ def score(planner: Planner, req, tf: float, A: np.ndarray, fine: bool = False) -
     free = np.array([f is None for f in lim.fixed])
     excess = np.maximum(dA[free] / lim.plan_rate[free, None] - 1.0, 0.0)
     pen += W_RATE * float(np.sum(excess))
-    G = X[::4]
-    polys = shapely.polygons(
-        domain_vertices(planner.dom, G[:, IX], G[:, IY], G[:, IPSI], G[:, IU], G[:, IV])
-    )
+    polys = domain_polygons(planner.dom, X[::4])
     water = planner.port.water
     outside = ~shapely.contains(water, polys)
     terminal["outside_area"] = 0.0
@@ -126,7 +112,7 @@ def _decode(z: np.ndarray, planner: Planner, tf_bounds) -> tuple[float, np.ndarr
     free = [i for i, f in enumerate(lim.fixed) if f is None]
     z = np.clip(z, 0.0, 1.0)
     tf = tf_bounds[0] + z[0] * (tf_bounds[1] - tf_bounds[0])
-    A = np.tile(planner._neutral(lim.neutral())[:, None], (1, K_KNOTS + 1))
+    A = np.tile(planner.default_actuators()[:, None], (1, K_KNOTS + 1))
     body = z[1:].reshape(len(free), K_KNOTS)
     for r, i in enumerate(free):
         A[i, 1:] = lim.lo[i] + body[r] * (lim.hi[i] - lim.lo[i])
@@ -163,21 +149,14 @@ def run_cmaes(planner: Planner, req, time_cap: float, seed: int, x0=None) -> dic
     }
 
 
-def _plan_from_knots(planner: Planner, req, tf: float, A: np.ndarray, sc: Scored) -> dict:
-    """A Plan-like dict on the planner's grid (to warm-start it from CMA-ES)."""
+def _warm_start_from_knots(planner: Planner, req, tf: float, A: np.ndarray, sc: Scored):
+    """A warm start on the planner's grid from CMA-ES knots (handed in: the cold solver)."""
     N = planner.options.n_segments
     t = np.linspace(0.0, tf, N + 1)
     tk = np.linspace(0.0, tf, A.shape[1])
-    return {
-        "t": t.tolist(),
-        "stamp": req.stamp,
-        "states": {
-            n: np.interp(t, sc.t, sc.states[:, i]).tolist() for i, n in enumerate(STATE_NAMES)
-        },
-        "actuators": {
-            n: np.interp(t, tk, A[j]).tolist() for j, n in enumerate(planner.limits.names)
-        },
-    }
+    X = np.stack([np.interp(t, sc.t, sc.states[:, i]) for i in range(len(STATE_NAMES))])
+    Ak = np.stack([np.interp(t, tk, A[j]) for j in range(A.shape[0])])
+    return WarmStart(t, X, Ak, req.stamp, None, own=False)
 
 
 def run_validation(
@@ -206,12 +185,11 @@ def run_validation(
         f"{cm['evaluations']} evaluations, {cm['time']:.1f} s; {_berthing(sc_cm)}"
     )
 
-    def ours(previous, label):
-        planner.last = None
-        res = planner.plan(req, warm=previous is not None, previous=previous)
-        if res.plan is None:
+    def ours(previous: WarmStart | None, label):
+        res = planner.plan(req, warm_start=previous)
+        if res.trajectory is None:
             return {"status": res.status, "time": res.solve_time, "cost": math.inf}, None
-        A = np.stack([res.plan["actuators"][n] for n in planner.limits.names])
+        A = res.trajectory.actuators_for(planner.limits.names)
         sc = score(planner, req, res.tf, A, fine=True)
         log(
             f"planner ({label}): {res.status}, cost {sc.cost:.1f} (tf {res.tf:.1f} s + "
@@ -230,7 +208,9 @@ def run_validation(
         }, sc
 
     lin, sc_lin = ours(None, "linear guess")
-    warm, sc_warm = ours(_plan_from_knots(planner, req, cm["tf"], cm["A"], sc_cm), "from CMA-ES")
+    warm, sc_warm = ours(
+        _warm_start_from_knots(planner, req, cm["tf"], cm["A"], sc_cm), "from CMA-ES"
+    )
     diff = None
     if sc_warm is not None:
         t = np.linspace(0, 1, 400)

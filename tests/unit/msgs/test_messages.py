@@ -14,14 +14,10 @@ import pytest
 import berth_msgs_json as bmj
 from berth_msgs_json import (
     Checks,
-    KinematicState,
     MessageError,
     Plan,
-    PlanOptions,
-    PlanRequest,
     PlanStatus,
-    Pose2D,
-    ShipState,
+    SolverInfo,
     States,
     Wind,
     decode,
@@ -42,8 +38,6 @@ generate_main = generate.main
 EXAMPLES = {
     Plan: examples.example_plan,
     PlanStatus: examples.example_plan_status,
-    PlanRequest: examples.example_plan_request,
-    ShipState: examples.example_ship_state,
     Wind: examples.example_wind,
 }
 
@@ -124,19 +118,11 @@ def test_construction_normalises_and_validates() -> None:
         plan.tf = 3.0  # type: ignore[misc]
 
 
-def test_parts_and_options() -> None:
-    req = examples.example_plan_request()
-    assert req.options == PlanOptions(n_segments=50, speed_limit=True, objective="min_time")
-    data = json.loads(encode(req))
-    assert data["options"] == {"n_segments": 50, "speed_limit": True, "objective": "min_time"}
-    no_goal = PlanRequest(**{**req.__dict__, "goal": None, "options": PlanOptions()})
-    data = json.loads(encode(no_goal))
-    assert "goal" not in data and data["options"] == {}
-    data["goal"] = None
-    assert decode(json.dumps(data)) == no_goal
-    assert KinematicState.from_dict(data["start"]) == req.start
-    assert Pose2D.from_dict({"x": 1, "y": 2, "psi": 3}) == Pose2D(x=1.0, y=2.0, psi=3.0)
-    assert States.from_dict(to_dict(examples.example_plan(2).states)).x[0] == 24.0
+def test_parts_from_dict() -> None:
+    plan = examples.example_plan(2)
+    assert States.from_dict(to_dict(plan.states)).x[0] == 24.0
+    assert SolverInfo.from_dict(to_dict(plan.solver)) == plan.solver
+    assert Checks.from_dict(to_dict(plan.checks)) == plan.checks
 
 
 def test_checks_extra_keys_kept() -> None:
@@ -228,6 +214,7 @@ PLAN_CASES = [
     ("missing checks.inside_port", _delete("checks.inside_port"), "checks.inside_port",
      "missing field"),
     ("missing problem", _delete("problem"), "problem", "missing field"),
+    ("missing frame", _delete("frame"), "frame", "missing field"),
     ("unknown field", _set("tff", 1.0), "tff", "unknown field"),
     ("unknown nested", _set("wind.gust", 1.0), "wind.gust", "unknown field"),
     ("unknown state", _set("states.z", [0.0] * 5), "states.z", "unknown field"),
@@ -308,32 +295,6 @@ def test_plan_rejections(mutate, field: str, reason: str) -> None:
     _reject(data, field, reason)
 
 
-REQUEST_CASES = [
-    ("missing start.r", _delete("start.r"), "start.r", "missing field"),
-    ("missing options", _delete("options"), "options", "missing field"),
-    ("unknown option", _set("options.horizon", 3), "options.horizon", "unknown field"),
-    ("n_segments 1", _set("options.n_segments", 1), "options.n_segments", "must be >= 2"),
-    ("n_segments bool", _set("options.n_segments", True), "options.n_segments",
-     "expected an integer, got boolean"),
-    ("n_segments float", _set("options.n_segments", 40.5), "options.n_segments",
-     "expected an integer"),
-    ("max_solve_time 0", _set("options.max_solve_time", 0), "options.max_solve_time",
-     "must be > 0"),
-    ("speed_limit text", _set("options.speed_limit", "yes"), "options.speed_limit",
-     "expected a boolean"),
-    ("speed_limit null", _set("options.speed_limit", None), "options.speed_limit",
-     "expected a boolean, got null"),
-    ("objective", _set("options.objective", "fast"), "options.objective", "must be one of"),
-    ("solver empty", _set("options.solver", ""), "options.solver", "must not be empty"),
-    ("goal incomplete", _delete("goal.psi"), "goal.psi", "missing field"),
-    ("goal with speed", _set("goal.u", 0.0), "goal.u", "unknown field"),
-    ("goal not object", _set("goal", [1, 2, 3]), "goal", "expected an object"),
-    ("inf start", _set("start.u", INF), "start.u", "not a finite number"),
-    ("negative wind", _set("wind.speed", -1), "wind.speed", "must be >= 0"),
-    ("empty ship", _set("ship", ""), "ship", "must not be empty"),
-    ("missing request_id", _delete("request_id"), "request_id", "missing field"),
-]  # fmt: skip
-
 STATUS_CASES = [
     ("status", _set("status", "done"), "status", "must be one of"),
     ("optimal without tf", _set("tf", None), "tf", "required when status is 'optimal'"),
@@ -346,35 +307,20 @@ STATUS_CASES = [
     ("unknown", _set("plan", {}), "plan", "unknown field"),
 ]  # fmt: skip
 
-STATE_CASES = [
-    ("missing psi", _delete("psi"), "psi", "missing field"),
-    ("missing frame", _delete("frame"), "frame", "missing field"),
-    ("frame enu", _set("frame", "map"), "frame", "must be one of 'mmg_earth'"),
-    ("inf x", _set("x", INF), "x", "not a finite number"),
-    ("nan stamp", _set("stamp", NAN), "stamp", "not a finite number"),
-    ("bool r", _set("r", False), "r", "expected a number, got boolean"),
-    ("wrong schema", _set("schema", "berth_msgs_json/Wind/1"), "schema", "expected"),
-]  # fmt: skip
-
 WIND_CASES = [
     ("negative speed", _set("speed", -1e-9), "speed", "must be >= 0"),
     ("inf direction", _set("direction", INF), "direction", "not a finite number"),
     ("bool speed", _set("speed", True), "speed", "expected a number, got boolean"),
     ("missing speed", _delete("speed"), "speed", "missing field"),
     ("degrees key", _set("direction_deg", 45), "direction_deg", "unknown field"),
+    ("wrong schema", _set("schema", "berth_msgs_json/PlanStatus/1"), "schema", "expected"),
 ]  # fmt: skip
 
 
 @pytest.mark.parametrize(
     ("cls", "mutate", "field", "reason"),
-    [(PlanRequest, *c[1:]) for c in REQUEST_CASES]
-    + [(PlanStatus, *c[1:]) for c in STATUS_CASES]
-    + [(ShipState, *c[1:]) for c in STATE_CASES]
-    + [(Wind, *c[1:]) for c in WIND_CASES],
-    ids=[f"PlanRequest-{c[0]}" for c in REQUEST_CASES]
-    + [f"PlanStatus-{c[0]}" for c in STATUS_CASES]
-    + [f"ShipState-{c[0]}" for c in STATE_CASES]
-    + [f"Wind-{c[0]}" for c in WIND_CASES],
+    [(PlanStatus, *c[1:]) for c in STATUS_CASES] + [(Wind, *c[1:]) for c in WIND_CASES],
+    ids=[f"PlanStatus-{c[0]}" for c in STATUS_CASES] + [f"Wind-{c[0]}" for c in WIND_CASES],
 )
 def test_other_rejections(cls: type, mutate, field: str, reason: str) -> None:
     data = _fresh(cls)
@@ -415,8 +361,8 @@ def test_bad_documents(text: str | bytes, field: str, reason: str) -> None:
 def test_expected_type() -> None:
     wind_text = encode(examples.example_wind())
     _reject(wind_text, "schema", "expected 'berth_msgs_json/Plan/1', got", expected=Plan)
-    with pytest.raises(MessageError, match=r"^schema: expected 'berth_msgs_json/ShipState/1'"):
-        ShipState.from_dict(json.loads(wind_text))
+    with pytest.raises(MessageError, match=r"^schema: expected 'berth_msgs_json/PlanStatus/1'"):
+        PlanStatus.from_dict(json.loads(wind_text))
     with pytest.raises(TypeError):
         decode(wind_text, dict)  # type: ignore[arg-type]
     with pytest.raises(TypeError):

@@ -3,22 +3,25 @@
 #   fuekiyuta-19/hard_ware general_python/datalist/input_CSV_VR/
 #     principal_particulars_cement.csv, MMG_params_cement.csv (commit 59e02b1);
 #   model form: Fortran module Takaoki_VR_vector_input (MMG_LowSpeed_VR_model).
-# Restated in ../shared/spec/ship_model.md §2-§8, §11. Angles in the file are in the unit named
-# by each actuator's `unit`; model coefficients use radians.
+# Formulas and coefficient sources: docs/ship_model.md (repository root). Angles in the file are
+# in the unit named by each actuator's `unit`; model coefficients use radians.
 name: A
 description: Takaoki 3 m model ship (VecTwin rudders, fixed-pitch propeller, bow thruster)
 principal:
   L: 3.0            # m, length between perpendiculars
   B: 0.4843         # m
   d: 0.1721         # m, draft
-  m_nd: 0.158065626 # m / (0.5 rho L^2 d); implies 122.2 kg (spec §14.1: verify on the real model)
-  xG_nd: 0.03119    # x_G / L (copied from Esso Osaka in the published CSV, spec §14.1)
+  m_nd: 0.158065626 # m / (0.5 rho L^2 d); implies 122.2 kg (verify on the real model;
+                    # docs/ship_model.md, "Data caveats")
+  xG_nd: 0.03119    # x_G / L (copied from Esso Osaka in the published CSV;
+                    # docs/ship_model.md, "Data caveats")
   rho: 998.0        # kg/m^3, fresh water
 added_mass:
   mx_nd: 0.013809336
   my_nd: 0.200863073
   IJ_nd: 0.031384856   # (I_zG + J_z) / (0.5 rho L^4 d)
-hull:                  # Yoshimura et al. 2009 unified low-speed form (spec §3)
+hull:                  # Yoshimura et al. 2009 unified low-speed form
+                       # (docs/ship_model.md, "Hull forces")
   X0F: -0.022745466
   X0A: -0.021264937
   Xvr: -0.05182033
@@ -40,9 +43,10 @@ propeller:
   thrust_deduction_sway: [0.776, -0.024, 1.558] # d0, d1, d2
   KT: [0.2794, -0.1279, -0.285]         # J >= 0
   KT_2nd: [0.2869, 0.2109, 0.4338]      # J < 0
-  sP_sign: -1.0   # s_P = v' + sP_sign * x'_P r'; the published code subtracts (spec §14.3)
+  sP_sign: -1.0   # s_P = v' + sP_sign * x'_P r'; the published code subtracts
+                  # (docs/ship_model.md, "Propeller")
 rudder:
-  model: vectwin   # Kang et al. 2008 style, lab regressions (spec §5.2)
+  model: vectwin   # Kang et al. 2008 style, lab regressions (docs/ship_model.md, "Rudders")
   A_R: 0.0079662   # m^2, one blade
   aspect: 1.307692308
   x_R: -1.5694     # m
@@ -51,7 +55,8 @@ rudder:
   f: [0.016, 1.69, -1.179]
   f_clip: [0.016, 0.60556]
   g: [-0.159, -1.065, 1.01]
-  g_clip: [-0.4344, -0.159]   # clip as written (the published Fortran has a bug here, spec §5.2)
+  g_clip: [-0.4344, -0.159]   # clip as written (the published Fortran has a bug here;
+                              # docs/ship_model.md, "Rudders")
   wake_S: [0.665, 0.19, 0.051, -0.095]
   wake_P: [0.665, -0.19, 0.051, 0.095]
   neutral_S: [0.015, -0.164]
@@ -83,7 +88,8 @@ bow_thruster:
   aY: [0.2352, -12.701, 67.116]
   aN: [0.2231, -6.5716, 79.614]
   u_max: 0.651    # m/s, no bow-thruster force above this surge speed
-wind:             # Fujiwara et al. 1998 geometry; SUBSTITUTE: Esso Osaka copy (spec §7, §14.2)
+wind:             # Fujiwara et al. 1998 geometry; SUBSTITUTE: Esso Osaka copy
+                  # (docs/ship_model.md, "Wind")
   rho_air: 1.220
   A_T: 0.13544
   A_L: 0.52038
@@ -93,7 +99,8 @@ wind:             # Fujiwara et al. 1998 geometry; SUBSTITUTE: Esso Osaka copy (
   H_BR: 0.294
   H_C: 0.10359
   B_W: 0.48925
-actuators:        # physical ranges and rates: pyshipsim defaults and Takaoki logs (spec §8)
+actuators:        # physical ranges and rates: pyshipsim defaults and Takaoki logs
+                  # (docs/ship_model.md, "Actuators")
   delta_port: {unit: deg, range: [-105.0, 35.0], rate: 20.0, lag: 0.1}
   delta_stbd: {unit: deg, range: [-35.0, 105.0], rate: 20.0, lag: 0.1}
   n_prop: {unit: rps, range: [0.0, 20.0], rate: 20.0, lag: 0.1, fixed: 10.0}
@@ -118,6 +125,7 @@ saturation:
       n_bt: [0.75, 0.75]
 domain:
   # Scale lambda from the paper's "0.75 m/s corresponds to about 10 knots full scale":
-  # sqrt(lambda) = 0.75 / (10 * 0.5144) -> lambda = 1/47.0 (planner_notes §5).
+  # sqrt(lambda) = 0.75 / (10 * 0.5144) -> lambda = 1/47.0 (docs/ship_model.md, "Ship domain").
   lambda: 0.021258
-  W: 7.5          # m, minimum passage width: east slip of Inukai pond (spec §10, substitute)
+  W: 7.5          # m, minimum passage width: east slip of Inukai pond (substitute;
+                  # docs/ship_model.md, "Ship domain")

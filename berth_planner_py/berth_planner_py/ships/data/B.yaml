@@ -4,7 +4,7 @@
 #   NAOE-5thLab/mmg-1p1r-simulator pyshipsim/obj_ship_mmg/mmg_esso_3m/f2py/
 #     mmg_esso_osaka_verctor_input.f90, inputfile/MMG_params_EssoOsaka3m.csv,
 #     principal_particulars_EssoOsaka3m.csv.
-# Restated in ../shared/spec/ship_model.md §2-§8, §11.
+# Formulas and coefficient sources: docs/ship_model.md (repository root).
 name: B
 description: Esso Osaka 3 m model ship (single rudder, fixed-pitch propeller; underactuated)
 principal:
@@ -47,7 +47,8 @@ propeller:
   C7: 0.330
   C10: -0.233
 rudder:
-  model: single    # Yoshimura low-speed form with Fujii lift slope (spec §5.1)
+  model: single    # Yoshimura low-speed form with Fujii lift slope
+                   # (docs/ship_model.md, "Rudders")
   A_R: 0.01063
   aspect: 1.539
   x_R: -1.5        # m
@@ -71,7 +72,7 @@ wind:
   H_BR: 0.294
   H_C: 0.10359
   B_W: 0.48925
-actuators:        # pyshipsim defaults (spec §8)
+actuators:        # pyshipsim defaults (docs/ship_model.md, "Actuators")
   delta: {unit: deg, range: [-35.0, 35.0], rate: 20.0, lag: 0.1}
   n_prop: {unit: rps, range: [-20.0, 20.0], rate: 20.0, lag: 0.1}
 saturation:

@@ -11,6 +11,7 @@ from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from nav_msgs.msg import Odometry, Path
 
 from berth_planner_py import frames
+from berth_planner_py.trajectory import Trajectory
 
 # lab order of the planner's state vector
 IX, IU, IY, IV, IPSI, IR = range(6)
@@ -95,19 +96,17 @@ def mmg_wind_to_msg(speed: float, direction: float, stamp: float, frame_id: str)
     return msg
 
 
-def plan_to_path(plan: dict, frame_id: str) -> Path:
-    """A Plan dict (MMG earth frame) -> nav_msgs/Path in ENU, one pose per knot, stamped
+def plan_to_path(plan: Trajectory, frame_id: str) -> Path:
+    """A trajectory (MMG earth frame) -> nav_msgs/Path in ENU, one pose per knot, stamped
     with the knot's absolute time."""
-    s = plan["states"]
-    xs, ys, yaws = frames.mmg_pose_to_enu(s["x"], s["y"], s["psi"])
+    xs, ys, yaws = frames.mmg_pose_to_enu(plan.state("x"), plan.state("y"), plan.state("psi"))
     qx, qy, qz, qw = frames.yaw_to_quaternion(yaws)
-    stamp0 = float(plan["stamp"])
     path = Path()
-    path.header.stamp = sec_to_stamp(stamp0)
+    path.header.stamp = sec_to_stamp(plan.stamp)
     path.header.frame_id = frame_id
-    for k, tk in enumerate(plan["t"]):
+    for k, tk in enumerate(plan.knot_times()):
         ps = PoseStamped()
-        ps.header.stamp = sec_to_stamp(stamp0 + float(tk))
+        ps.header.stamp = sec_to_stamp(float(tk))
         ps.header.frame_id = frame_id
         ps.pose.position.x, ps.pose.position.y = float(xs[k]), float(ys[k])
         ps.pose.orientation.x, ps.pose.orientation.y = float(qx[k]), float(qy[k])

@@ -21,15 +21,22 @@ import time
 from pathlib import Path
 
 import numpy as np
-import shapely
 
+from berth_msgs_json import MessageError, Plan, decode
+from berth_planner_py.acceptance import (
+    DOCKING_ACCEPTANCE,
+    clearance,
+    hull_polygons,
+    is_berthed,
+    terminal_error,
+)
 from berth_planner_py.closed_loop import LoopResult
 from berth_planner_py.errors import InputError
-from berth_planner_py.frames import wrap_angle
+from berth_planner_py.plan_message import from_message
 from berth_planner_py.planner import Planner
-from berth_planner_py.port import ship_outline
-from berth_planner_py.problem import DOCKING_ACCEPTANCE, PlannerOptions
+from berth_planner_py.problem import PlannerOptions
 from berth_planner_py.studies.cases import PAPER_CASES
+from berth_planner_py.trajectory import Trajectory
 
 from . import conversions as conv
 
@@ -111,7 +118,7 @@ class _Monitor:
         self.bag, self.goal = bag, goal
         self.t: list[float] = []
         self.states: list[tuple[float, ...]] = []
-        self.plans: list[dict] = []
+        self.plans: list[Trajectory] = []
         for topic, dtype in TOPICS.items():
             bag.add_topic(topic, dtype)
         n = self.node
@@ -137,31 +144,16 @@ class _Monitor:
     def _plan(self, msg) -> None:
         self.bag.write("plan", msg)
         try:
-            self.plans.append(json.loads(msg.data))
-        except ValueError:
+            self.plans.append(from_message(decode(msg.data, Plan)))
+        except MessageError:
             pass
 
     def errors(self) -> dict | None:
-        if not self.states:
-            return None
-        x, u, y, v, psi, r = self.states[-1]
-        g = self.goal
-        return {
-            "position": math.hypot(x - g.x, y - g.y),
-            "heading": abs(float(wrap_angle(psi - g.psi))),
-            "speed": math.hypot(u, v),
-            "yaw_rate": abs(r),
-        }
+        """The last state's ``acceptance.terminal_error`` (None before any state)."""
+        return terminal_error(self.states[-1], self.goal) if self.states else None
 
     def berthed(self) -> bool:
-        e = self.errors()
-        tol = DOCKING_ACCEPTANCE
-        return e is not None and (
-            e["position"] <= tol.position
-            and e["heading"] <= tol.heading
-            and e["speed"] <= tol.speed
-            and e["yaw_rate"] <= tol.yaw_rate
-        )
+        return bool(self.states) and is_berthed(self.states[-1], self.goal)
 
     def spin(self, seconds: float) -> None:
         end = time.monotonic() + seconds
@@ -334,21 +326,10 @@ def _summary(
     time_scale: float,
 ) -> dict:
     S = np.array(monitor.states) if monitor.states else np.zeros((0, 6))
-    boundary = planner.port.water.exterior
-    clear = (
-        [
-            float(
-                boundary.distance(
-                    shapely.Polygon(ship_outline(s[0], s[2], s[4], planner.L, planner.B))
-                )
-            )
-            * (1 if planner.port.water.contains(shapely.Point(s[0], s[2])) else -1)
-            for s in S[:: max(1, len(S) // 400)]
-        ]
-        if len(S)
-        else []
-    )
-    solve = [p.get("solver", {}).get("solve_time", float("nan")) for p in monitor.plans]
+    sample = S[:: max(1, len(S) // 400)]
+    hulls = hull_polygons(planner.L, planner.B, sample)
+    clear = clearance(planner.port.water, hulls).tolist() if len(S) else []
+    solve = [p.solver.solve_time for p in monitor.plans]
     tol = DOCKING_ACCEPTANCE
     return {
         "berthed": reason == "berthed",

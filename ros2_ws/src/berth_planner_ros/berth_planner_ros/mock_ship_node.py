@@ -3,7 +3,7 @@
 Integrates the planner's ship model (optionally with scaled hull coefficients) with the
 physical actuator lag; the commands come from the plans on ``plan`` by time: each plan is
 followed from its ``stamp`` (this node's simulation time, which is what it stamps ``odom``
-with) until the next one starts (``closed_loop.schedule``: a plan that has not started yet
+with) until the next one starts (``following.schedule``: a plan that has not started yet
 is kept until then), and the last command is held after a plan ends. Publishes ``odom``
 (pose ENU, twist FLU) and ``wind`` (true wind velocity in ENU) at ``rate`` Hz; ``noise``
 adds Gaussian measurement noise to the published odometry (the ship itself is not
@@ -14,24 +14,25 @@ with ``use_sim_time``: then ``time_scale`` != 1 runs the whole graph faster than
 
 from __future__ import annotations
 
-import json
 import math
 import sys
 
 import numpy as np
 from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
 from berth_msgs_json import MessageError, Plan, decode
-from berth_planner_py.closed_loop import follow_plan, schedule
+from berth_planner_py.following import follow_plan, schedule
+from berth_planner_py.plan_message import from_message
 from berth_planner_py.ships import build_model
 from berth_planner_py.simulate import limits, simulate
+from berth_planner_py.trajectory import Trajectory
 
 from . import conversions as conv
+from .params import declare
 from .planner_node import latched_qos
 from .runtime import run_node
 
@@ -59,7 +60,10 @@ def measured_state(x, sigma, rng: np.random.Generator) -> np.ndarray:
 class MockShipNode(Node):
     def __init__(self) -> None:
         super().__init__("mock_ship")
-        p = self._declare
+
+        def p(name, default, description):
+            return declare(self, name, default, description)
+
         self.ship = p("ship", "A", "ship model: 'A' or 'B'")
         start = p(
             "initial_state",
@@ -103,9 +107,9 @@ class MockShipNode(Node):
         self.x = np.array(start, dtype=float)
         self.a = self.lim.neutral()
         self.hold = self.a.copy()
-        self.plan: dict | None = None
+        self.plan: Trajectory | None = None
         # plans that start later (ascending stamps), each followed from its stamp on
-        self.pending: list[dict] = []
+        self.pending: list[Trajectory] = []
         dt_sim = self.time_scale / self.rate
         self.n_sub = max(1, math.ceil(dt_sim / MAX_SIM_STEP))
         self.h = dt_sim / self.n_sub
@@ -122,13 +126,9 @@ class MockShipNode(Node):
             f"{self.wind_speed} m/s from {self.wind_direction} rad"
         )
 
-    def _declare(self, name, default, description):
-        desc = ParameterDescriptor(description=description)
-        return self.declare_parameter(name, default, desc).value
-
     def _on_plan(self, msg: String) -> None:
         try:
-            plan = decode(msg.data, Plan)
+            plan = from_message(decode(msg.data, Plan))
         except MessageError as exc:
             self.get_logger().warning(
                 f"ignoring a malformed plan ({exc}); keeping the previous one"
@@ -137,23 +137,22 @@ class MockShipNode(Node):
         if plan.status not in ("optimal", "feasible"):
             self.get_logger().warning(f"ignoring plan {plan.plan_id} with status {plan.status}")
             return
-        if set(plan.actuators) != set(self.lim.names):
+        if set(plan.actuator_names) != set(self.lim.names):
             self.get_logger().warning(
                 f"ignoring plan {plan.plan_id}: actuators "
-                f"{sorted(plan.actuators)} are not {self.lim.names}"
+                f"{sorted(plan.actuator_names)} are not {self.lim.names}"
             )
             return
-        doc = json.loads(msg.data)
-        if doc["stamp"] > self.t_sim:  # planned for a future instant: switch then
+        if plan.stamp > self.t_sim:  # planned for a future instant: switch then
             # a pending plan that starts earlier is still followed until this one starts:
             # the planner predicted this plan's start state along it
-            self.pending = schedule(self.pending, doc)
+            self.pending = schedule(self.pending, plan)
             self.get_logger().info(
                 f"plan {plan.plan_id} starts in "
-                f"{doc['stamp'] - self.t_sim:.1f} s (tf={plan.tf:.1f} s)"
+                f"{plan.stamp - self.t_sim:.1f} s (tf={plan.tf:.1f} s)"
             )
         else:
-            self.plan, self.pending = doc, []
+            self.plan, self.pending = plan, []
             self.get_logger().info(f"following plan {plan.plan_id} (tf={plan.tf:.1f} s)")
 
     def _step(self) -> None:
@@ -169,11 +168,9 @@ class MockShipNode(Node):
         self._publish()
 
     def _advance(self) -> None:
-        while self.pending and self.t_sim >= self.pending[0]["stamp"]:
+        while self.pending and self.t_sim >= self.pending[0].stamp:
             self.plan = self.pending.pop(0)
-            self.get_logger().info(
-                f"following plan {self.plan['plan_id']} (tf={self.plan['tf']:.1f} s)"
-            )
+            self.get_logger().info(f"following plan {self.plan.plan_id} (tf={self.plan.tf:.1f} s)")
         t = self.t_sim + self.h * np.arange(self.n_sub)
         if self.plan is not None:
             C = follow_plan(self.plan, self.lim.names, self.lim.lag, t)

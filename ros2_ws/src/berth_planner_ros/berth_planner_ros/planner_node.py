@@ -24,11 +24,9 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
-import shapely
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from nav_msgs.msg import Odometry, Path
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.clock import Clock, ClockType
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
@@ -37,14 +35,18 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
-from berth_msgs_json import MessageError, Plan, PlanStatus, encode, from_dict
-from berth_planner_py.closed_loop import active_plan_index, predict, schedule
+from berth_msgs_json import MessageError, PlanStatus, encode
 from berth_planner_py.domain import domain_vertices
-from berth_planner_py.planner import Planner, PlanResult
+from berth_planner_py.errors import InputError
+from berth_planner_py.following import active_plan, predict, schedule
+from berth_planner_py.plan_message import to_message
+from berth_planner_py.planner import Planner
 from berth_planner_py.port import DockingPose
 from berth_planner_py.problem import PlannerOptions
+from berth_planner_py.trajectory import PlanResult, Trajectory, WarmStart
 
 from . import conversions as conv
+from .params import declare
 from .runtime import run_node
 
 #: Node-clock seconds between periodic replans after one that failed (replan_period else).
@@ -80,7 +82,10 @@ class PlannerNode(LifecycleNode):
 
     def __init__(self) -> None:
         super().__init__("berth_planner")
-        p = self._declare
+
+        def p(name, default, description, bounds=None):
+            return declare(self, name, default, description, bounds)
+
         self.autostart = p("autostart", True, "configure and activate by itself at start")
         self.ship = p("ship", "A", "ship model: 'A' or 'B'")
         self.n_segments = p("n_segments", 30, "number of shooting segments of the NLP", (2, 400))
@@ -126,8 +131,10 @@ class PlannerNode(LifecycleNode):
             (0.0, 3600.0),
         )
         self.planner: Planner | None = None
-        # the plans published, as a follower switches between them (closed_loop.schedule)
-        self._published: list[dict] = []
+        # the plans published, as a follower switches between them (following.schedule)
+        self._published: list[Trajectory] = []
+        self._last_valid: Trajectory | None = None  # the plan the ship follows
+        self._warm: WarmStart | None = None  # the last solution, to warm-start from
         self._lock = threading.Lock()
         self._odom: OdomSample | None = None
         self._wind: tuple[float, float] = (0.0, 0.0)
@@ -151,16 +158,6 @@ class PlannerNode(LifecycleNode):
             self._boot = self.create_timer(
                 0.0, self._autostart, callback_group=self._solve_group, clock=self._steady
             )
-
-    def _declare(self, name, default, description, bounds=None):
-        desc = ParameterDescriptor(description=description)
-        if bounds is not None and isinstance(default, int) and not isinstance(default, bool):
-            desc.integer_range = [IntegerRange(from_value=bounds[0], to_value=bounds[1], step=1)]
-        elif bounds is not None:
-            desc.floating_point_range = [
-                FloatingPointRange(from_value=float(bounds[0]), to_value=float(bounds[1]))
-            ]
-        return self.declare_parameter(name, default, desc).value
 
     # -- lifecycle ------------------------------------------------------------------
     def _autostart(self) -> None:
@@ -212,9 +209,8 @@ class PlannerNode(LifecycleNode):
                 clock=self._steady,
             )
         self._publish_markers()
-        last = self.planner.last_valid_plan
-        if last is not None:  # re-activated: the last valid plan is still the plan
-            self.plan_pub.publish(String(data=encode(from_dict(last, Plan))))
+        if self._last_valid is not None:  # re-activated: the last valid plan is still the plan
+            self.plan_pub.publish(String(data=encode(to_message(self._last_valid))))
         self.get_logger().info(
             "active: serving 'replan'"
             + (f", replanning every {self.replan_period:g} s" if self._timer is not None else "")
@@ -251,7 +247,8 @@ class PlannerNode(LifecycleNode):
         self._subs, self._pubs = [], []
         with self._lock:
             self._odom = None
-        self.planner = None  # the NLP and its solvers go with it
+        self.planner = None  # the NLP and its solvers go with it, and its plans
+        self._published, self._last_valid, self._warm = [], None, None
 
     # -- inputs -------------------------------------------------------------------
     def _now(self) -> float:
@@ -280,16 +277,13 @@ class PlannerNode(LifecycleNode):
         if not all(math.isfinite(v) for v in (x0, y0, psi)):
             self.get_logger().warning("ignoring berth_goal with non-finite values")
             return
-        dom = shapely.Polygon(domain_vertices(self.planner.dom, x0, y0, psi, 0.0, 0.0))
-        if not self.planner.port.water.contains(dom):
-            self.get_logger().warning(
-                f"ignoring berth_goal x0={x0:.2f}, y0={y0:.2f} m: the "
-                "ship domain there is not inside the water"
-            )
+        try:
+            with self._lock:
+                self.planner.set_goal(DockingPose(x0, y0, psi))
+                self._warm = None  # a new goal: start from the linear guess
+        except InputError as exc:
+            self.get_logger().warning(f"ignoring berth_goal x0={x0:.2f}, y0={y0:.2f} m: {exc}")
             return
-        with self._lock:
-            self.planner.goal = DockingPose(x0, y0, psi)
-            self.planner.last = None  # a new goal: start from the linear guess
         self.get_logger().info(f"berth goal set to x0={x0:.2f} y0={y0:.2f} psi={psi:.3f}")
         self._publish_markers()
 
@@ -322,7 +316,7 @@ class PlannerNode(LifecycleNode):
             has_odom = self._odom is not None
         if self.planner is None:  # cleaned up while the timer was due
             return
-        never = self.planner.last_valid_plan is None
+        never = self._last_valid is None
         # after a failed replan the ship follows an ageing plan: try again soon
         period = min(self.replan_period, RETRY_PERIOD) if self._last_failed else self.replan_period
         if not has_odom or (not never and self._now() - self._last_request < period):
@@ -353,19 +347,19 @@ class PlannerNode(LifecycleNode):
         self._last_request = now
         t0 = time.perf_counter()
         lead = 0.0
-        following = self.planner.last is not None  # a plan to follow and warm-start from
-        kept = self.planner.last_valid_plan
+        warm = self._warm
+        following = warm is not None  # a plan to follow and warm-start from
         try:
             req, lead = self._request(odom, wind)
             # while the ship follows a valid plan a replan gets the shorter budget: a long
             # solve leaves the ship on an old plan in open loop
-            res = self.planner.plan(
-                req, time_budget=(float(self.replan_solve_time) if following else None)
-            )
+            budget = float(self.replan_solve_time) if following else None
+            res = self.planner.plan(req, warm_start=warm, time_budget=budget)
         except Exception as exc:  # the node must survive any solver failure
             self.get_logger().error(f"planner raised: {exc!r}")
             res = PlanResult("failed", f"planner error: {exc}", solve_time=time.perf_counter() - t0)
         if res.ok:  # a rejection took no solve, a timeout says nothing about the next one
+            self._warm = res.warm_start  # a late plan too: it warm-starts the retry
             wall = time.perf_counter() - t0  # the solver's cost; the lead scales it
             late = self.lateness(odom.stamp + lead)
             if following:
@@ -376,7 +370,6 @@ class PlannerNode(LifecycleNode):
                 # the ship has followed its plan past this one's start for too long: its
                 # state is no longer the start this plan was made for. Keep the plan it
                 # follows (the solution still warm-starts the retry, RETRY_PERIOD later)
-                self.planner.last_valid_plan = kept
                 res = PlanResult(
                     "failed",
                     f"discarded: the plan would start {late:.1f} s "
@@ -440,7 +433,7 @@ class PlannerNode(LifecycleNode):
         pl = self.planner
         plans = self._published
         if plans:  # from the one followed at the odometry stamp on
-            plans = plans[int(active_plan_index([p["stamp"] for p in plans], [odom.stamp])[0]) :]
+            plans = plans[active_plan(plans, odom.stamp) :]
         x, a = predict(
             pl.model, pl.limits, odom.state, odom.stamp, lead, plans, pl.limits.neutral(), wind
         )
@@ -448,16 +441,18 @@ class PlannerNode(LifecycleNode):
 
     def _publish_result(self, res: PlanResult) -> PlanStatus:
         plan_id, tf, status, reason = "", None, res.status, res.reason
-        if res.ok and res.plan is not None:
+        traj = res.trajectory
+        if res.ok and traj is not None:
             try:
-                text = encode(from_dict(res.plan, Plan))
+                text = encode(to_message(traj))
             except MessageError as exc:
                 status, reason = "failed", f"plan did not validate: {exc}"
             else:
                 self.plan_pub.publish(String(data=text))
-                self._published = schedule(self._published[-3:], res.plan)
-                self.path_pub.publish(conv.plan_to_path(res.plan, self.map_frame))
-                plan_id, tf = res.plan["plan_id"], float(res.tf)
+                self._last_valid = traj
+                self._published = schedule(self._published[-3:], traj)
+                self.path_pub.publish(conv.plan_to_path(traj, self.map_frame))
+                plan_id, tf = traj.plan_id, traj.tf
         init = res.stats.get("init") if res.stats else None
         st = PlanStatus(
             plan_id=plan_id,
@@ -492,7 +487,7 @@ class PlannerNode(LifecycleNode):
         d.name = "berth_planner: plan"
         d.hardware_id = f"ship {self.ship}"
         d.message = f"{st.status}: {st.reason}"
-        last = self.planner.last_valid_plan
+        last = self._last_valid
         values = {
             "status": st.status,
             "reason": st.reason,
@@ -500,7 +495,7 @@ class PlannerNode(LifecycleNode):
             "solve_time": f"{st.solve_time:.3f}",
             "tf": "" if st.tf is None else f"{st.tf:.3f}",
             "replans": str(self.replans),
-            "last_valid_plan": "" if last is None else last["plan_id"],
+            "last_valid_plan": "" if last is None else last.plan_id,
         }
         d.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         arr.status = [d]

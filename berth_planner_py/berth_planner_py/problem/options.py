@@ -1,22 +1,20 @@
-"""What to solve: the planning problem as plain data (no CasADi here).
+"""Options that shape the NLP: one NLP is built per (ship, port, options).
 
-A :class:`PlannerConfig` fixes everything that shapes the NLP (ship, port, options): one
-NLP is built per config. A :class:`PlanRequest` carries what changes between solves
-(start state, goal pose, frozen wind, request time); it only sets parameters and bounds.
+See docs/nlp.md for what each option does to the formulation.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from .errors import InputError
-from .port import DockingPose
+from ..errors import InputError
 
 OBJECTIVES = ("min_time", "paper")
-SOLVERS = ("ipopt",)
+#: NLP solver backends (``solvers/``): IPOPT, and SciPy SLSQP (the benchmark baseline).
+SOLVERS = ("ipopt", "slsqp")
 CODEGEN = ("auto", "off")
 #: Collision formulations: "support" (the planner's: domain inside convex free regions),
 #: "winding" (the paper's literal winding-number test at the knots, as an inequality: a
@@ -33,7 +31,7 @@ class SpeedBand:
     with d = D / L (D distance to the berth point, m) and u = u_d * u_sN [m/s].
 
     u_sN is not given by the paper; 7.5 m/s is the value at which all six case starts and the
-    random generator's base state lie inside the band (planner_notes §4, docs/decisions.md).
+    random generator's base state lie inside the band (docs/nlp.md, "Speed band").
     """
 
     enabled: bool = True
@@ -52,61 +50,16 @@ class SpeedBand:
         return lo, hi
 
 
-#: Planning margin below the band's upper limit, as a fraction of that limit: a
-#: minimum-time plan rides the limit, and a ship tracking it with lagged actuators and model
-#: error would leave the band.
-BAND_MARGIN = 0.03
-#: A start above the band's upper limit (after a disturbance) must be back inside within
-#: this time [s]; the allowed excess decreases linearly from the start's own excess.
-BAND_RECOVERY_TIME = 15.0
-
-
-def band_allowance(excess0: float, t, margin=0.0):
-    """Allowed u - u_max [m/s] at times ``t`` [s] after the start when the start is
-    ``excess0`` above the band: linear recovery from max(excess0, 0) down to -margin [m/s,
-    scalar or per time] (numpy)."""
-    ramp = np.maximum(0.0, 1.0 - np.asarray(t, float) / BAND_RECOVERY_TIME)
-    margin = np.asarray(margin, float)
-    return np.maximum(excess0 + margin, 0.0) * ramp - margin
-
-
-#: A start whose ship domain reaches over land (a gust or a tracking error near the quay;
-#: the hull itself must be in the water) may exceed by that much plus
-#: DOMAIN_RECOVERY_SLACK [m] (a ship drifting toward the quay needs time to stop) for the
-#: first DOMAIN_RECOVERY_HOLD s, and by linearly less down to zero at DOMAIN_RECOVERY_TIME
-#: s. Without it, a domain outside the water at the start makes every replan infeasible and
-#: the ship keeps following an old plan toward the quay.
-DOMAIN_RECOVERY_SLACK = 0.05
-DOMAIN_RECOVERY_HOLD = 5.0
-DOMAIN_RECOVERY_TIME = 25.0
-
-
-def domain_allowance(excess0: float, t):
-    """Allowed excess [m] of the ship domain over the water's edge at times ``t`` [s] after
-    the start, for a start that exceeds by ``excess0`` [m] (0 when the start is inside)."""
-    if excess0 <= 0.0:
-        return np.zeros_like(np.asarray(t, float))
-    t = np.asarray(t, float)
-    ramp = np.clip(
-        (DOMAIN_RECOVERY_TIME - t) / (DOMAIN_RECOVERY_TIME - DOMAIN_RECOVERY_HOLD), 0.0, 1.0
-    )
-    return (excess0 + DOMAIN_RECOVERY_SLACK) * ramp
-
-
 @dataclass(frozen=True)
 class GoalTolerance:
     """Terminal tolerances of a plan: position [m], heading [rad], speeds u, v [m/s], yaw
-    rate [rad/s]. They are tighter than the docking acceptance (:data:`DOCKING_ACCEPTANCE`)
+    rate [rad/s]. They are tighter than the docking acceptance (``acceptance.DOCKING_ACCEPTANCE``)
     so that a ship following the plan under disturbances still docks."""
 
     position: float = 0.2
     heading: float = 0.04
     speed: float = 0.015
     yaw_rate: float = 0.005
-
-
-#: When a ship counts as berthed at the docking pose (closed loop, demo).
-DOCKING_ACCEPTANCE = GoalTolerance(position=0.3, heading=0.05, speed=0.02, yaw_rate=0.01)
 
 
 @dataclass(frozen=True)
@@ -180,46 +133,6 @@ class PlannerOptions:
 
     def to_dict(self) -> dict:
         return asdict(self)
-
-
-@dataclass(frozen=True)
-class PlanRequest:
-    """One planning request: start state (lab order x,u,y,v,psi,r), start actuator
-    positions (None: neutral), goal, wind frozen at the request time (speed m/s, direction
-    it blows from, rad), request time ``stamp`` [s]."""
-
-    start: tuple[float, ...]
-    goal: DockingPose
-    wind_speed: float = 0.0
-    wind_direction: float = 0.0
-    stamp: float = 0.0
-    start_actuators: tuple[float, ...] | None = None
-
-    def with_start(self, start, stamp: float) -> PlanRequest:
-        return replace(self, start=tuple(float(s) for s in start), stamp=stamp)
-
-
-def check_request(req: PlanRequest, n_act: int) -> None:
-    """Reject malformed requests with an error naming the field."""
-    from .ships.model import STATE_NAMES
-
-    if len(req.start) != 6:
-        raise InputError("start", "expected 6 values x,u,y,v,psi,r")
-    for name, v in zip(STATE_NAMES, req.start, strict=True):
-        if not _finite(v):
-            raise InputError(f"start.{name}", "not a finite number")
-    for name in ("x", "y", "psi"):
-        if not _finite(getattr(req.goal, name)):
-            raise InputError(f"goal.{name}", "not a finite number")
-    if not _finite(req.wind_speed) or req.wind_speed < 0:
-        raise InputError("wind.speed", "must be a finite, non-negative speed [m/s]")
-    if req.wind_speed > 30:
-        raise InputError("wind.speed", "above 30 m/s: outside the model's validity")
-    if not _finite(req.wind_direction):
-        raise InputError("wind.direction", "not a finite number")
-    if req.start_actuators is not None:
-        if len(req.start_actuators) != n_act or not all(map(_finite, req.start_actuators)):
-            raise InputError("start_actuators", f"expected {n_act} finite numbers")
 
 
 def _finite(v) -> bool:

@@ -1,0 +1,90 @@
+"""When a ship is where it should be: terminal errors, the berthed rule, clearance.
+
+One rule, written once (docs/nlp.md, "Verification"): a state is *within* a tolerance when
+its distance to the docking point, its heading error, its speed over ground through the
+water |(u, v)| and its yaw rate are each at most the tolerance's. A ship is **berthed** when
+its state is within :data:`DOCKING_ACCEPTANCE`; a plan's re-simulated end passes
+verification when it is within :func:`plan_end_tolerance` of the plan's goal tolerance.
+Clearance is the signed distance [m] of a polygon (ship domain or hull) from the water's
+boundary: positive inside the water, negative when it reaches over land.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import shapely
+
+from .domain import DomainParams, domain_vertices
+from .frames import wrap_angle
+from .port import DockingPose, ship_outline
+from .problem import GoalTolerance
+from .ships.model import IPSI, IR, IU, IV, IX, IY
+
+#: When a ship counts as berthed at the docking pose (closed loop, demo, validation).
+DOCKING_ACCEPTANCE = GoalTolerance(position=0.3, heading=0.05, speed=0.02, yaw_rate=0.01)
+
+
+def terminal_error(states, goal: DockingPose) -> dict:
+    """Errors of states (6,) or (n, 6) (lab order) from the docking pose at rest: position
+    [m], heading [rad, wrapped], speed |(u, v)| [m/s], yaw rate |r| [rad/s]; floats for
+    one state, arrays for many."""
+    s = np.asarray(states, float)
+    err = {
+        "position": np.hypot(s[..., IX] - goal.x, s[..., IY] - goal.y),
+        "heading": np.abs(wrap_angle(s[..., IPSI] - goal.psi)),
+        "speed": np.hypot(s[..., IU], s[..., IV]),
+        "yaw_rate": np.abs(s[..., IR]),
+    }
+    return {k: float(v) for k, v in err.items()} if s.ndim == 1 else err
+
+
+def within(err: dict, tol: GoalTolerance):
+    """The rule: every error of ``err`` (``terminal_error``) at most its tolerance (a bool,
+    or a bool array for many states)."""
+    return (
+        (err["position"] <= tol.position)
+        & (err["heading"] <= tol.heading)
+        & (err["speed"] <= tol.speed)
+        & (err["yaw_rate"] <= tol.yaw_rate)
+    )
+
+
+def is_berthed(state, goal: DockingPose, tol: GoalTolerance = DOCKING_ACCEPTANCE) -> bool:
+    """Whether a ship in ``state`` (6,) rests at ``goal`` (``DOCKING_ACCEPTANCE``)."""
+    return bool(within(terminal_error(state, goal), tol))
+
+
+def plan_end_tolerance(tol: GoalTolerance) -> GoalTolerance:
+    """The tolerance a plan's re-simulated end is verified against, from the plan's goal
+    tolerance: position and heading 5 % wider plus 1 cm and 1 mrad (the re-simulation's
+    own error); speed sqrt(2) x (the NLP bounds u and v separately) plus 1 mm/s; the yaw
+    rate is bounded by the NLP at the last knot and not checked again."""
+    return GoalTolerance(
+        position=tol.position * 1.05 + 0.01,
+        heading=tol.heading * 1.05 + 1e-3,
+        speed=np.sqrt(2) * tol.speed + 1e-3,
+        yaw_rate=math.inf,
+    )
+
+
+def domain_polygons(dom: DomainParams, states) -> np.ndarray:
+    """Ship-domain polygons (shapely array) of states (n, 6)."""
+    S = np.asarray(states, float).reshape(-1, 6)
+    return shapely.polygons(
+        domain_vertices(dom, S[:, IX], S[:, IY], S[:, IPSI], S[:, IU], S[:, IV])
+    )
+
+
+def hull_polygons(L: float, B: float, states) -> np.ndarray:
+    """Hull outlines (shapely array) of states (n, 6) of a ship L x B [m]."""
+    S = np.asarray(states, float).reshape(-1, 6)
+    return shapely.polygons(ship_outline(S[:, IX], S[:, IY], S[:, IPSI], L, B))
+
+
+def clearance(water, polygons) -> np.ndarray:
+    """Signed clearance [m] of each polygon from the water's boundary: the distance to it,
+    positive when the polygon is inside the water, negative otherwise."""
+    inside = shapely.contains(water, polygons)
+    return shapely.distance(water.boundary, polygons) * np.where(inside, 1.0, -1.0)

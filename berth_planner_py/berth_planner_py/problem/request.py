@@ -1,0 +1,95 @@
+"""What changes between solves: one planning request, and its checks.
+
+A :class:`PlanRequest` only sets parameters and bounds of the NLP (docs/nlp.md,
+"Overview"); bad requests are rejected with an :class:`~berth_planner_py.errors.InputError`
+naming the field.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import shapely
+
+from ..domain import DomainParams, domain_vertices
+from ..errors import InputError
+from ..port import DockingPose, Port, ship_outline
+from ..ships.model import IPSI, IR, IU, IV, IX, IY, STATE_NAMES
+
+#: Range of the low-speed model (docs/ship_model.md, "State and frames"): |u|, |v| [m/s],
+#: |r| [rad/s] of a start.
+START_SPEED_RANGE = (1.5, 1.0, 0.5)
+
+
+@dataclass(frozen=True)
+class PlanRequest:
+    """One planning request: start state (lab order x,u,y,v,psi,r), start actuator
+    positions (None: neutral), goal, wind frozen at the request time (speed m/s, direction
+    it blows from, rad), request time ``stamp`` [s]."""
+
+    start: tuple[float, ...]
+    goal: DockingPose
+    wind_speed: float = 0.0
+    wind_direction: float = 0.0
+    stamp: float = 0.0
+    start_actuators: tuple[float, ...] | None = None
+
+    def with_start(self, start, stamp: float) -> PlanRequest:
+        return replace(self, start=tuple(float(s) for s in start), stamp=stamp)
+
+
+def check_request(req: PlanRequest, n_act: int) -> None:
+    """Reject malformed requests with an error naming the field."""
+    if len(req.start) != 6:
+        raise InputError("start", "expected 6 values x,u,y,v,psi,r")
+    for name, v in zip(STATE_NAMES, req.start, strict=True):
+        if not _finite(v):
+            raise InputError(f"start.{name}", "not a finite number")
+    for name in ("x", "y", "psi"):
+        if not _finite(getattr(req.goal, name)):
+            raise InputError(f"goal.{name}", "not a finite number")
+    if not _finite(req.wind_speed) or req.wind_speed < 0:
+        raise InputError("wind.speed", "must be a finite, non-negative speed [m/s]")
+    if req.wind_speed > 30:
+        raise InputError("wind.speed", "above 30 m/s: outside the model's validity")
+    if not _finite(req.wind_direction):
+        raise InputError("wind.direction", "not a finite number")
+    if req.start_actuators is not None:
+        if len(req.start_actuators) != n_act or not all(map(_finite, req.start_actuators)):
+            raise InputError("start_actuators", f"expected {n_act} finite numbers")
+
+
+def check_in_port(req: PlanRequest, port: Port, dom: DomainParams, L: float, B: float) -> None:
+    """Reject a start whose hull is not inside the water, a goal whose ship domain at rest
+    is not, and a start outside the low-speed model's range (``START_SPEED_RANGE``)."""
+    s = req.start
+    hull = shapely.Polygon(ship_outline(s[IX], s[IY], s[IPSI], L, B))
+    if not port.water.contains(hull):
+        raise InputError(
+            "start",
+            f"the ship at x={s[IX]:.2f}, y={s[IY]:.2f} m is not inside the port's water",
+        )
+    check_goal(req.goal, port, dom)
+    u_max, v_max, r_max = START_SPEED_RANGE
+    if abs(s[IU]) > u_max or abs(s[IV]) > v_max or abs(s[IR]) > r_max:
+        raise InputError(
+            "start",
+            "speed outside the low-speed model's range "
+            f"(|u| <= {u_max:g} m/s, |v| <= {v_max:g} m/s, |r| <= {r_max:g} rad/s)",
+        )
+
+
+def check_goal(goal: DockingPose, port: Port, dom: DomainParams) -> None:
+    """Reject a docking pose whose ship domain at rest is not inside the water."""
+    domain = shapely.Polygon(domain_vertices(dom, goal.x, goal.y, goal.psi, 0.0, 0.0))
+    if not port.water.contains(domain):
+        raise InputError(
+            "goal",
+            f"the ship domain at the docking pose x={goal.x:.2f}, "
+            f"y={goal.y:.2f} m is not inside the port's water",
+        )
+
+
+def _finite(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)

@@ -1,0 +1,163 @@
+"""IPOPT backend (through CasADi's nlpsol): a cold and a warm-start solver on one NLP,
+sharing the compiled oracles (docs/nlp.md, "Solver and tolerances", "Warm start")."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import casadi as ca
+import numpy as np
+
+from ..compiled import oracle_library
+from ..problem import PlannerOptions
+from ..transcription import Transcription
+from .base import NlpInstance, SolveKind, SolveOutcome
+from .monitor import EarlyStop, StopMonitor
+
+#: IPOPT's return status (renamed where the monitor stopped it) -> how the solve ended.
+STATUS_KINDS = {
+    "Solve_Succeeded": SolveKind.CONVERGED,
+    "Solved_To_Acceptable_Level": SolveKind.ACCEPTABLE,
+    "Stopped_Early_Objective_Settled": SolveKind.SETTLED,
+    "Maximum_Wall_Time_Exceeded": SolveKind.LIMIT,
+    "Maximum_Iterations_Exceeded": SolveKind.LIMIT,
+    "Search_Direction_Becomes_Too_Small": SolveKind.LIMIT,
+    "Infeasible_Problem_Detected": SolveKind.INFEASIBLE,
+    "Restoration_Failed": SolveKind.INFEASIBLE,
+    "Local_Infeasibility": SolveKind.INFEASIBLE,
+}
+#: ``User_Requested_Stop`` by the monitor, renamed by the monitor's reason.
+STOP_STATUS = {
+    "deadline": "Maximum_Wall_Time_Exceeded",  # the deadline of the whole plan call
+    "settled": "Stopped_Early_Objective_Settled",
+}
+
+
+class _Callback(ca.Callback):
+    """IPOPT's iteration callback: asks the current :class:`StopMonitor` (IPOPT then
+    returns ``User_Requested_Stop``)."""
+
+    def __init__(self, nx: int, ng: int, n_p: int) -> None:
+        ca.Callback.__init__(self)
+        self._n = {"x": nx, "lam_x": nx, "g": ng, "lam_g": ng, "lam_p": n_p, "f": 1}
+        self.monitor = StopMonitor()
+        self.construct("solve_monitor", {})
+
+    def get_n_in(self) -> int:
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_name_in(self, i: int) -> str:
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i: int) -> str:
+        return "stop"
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(self._n.get(ca.nlpsol_out(i), 0), 1)
+
+    def eval(self, arg):
+        stop = self.monitor.step(
+            float(arg[1]),
+            lambda: np.asarray(arg[0]).ravel(),
+            lambda: np.asarray(arg[2]).ravel(),
+        )
+        return [1 if stop else 0]
+
+
+def ipopt_options(options: PlannerOptions, warm: bool) -> dict:
+    """IPOPT options of a cold (linear guess) or warm (a guess close to a solution) solve."""
+    opts = {
+        "ipopt.print_level": 0,
+        "ipopt.sb": "yes",
+        "ipopt.tol": 1e-6,
+        "ipopt.constr_viol_tol": 1e-6,
+        "ipopt.acceptable_tol": 1e-4,
+        "ipopt.acceptable_constr_viol_tol": 1e-5,
+        "ipopt.acceptable_iter": 8,
+        "ipopt.max_iter": options.max_iter,
+        "ipopt.max_wall_time": float(options.max_solve_time),
+        "ipopt.linear_solver": "mumps",
+        "ipopt.mu_strategy": "adaptive",
+        "ipopt.bound_relax_factor": 0.0,
+        "ipopt.hessian_approximation": options.hessian,
+        # L-BFGS: one factorisation of the KKT system extended by the low-rank update
+        # instead of Sherman-Morrison back-solves (~15 % less per iteration)
+        "ipopt.limited_memory_aug_solver": "extended",
+    }
+    if warm:
+        # primal warm start: a small fixed barrier, the guess kept close to its active
+        # bounds; no multipliers (measured: 3x fewer iterations than IPOPT's primal-dual
+        # warm start, docs/decisions.md "Warm start")
+        return opts | {
+            "ipopt.mu_strategy": "monotone",
+            "ipopt.mu_init": 1e-4,
+            "ipopt.bound_push": 1e-5,
+            "ipopt.bound_frac": 1e-5,
+        }
+    opts["ipopt.mu_init"] = 1e-2
+    if options.hessian == "limited-memory":
+        # LOQO's barrier rule: ~10 % fewer L-BFGS iterations than the quality function
+        # (with the exact Hessian: median 25 s against 5.3 s)
+        opts["ipopt.mu_oracle"] = "loqo"
+    return opts
+
+
+class IpoptBackend:
+    """IPOPT on one transcription's NLP, the oracles compiled to C when possible."""
+
+    name = "ipopt"
+
+    def __init__(self, tr: Transcription) -> None:
+        self.tr = tr
+        self.options = tr.options
+        self._solvers: dict[bool, ca.Function] = {}
+        self._library: str | None = None  # compiled oracles ("" once compiling failed)
+        self._callback = _Callback(tr.variables.nv, tr.constraints.size, tr.params.size)
+
+    def prepare(self, warm: bool) -> None:
+        self._solver(warm)
+
+    def _solver(self, warm: bool) -> ca.Function:
+        if warm not in self._solvers:
+            opts = {
+                "print_time": False,
+                "error_on_fail": False,
+                "iteration_callback": self._callback,
+                **ipopt_options(self.options, warm),
+            }
+            if self.tr.compiled and self._library is None:
+                exact = self.options.hessian == "exact"
+                self._library = oracle_library(self.tr.nlp, hessian=exact) or ""
+            key = "warm" if warm else "cold"
+            nlp = self._library or self.tr.nlp
+            self._solvers[warm] = ca.nlpsol(f"berth_{key}", "ipopt", nlp, opts)
+        return self._solvers[warm]
+
+    def solve(
+        self, instance: NlpInstance, deadline: float = math.inf, early_stop: EarlyStop | None = None
+    ) -> SolveOutcome:
+        solver = self._solver(instance.warm)
+        monitor = StopMonitor(deadline, early_stop, instance.lbg, instance.ubg)
+        self._callback.monitor = monitor
+        t0 = time.perf_counter()
+        sol = solver(
+            x0=instance.x0,
+            p=instance.p,
+            lbx=instance.lbx,
+            ubx=instance.ubx,
+            lbg=instance.lbg,
+            ubg=instance.ubg,
+        )
+        stats = solver.stats()
+        wall = time.perf_counter() - t0
+        x = np.asarray(sol["x"]).ravel()
+        status = stats.get("return_status", "unknown")
+        if status == "User_Requested_Stop" and monitor.reason in STOP_STATUS:
+            status = STOP_STATUS[monitor.reason]
+        kind = STATUS_KINDS.get(status, SolveKind.ERROR)
+        iterations = int(stats.get("iter_count", 0))
+        return SolveOutcome(x, status, kind, iterations, wall, monitor.verified_for(x))
