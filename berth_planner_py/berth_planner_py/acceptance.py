@@ -5,8 +5,9 @@ its distance to the docking point, its heading error, its speed over ground thro
 water |(u, v)| and its yaw rate are each at most the tolerance's. A ship is **berthed** when
 its state is within :data:`DOCKING_ACCEPTANCE`; a plan's re-simulated end passes
 verification when it is within :func:`plan_end_tolerance` of the plan's goal tolerance.
-Clearance is the signed distance [m] of a polygon (ship domain or hull) from the water's
-boundary: positive inside the water, negative when it reaches over land.
+Clearance is ``port.clearance``: the signed distance [m] of a polygon (ship domain or
+hull) from the water's boundary, positive inside the water, minus the depth it reaches
+into land otherwise.
 """
 
 from __future__ import annotations
@@ -18,12 +19,14 @@ import shapely
 
 from .domain import DomainParams, domain_vertices
 from .frames import wrap_angle
-from .port import DockingPose, ship_outline
+from .port import DockingPose, Port, clearance, ship_outline
 from .problem import GoalTolerance
 from .ships.model import IPSI, IR, IU, IV, IX, IY
 
-#: When a ship counts as berthed at the docking pose (closed loop, demo, validation).
-DOCKING_ACCEPTANCE = GoalTolerance(position=0.3, heading=0.05, speed=0.02, yaw_rate=0.01)
+#: When a ship counts as berthed at the docking pose (closed loop, demo, validation). It
+#: contains the end box of every plan (``GoalTolerance()``: 0.2 m, 0.04 rad, |u|, |v| <=
+#: 0.015 m/s, so |(u, v)| <= 0.0212 m/s, 0.005 rad/s), so a plan's end is a berthing.
+DOCKING_ACCEPTANCE = GoalTolerance(position=0.3, heading=0.05, speed=0.025, yaw_rate=0.01)
 
 
 def terminal_error(states, goal: DockingPose) -> dict:
@@ -83,8 +86,15 @@ def hull_polygons(L: float, B: float, states) -> np.ndarray:
     return shapely.polygons(ship_outline(S[:, IX], S[:, IY], S[:, IPSI], L, B))
 
 
-def clearance(water, polygons) -> np.ndarray:
-    """Signed clearance [m] of each polygon from the water's boundary: the distance to it,
-    positive when the polygon is inside the water, negative otherwise."""
-    inside = shapely.contains(water, polygons)
-    return shapely.distance(water.boundary, polygons) * np.where(inside, 1.0, -1.0)
+def min_clearance(port: Port, polygons) -> float:
+    """The smallest signed clearance [m] of ``polygons`` (shapely array) from the water's
+    boundary, ``port.clearance``'s: the distance to it when inside, minus the depth reached
+    into land otherwise (computed exactly for the polygon whose vertex reaches deepest)."""
+    polys = np.asarray(polygons)
+    covered = shapely.covers(port.water, polys)
+    if covered.all():
+        return float(np.min(shapely.distance(port.water.boundary, polys)))
+    out = polys[~covered]
+    depth = [np.max(shapely.distance(port.water, shapely.points(shapely.get_coordinates(p))))
+             for p in out]  # fmt: skip
+    return clearance(port, out[int(np.argmax(depth))])

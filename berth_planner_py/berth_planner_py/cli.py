@@ -83,6 +83,8 @@ def _options(args):
         kw["collision_avoidance"] = False
     if getattr(args, "hessian", None) is not None:
         kw["hessian"] = args.hessian
+    if getattr(args, "solver", None) is not None:
+        kw["solver"] = args.solver
     for name in ("halfplanes", "corridor_aspect"):
         if getattr(args, name, None) is not None:
             kw[name] = getattr(args, name)
@@ -298,6 +300,11 @@ def _add_planner_options(p: argparse.ArgumentParser) -> None:
         help="grow the free regions with ellipses this much longer along the "
         "route (1 = circles, the default)",
     )
+    from .problem import SOLVERS
+
+    p.add_argument(
+        "--solver", choices=SOLVERS, help="NLP solver backend: ipopt (default) or slsqp"
+    )
     _add_hessian(p)
 
 
@@ -484,7 +491,7 @@ def build_parser() -> argparse.ArgumentParser:
         default="1,2,3,4,5,6",
         help="cases for the SLSQP and winding-number baselines ('' = none)",
     )
-    p.add_argument("--baseline-cap", type=float, default=120.0, help="[s] per baseline solve")
+    p.add_argument("--baseline-cap", type=float, default=120.0, help="[s] per baseline plan")
     _add_hessian(p)
     p.add_argument(
         "--no-exact-reference",

@@ -12,7 +12,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .acceptance import DOCKING_ACCEPTANCE, clearance, domain_polygons, terminal_error, within
+from .acceptance import (
+    DOCKING_ACCEPTANCE,
+    domain_polygons,
+    min_clearance,
+    terminal_error,
+    within,
+)
 from .following import follow_plan
 from .planner import Planner
 from .problem import PlannerOptions
@@ -101,7 +107,7 @@ def run_closed_loop(
     T = np.array(T)
     dom = planner.dom
     step = max(1, round(0.5 / dt))
-    clear = clearance(planner.port.water, domain_polygons(dom, S[::step]))
+    clear = min_clearance(planner.port, domain_polygons(dom, S[::step]))
     st = np.array(solve_times) if solve_times else np.array([np.nan])
     summary = {
         "berthed": berthed,
@@ -120,7 +126,7 @@ def run_closed_loop(
             "p95": float(np.percentile(st, 95)),
             "max": float(np.max(st)),
         },
-        "min_clearance": float(np.min(clear)),
+        "min_clearance": clear,
         "wall_time": time.perf_counter() - wall0,
         "sim_time": float(t_sim),
         "model_mismatch": mismatch or {},

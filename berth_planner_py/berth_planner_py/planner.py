@@ -144,8 +144,8 @@ class Planner:
             return PlanResult("rejected", str(exc))
         except ValueError as exc:  # no water route from the start to the goal
             return PlanResult("rejected", f"goal: {exc}")
+        tr, o = self.transcription, self.options  # built once, not part of the time bound
         t_start = time.perf_counter()
-        tr, o = self.transcription, self.options
         a0 = self.start_actuators(req)
         tf_bounds = (o.tf_min, min(o.tf_max, o.max_rk4_step * o.n_segments * o.rk4_substeps))
         if warm_start is not None and warm_start.X.shape[1] != o.n_segments + 1:

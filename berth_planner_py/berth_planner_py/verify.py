@@ -9,9 +9,9 @@ import numpy as np
 import shapely
 
 from .acceptance import (
-    clearance,
     domain_polygons,
     hull_polygons,
+    min_clearance,
     plan_end_tolerance,
     terminal_error,
     within,
@@ -194,13 +194,12 @@ def verify(
     contained = shapely.contains(water, polys)
     inside = bool(np.all(contained))
     hull_inside = bool(np.all(shapely.contains(water, hulls)))
-    min_clear = float(np.min(clearance(water, polys)))
+    min_clear = min_clearance(port, polys)
     if not inside and domain_excess > 0.0:
         out = np.flatnonzero(~contained)
         verts = [np.asarray(polys[i].exterior.coords) for i in out]
         reach = np.array([np.max(shapely.distance(water, shapely.points(v))) for v in verts])
         inside = bool(np.all(reach <= domain_allowance(domain_excess, tg[out]) + RECOVERY_TOL))
-        min_clear = min(min_clear, -float(np.max(reach)))
     err = terminal_error(G[-1], req.goal)
     term_ok = within(err, plan_end_tolerance(tol))
     return Checks(

@@ -13,6 +13,7 @@ import shapely
 from berth_msgs_json import Plan, decode
 from berth_planner_py.domain import domain_vertices
 from berth_planner_py.errors import InputError
+from berth_planner_py.plan_message import from_message, to_plan_dict
 from berth_planner_py.planner import Planner
 from berth_planner_py.port import DockingPose
 from berth_planner_py.problem import PlannerOptions
@@ -31,26 +32,27 @@ def planner():
 @pytest.fixture(scope="module")
 def solved(planner):
     req = planner.request(START, wind_speed=0.5, wind_direction=math.radians(45))
-    return req, planner.plan(req, warm=False)
+    return req, planner.plan(req)
 
 
 def arrays(plan, names):
-    X = np.stack([plan["states"][n] for n in ("x", "u", "y", "v", "psi", "r")])
-    A = np.stack([plan["actuators"][n] for n in names])
-    return np.asarray(plan["t"]), X, A
+    return plan.t, plan.X, plan.actuators_for(names)
 
 
 def test_plan_is_valid_and_decodes(solved):
     _, res = solved
     assert res.ok, res.reason
-    msg = decode(json.dumps(res.plan), Plan)
+    msg = decode(json.dumps(to_plan_dict(res.trajectory)), Plan)
     assert msg.status == res.status and msg.ship == "A"
-    assert res.plan["checks"]["passed"] is True
+    assert res.trajectory.checks["passed"] is True
+    back = from_message(msg)  # the adapter round trip keeps every number
+    assert np.array_equal(back.X, res.trajectory.X) and np.array_equal(back.t, res.trajectory.t)
+    assert back.actuator_names == res.trajectory.actuator_names
 
 
 def test_plan_satisfies_constraints_independently(planner, solved):
     req, res = solved
-    t, X, A = arrays(res.plan, planner.limits.names)
+    t, X, A = arrays(res.trajectory, planner.limits.names)
     lim = planner.limits
     # actuator bounds and slew rates
     assert np.all(A >= lim.lo[:, None] - 1e-6) and np.all(A <= lim.hi[:, None] + 1e-6)
@@ -74,26 +76,28 @@ def test_plan_satisfies_constraints_independently(planner, solved):
     assert math.hypot(X[0, -1] - g.x, X[2, -1] - g.y) <= tol.position + 1e-3
     assert abs(math.remainder(X[4, -1] - g.psi, 2 * math.pi)) <= tol.heading + 1e-3
     assert abs(X[1, -1]) <= tol.speed + 1e-9 and abs(X[3, -1]) <= tol.speed + 1e-9
-    assert res.plan["checks"]["max_defect"] < 0.01
+    assert res.trajectory.checks["max_defect"] < 0.01
 
 
 def test_warm_start_replans_from_the_previous_plan(planner, solved):
     req, res = solved
-    p = res.plan
-    s = [np.interp(2.0, p["t"], p["states"][n]) for n in ("x", "u", "y", "v", "psi", "r")]
-    a = [np.interp(2.0, p["t"], p["actuators"][n]) for n in planner.limits.names]
+    p = res.trajectory
+    s = [np.interp(2.0, p.t, p.state(n)) for n in ("x", "u", "y", "v", "psi", "r")]
+    a = [np.interp(2.0, p.t, p.actuator(n)) for n in planner.limits.names]
     s[0] += 0.05
-    r2 = planner.plan(
-        planner.request(s, req.wind_speed, req.wind_direction, stamp=2.0, start_actuators=a)
-    )
+    req2 = planner.request(s, req.wind_speed, req.wind_direction, stamp=2.0, start_actuators=a)
+    r2 = planner.plan(req2, warm_start=res.warm_start)
     assert r2.ok, r2.reason
-    assert r2.plan["solver"]["init"].startswith("previous")
-    assert r2.plan["problem"]["start"]["x"] == pytest.approx(s[0])
+    assert r2.trajectory.solver.init.startswith("previous") and r2.stats["warm"] is True
+    assert r2.trajectory.problem["start"]["x"] == pytest.approx(s[0])
+    assert r2.warm_start is not None and r2.warm_start.stamp == 2.0
+    # the planner keeps no solution of its own: without a warm start it starts cold
+    assert planner.plan(req2).trajectory.solver.init in ("linear", "route")
 
 
 def test_verification_catches_a_broken_plan(planner, solved):
     req, res = solved
-    t, X, A = arrays(res.plan, planner.limits.names)
+    t, X, A = arrays(res.trajectory, planner.limits.names)
     X = X.copy()
     X[2, 8] += 0.5  # a 0.5 m jump in y0 at knot 8
     o = planner.options
@@ -127,7 +131,7 @@ def test_verification_catches_a_broken_plan(planner, solved):
 )
 def test_bad_requests_are_rejected_not_raised(planner, start, kw, field):
     res = planner.plan(planner.request(start, **kw))
-    assert res.status == "rejected" and res.plan is None
+    assert res.status == "rejected" and res.trajectory is None and res.warm_start is None
     assert res.reason.startswith(field)
 
 
@@ -156,11 +160,11 @@ def test_max_solve_time_bounds_the_whole_call():
     reports it and does not start a second solve."""
     pl = Planner("A", options=PlannerOptions(n_segments=20, max_solve_time=0.005))
     pl.prepare()
-    res = pl.plan(pl.request(START, wind_speed=0.5, wind_direction=math.radians(45)), warm=False)
+    res = pl.plan(pl.request(START, wind_speed=0.5, wind_direction=math.radians(45)))
     assert not res.ok and "Maximum_Wall_Time_Exceeded" in res.reason, res.reason
     assert "+reassign" not in res.stats["init"]
     assert res.solve_time < 0.005 + 3.0  # the budget plus guess, corridor, verification
-    assert pl.last_valid_plan is None  # a timed-out iterate is not kept as a plan
+    assert res.warm_start is None  # a timed-out iterate is not offered as a warm start
 
 
 def test_early_stop_returns_a_verified_plan_close_to_the_converged_one(solved):
@@ -173,12 +177,12 @@ def test_early_stop_returns_a_verified_plan_close_to_the_converged_one(solved):
         options=PlannerOptions(
             n_segments=20, max_solve_time=120, early_stop=False, hessian="exact"
         ),
-    ).plan(req, warm=False)
+    ).plan(req)
     assert full.ok and full.stats["return_status"] in (
         "Solve_Succeeded",
         "Solved_To_Acceptable_Level",
     )
-    assert res.ok and res.plan["checks"]["passed"] is True
+    assert res.ok and res.trajectory.checks["passed"] is True
     if res.stats["return_status"] == "Stopped_Early_Objective_Settled":
         assert res.status == "feasible" and "stopped early" in res.reason
     assert full.tf * (1 - 1e-3) <= res.tf <= full.tf * 1.05
@@ -215,16 +219,14 @@ def test_a_start_with_the_domain_over_the_pier_gets_a_recovering_plan(planner):
     start = RECOVERY_START
     dom0 = shapely.Polygon(domain_vertices(planner.dom, start[0], start[2], start[4], 0, 0))
     assert not planner.port.water.contains(dom0)  # the premise
-    res = planner.plan(
-        planner.request(start, wind_speed=0.5, wind_direction=math.radians(45)), warm=False
-    )
+    res = planner.plan(planner.request(start, wind_speed=0.5, wind_direction=math.radians(45)))
     assert res.ok, res.reason
-    rec = res.plan["problem"]["ship_domain"]["recovery"]
+    rec = res.trajectory.problem["ship_domain"]["recovery"]
     assert rec["excess0"] > 0.05
-    t, X, _ = arrays(res.plan, planner.limits.names)
+    t, X, _ = arrays(res.trajectory, planner.limits.names)
     for k in np.flatnonzero(t >= DOMAIN_RECOVERY_TIME):
         poly = shapely.Polygon(
             domain_vertices(planner.dom, X[0, k], X[2, k], X[4, k], X[1, k], X[3, k])
         )
         assert planner.port.water.contains(poly), k
-    assert res.plan["checks"]["hull_inside"] is True
+    assert res.trajectory.checks["hull_inside"] is True

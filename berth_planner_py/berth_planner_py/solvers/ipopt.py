@@ -21,11 +21,11 @@ STATUS_KINDS = {
     "Solved_To_Acceptable_Level": SolveKind.ACCEPTABLE,
     "Stopped_Early_Objective_Settled": SolveKind.SETTLED,
     "Maximum_Wall_Time_Exceeded": SolveKind.LIMIT,
+    "Maximum_WallTime_Exceeded": SolveKind.LIMIT,  # IPOPT's own max_wall_time
     "Maximum_Iterations_Exceeded": SolveKind.LIMIT,
     "Search_Direction_Becomes_Too_Small": SolveKind.LIMIT,
     "Infeasible_Problem_Detected": SolveKind.INFEASIBLE,
     "Restoration_Failed": SolveKind.INFEASIBLE,
-    "Local_Infeasibility": SolveKind.INFEASIBLE,
 }
 #: ``User_Requested_Stop`` by the monitor, renamed by the monitor's reason.
 STOP_STATUS = {

@@ -25,9 +25,9 @@ import numpy as np
 from berth_msgs_json import MessageError, Plan, decode
 from berth_planner_py.acceptance import (
     DOCKING_ACCEPTANCE,
-    clearance,
     hull_polygons,
     is_berthed,
+    min_clearance,
     terminal_error,
 )
 from berth_planner_py.closed_loop import LoopResult
@@ -327,8 +327,7 @@ def _summary(
 ) -> dict:
     S = np.array(monitor.states) if monitor.states else np.zeros((0, 6))
     sample = S[:: max(1, len(S) // 400)]
-    hulls = hull_polygons(planner.L, planner.B, sample)
-    clear = clearance(planner.port.water, hulls).tolist() if len(S) else []
+    clear = min_clearance(planner.port, hull_polygons(planner.L, planner.B, sample))
     solve = [p.solver.solve_time for p in monitor.plans]
     tol = DOCKING_ACCEPTANCE
     return {
@@ -356,7 +355,7 @@ def _summary(
             if solve
             else None
         ),
-        "min_clearance": min(clear) if clear else None,
+        "min_clearance": clear if len(S) else None,
         "model_mismatch": mismatch,
         "time_scale": time_scale,
         "ros_domain_id": int(os.environ["ROS_DOMAIN_ID"]),

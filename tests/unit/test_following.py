@@ -6,26 +6,33 @@ from __future__ import annotations
 
 import numpy as np
 
-from berth_planner_py.closed_loop import follow_plans, predict, schedule
+from berth_planner_py.following import active_plan, follow_plans, predict, schedule
 from berth_planner_py.ships.model import build_model
 from berth_planner_py.simulate import limits, simulate
+from berth_planner_py.trajectory import SolverReport, Trajectory
 
 
-def const_plan(lim, stamp: float, value: dict, tf: float = 60.0) -> dict:
+def const_plan(lim, stamp: float, value: dict, tf: float = 60.0) -> Trajectory:
     """A plan holding every actuator at ``value`` (neutral for the others)."""
     a = dict(zip(lim.names, lim.neutral(), strict=True)) | value
-    return {
-        "stamp": stamp,
-        "tf": tf,
-        "t": [0.0, tf],
-        "actuators": {n: [float(a[n])] * 2 for n in lim.names},
-    }
+    A = np.array([[float(a[n])] * 2 for n in lim.names])
+    return Trajectory(
+        f"p{stamp:g}", stamp, "A", "feasible", "", (0.0, 0.0), np.array([0.0, tf]),
+        np.zeros((6, 2)), A, tuple(lim.names), SolverReport("test", 0, 0.0, 0.0, "linear"),
+    )  # fmt: skip
 
 
 def test_schedule_keeps_earlier_plans_and_drops_superseded_ones():
-    p = [{"stamp": s} for s in (0.0, 10.0, 20.0)]
-    assert [q["stamp"] for q in schedule(p, {"stamp": 15.0})] == [0.0, 10.0, 15.0]
-    assert [q["stamp"] for q in schedule(p, {"stamp": 25.0})] == [0.0, 10.0, 20.0, 25.0]
+    lim = limits(build_model("A"))
+    p = [const_plan(lim, s, {}) for s in (0.0, 10.0, 20.0)]
+    assert [q.stamp for q in schedule(p, const_plan(lim, 15.0, {}))] == [0.0, 10.0, 15.0]
+    assert [q.stamp for q in schedule(p, const_plan(lim, 25.0, {}))] == [0.0, 10.0, 20.0, 25.0]
+
+
+def test_the_active_plan_is_the_latest_started_one():
+    lim = limits(build_model("A"))
+    p = [const_plan(lim, s, {}) for s in (0.0, 10.0, 20.0)]
+    assert [active_plan(p, t) for t in (-5.0, 0.0, 9.99, 10.0, 35.0)] == [0, 0, 0, 1, 2]
 
 
 def test_prediction_follows_each_plan_from_its_stamp():

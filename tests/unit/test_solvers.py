@@ -1,0 +1,122 @@
+"""The solver backends: the same problem through IPOPT and SLSQP, the shared stop rules,
+and the table from (how a solve ended, verification) to a plan's status."""
+
+from __future__ import annotations
+
+import math
+import time
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from berth_planner_py.planner import Planner, plan_status
+from berth_planner_py.problem import PlannerOptions
+from berth_planner_py.solvers import SolveKind, SolveOutcome, early_stop_rule
+from berth_planner_py.solvers.ipopt import STATUS_KINDS
+from berth_planner_py.solvers.monitor import StopMonitor
+
+#: 3 m ahead of the default berth, slowly: a small problem SLSQP solves in seconds
+NEAR_START = (0.0, 0.05, -1.0, 0.0, math.pi, 0.0)
+
+
+@pytest.fixture(scope="module")
+def both():
+    out = {}
+    for solver in ("ipopt", "slsqp"):
+        opts = PlannerOptions(n_segments=8, solver=solver, codegen="off", max_solve_time=120)
+        pl = Planner("A", options=opts)
+        out[solver] = pl.plan(pl.request(NEAR_START))
+    return out
+
+
+def test_both_backends_solve_the_same_problem_to_the_same_plan(both):
+    ip, sq = both["ipopt"], both["slsqp"]
+    assert ip.ok, ip.reason
+    assert sq.ok, sq.reason
+    assert ip.trajectory.solver.name == "ipopt" and sq.trajectory.solver.name == "slsqp"
+    # one NLP, one optimum: minimum time within 2 %, the end at the same berth
+    assert sq.tf == pytest.approx(ip.tf, rel=0.02)
+    for res in (ip, sq):
+        np.testing.assert_allclose(res.trajectory.X[:, 0], NEAR_START, atol=1e-9)
+        assert res.checks.passed and res.warm_start is not None
+    np.testing.assert_allclose(ip.trajectory.X[[0, 2], -1], sq.trajectory.X[[0, 2], -1], atol=0.2)
+
+
+def test_the_solver_option_names_the_field():
+    from berth_planner_py.errors import InputError
+
+    with pytest.raises(InputError, match=r"options\.solver"):
+        PlannerOptions(solver="snopt").validated()
+
+
+def test_the_deadline_stops_a_solve():
+    m = StopMonitor(deadline=time.perf_counter() - 1.0)
+    assert m.step(1.0, lambda: np.zeros(1), lambda: np.zeros(1)) and m.reason == "deadline"
+
+
+def test_early_stop_verifies_only_a_settled_feasible_iterate():
+    tried = []
+
+    def accept(x):
+        tried.append(x.copy())
+        return SimpleNamespace(passed=len(tried) >= 2)
+
+    rule = early_stop_rule(accept, lambda x: 100.0 * x[-1], warm=True, tf_max=300, tf_ref=90)
+    lbg, ubg = np.zeros(1), np.zeros(1)
+    m = StopMonitor(math.inf, rule, lbg, ubg)
+    x = np.array([0.5])  # tf = 50 s, below the cap min(0.98 * 300, 1.05 * 90)
+
+    def step(f, g=0.0):
+        return m.step(f, lambda: x, lambda: np.array([g]))
+
+    # the objective still falls fast: nothing is verified
+    assert not any(step(10.0 - k) for k in range(8)) and not tried
+    # settled but the constraints are violated: still nothing
+    assert not any(step(2.0, g=0.1) for _ in range(8)) and not tried
+    # settled and feasible: verified every EARLY_STOP_SPACING iterations until one passes
+    k = next(k for k in range(20) if step(2.0))  # the solve stops at the first True
+    assert len(tried) == 2 and m.reason == "settled" and k >= 5
+    assert m.verified_for(x).passed and m.verified_for(x + 1.0) is None
+
+
+def test_ipopt_statuses_map_to_kinds():
+    assert STATUS_KINDS["Solve_Succeeded"] is SolveKind.CONVERGED
+    assert STATUS_KINDS["Maximum_WallTime_Exceeded"] is SolveKind.LIMIT
+    assert STATUS_KINDS["Infeasible_Problem_Detected"] is SolveKind.INFEASIBLE
+    assert "User_Requested_Stop" not in STATUS_KINDS  # renamed by the monitor's reason
+
+
+def _outcome(kind: SolveKind, status: str) -> SolveOutcome:
+    return SolveOutcome(np.zeros(1), status, kind, 10, 0.1)
+
+
+class _Checks:
+    def __init__(self, passed: bool) -> None:
+        self.passed = passed
+
+    def failures(self) -> list[str]:
+        return [] if self.passed else ["hull leaves the water"]
+
+
+@pytest.mark.parametrize(
+    "kind, passed, status",
+    [
+        (SolveKind.CONVERGED, True, "optimal"),
+        (SolveKind.CONVERGED, False, "infeasible"),
+        (SolveKind.ACCEPTABLE, True, "feasible"),
+        (SolveKind.ACCEPTABLE, False, "infeasible"),
+        (SolveKind.SETTLED, True, "feasible"),
+        (SolveKind.LIMIT, True, "feasible"),
+        (SolveKind.LIMIT, False, "failed"),
+        (SolveKind.INFEASIBLE, True, "infeasible"),
+        (SolveKind.INFEASIBLE, False, "infeasible"),
+        (SolveKind.ERROR, True, "failed"),
+        (SolveKind.ERROR, False, "failed"),
+    ],
+)
+def test_plan_status_table(kind, passed, status):
+    got, reason = plan_status(_outcome(kind, "X_Status"), _Checks(passed), "dynamics (0.1)")
+    assert got == status
+    if not passed and kind is not SolveKind.INFEASIBLE:
+        assert "hull leaves the water" in reason and "dynamics (0.1)" in reason
