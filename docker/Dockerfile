@@ -16,9 +16,15 @@ COPY berth_msgs_json/ berth_msgs_json/
 COPY berth_planner_py/ berth_planner_py/
 COPY ros2_ws/src/ ros2_ws/src/
 
-# The core's pinned dependencies in a venv that also sees the system's ROS packages.
+# The core's pinned dependencies in a venv that also sees the system's ROS packages; the
+# nodes' package too, for the demo's `berth-planner-node` and `berth-mock-ship-node`.
 RUN python3 -m venv --system-site-packages /opt/venv \
-    && /opt/venv/bin/pip install --no-cache-dir ./berth_msgs_json ./berth_planner_py
+    && /opt/venv/bin/pip install --no-cache-dir ./berth_msgs_json ./berth_planner_py \
+        ./ros2_ws/src/berth_planner_ros
+
+# The venv first on PATH: the colcon-installed nodes start with `/usr/bin/env python3`
+# (setup.cfg), so `ros2 run` uses the venv's python, which has the core.
+ENV PATH=/opt/venv/bin:$PATH
 
 RUN source /opt/ros/jazzy/setup.bash \
     && cd ros2_ws \
@@ -26,7 +32,6 @@ RUN source /opt/ros/jazzy/setup.bash \
 
 # DDS stays inside the container's loopback unless the user overrides these.
 ENV ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST \
-    FASTRTPS_DEFAULT_PROFILES_FILE=/opt/berth_planner/ros2_ws/src/berth_planner_ros/config/fastdds_localhost.xml \
-    PATH=/opt/venv/bin:$PATH
+    FASTRTPS_DEFAULT_PROFILES_FILE=/opt/berth_planner/ros2_ws/src/berth_planner_ros/config/fastdds_localhost.xml
 
 CMD ["bash", "-c", "source /opt/ros/jazzy/setup.bash && source ros2_ws/install/setup.bash && berth-planner demo --out /tmp/demo"]

@@ -302,9 +302,7 @@ def _add_planner_options(p: argparse.ArgumentParser) -> None:
     )
     from .problem import SOLVERS
 
-    p.add_argument(
-        "--solver", choices=SOLVERS, help="NLP solver backend: ipopt (default) or slsqp"
-    )
+    p.add_argument("--solver", choices=SOLVERS, help="NLP solver backend: ipopt (default) or slsqp")
     _add_hessian(p)
 
 

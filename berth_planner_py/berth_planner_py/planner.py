@@ -22,13 +22,15 @@ from .errors import InputError
 from .guess import Guess, linear_guess, shifted_guess, surge_balanced_actuators
 from .port import DockingPose, Port, default_goal, default_port
 from .problem import (
-    DOMAIN_RECOVERY_HOLD,
     PlannerOptions,
     PlanRequest,
     check_goal,
     check_in_port,
     check_request,
     constraint_upper_bounds,
+    default_actuators,
+    start_actuators,
+    start_domain_excess,
     variable_bounds,
 )
 from .problem.describe import describe_problem
@@ -110,22 +112,12 @@ class Planner:
         return PlanRequest(start, goal or self._goal, wind_speed, wind_direction, stamp, actuators)
 
     def default_actuators(self) -> np.ndarray:
-        """Actuator positions a plan starts from when none are given, and the linear
-        guess's: neutral, a free propeller at half its largest rate."""
-        n = self.limits.neutral()
-        names = self.limits.names
-        if "n_prop" in names and self.limits.fixed[names.index("n_prop")] is None:
-            n[names.index("n_prop")] = 0.5 * self.limits.hi[names.index("n_prop")]
-        return n
+        """``problem.default_actuators`` of this ship."""
+        return default_actuators(self.limits)
 
     def start_actuators(self, req: PlanRequest) -> np.ndarray:
-        """The request's start actuators (default ones when None), inside the limits."""
-        a0 = self.default_actuators() if req.start_actuators is None else req.start_actuators
-        a0 = np.clip(np.array(a0, dtype=float), self.limits.lo, self.limits.hi)
-        for i, f in enumerate(self.limits.fixed):
-            if f is not None:
-                a0[i] = f
-        return a0
+        """``problem.start_actuators`` of this request and ship."""
+        return start_actuators(req, self.limits)
 
     def plan(
         self,
@@ -172,7 +164,7 @@ class Planner:
             P = tr.params.pack(goal, (req.wind_speed, req.wind_direction), normals, offsets)
             assignment = None  # a retry re-assigns along the failed iterate
             tf0 = float(np.clip(guess.tf, *tf_bounds))
-            excess = self._domain_excess(req, P, tf0)
+            excess = start_domain_excess(tr.domain_f, tr.params, req.start, P, tf0)
             outcome = self._solve(req, guess, P, a0, tf_bounds, deadline, excess)
             result = self._finish(req, outcome, P, guess, t_start, excess, regions)
             out_of_time = time.perf_counter() > deadline - 0.1 * budget
@@ -198,22 +190,6 @@ class Planner:
         guess.A = surge_balanced_actuators(self.model, self.limits, guess.X, guess.tf, wind)
         guess.A[:, 0] = a0
         return guess
-
-    def _domain_excess(self, req: PlanRequest, P: np.ndarray, tf: float) -> float:
-        """How far [m] the start's ship domain reaches past the free regions of the
-        collision samples of the first DOMAIN_RECOVERY_HOLD s (of a plan lasting ``tf``;
-        0 when inside): the recovery allowance of this request."""
-        tr = self.transcription
-        if tr.domain_f is None:
-            return 0.0
-        normals, offsets = tr.params.halfplanes(P)
-        n = int(np.clip(DOMAIN_RECOVERY_HOLD / (tf / (tr.S - 1)), 1, tr.S - 1))
-        x0 = np.array(req.start)
-        g = [
-            np.asarray(tr.domain_f(x0, normals[:, 2 * s : 2 * s + 2], offsets[:, s])).ravel()
-            for s in range(1, n + 1)
-        ]
-        return max(float(np.max(g)), 0.0)
 
     def _upper_bounds(self, req, tf: float, X: np.ndarray, excess: float) -> np.ndarray:
         tr = self.transcription

@@ -176,7 +176,7 @@ def verify(
     if band.enabled:
         D = np.hypot(G[:, IX] - req.goal.x, G[:, IY] - req.goal.y)
         lo, hi = band.limits(D, L)
-        # a start outside the band (data) may recover over BAND_RECOVERY_TIME (problem.py)
+        # a start outside the band (data) may recover over BAND_RECOVERY_TIME (problem/bounds.py)
         s0 = req.start
         lo0, hi0 = band.limits(np.hypot(s0[IX] - req.goal.x, s0[IY] - req.goal.y), L)
         viol = float(

@@ -43,6 +43,9 @@ def test_colcon_build_installs_executables(ros_env, venv_bin, repo_root, tmp_pat
     exe_dirs = [r / "lib" / PKG for r in roots]
     assert any((d / "planner_node").is_file() for d in exe_dirs), run.stdout
     assert any((d / "mock_ship_node").is_file() for d in exe_dirs), run.stdout
+    # the nodes run on the first python3 on PATH (a venv with the core), not colcon's
+    exe = next(d / "planner_node" for d in exe_dirs if (d / "planner_node").is_file())
+    assert exe.read_text().splitlines()[0] == "#!/usr/bin/env python3"
     marker = [r / "share" / "ament_index" / "resource_index" / "packages" / PKG for r in roots]
     assert any(m.is_file() for m in marker), "package missing from the ament index"
     shares = [r / "share" / PKG for r in roots]

@@ -12,6 +12,7 @@ from shapely.geometry import LineString, Point, Polygon, box
 from berth_planner_py import corridor as co
 from berth_planner_py import domain as dm
 from berth_planner_py import port as pt
+from berth_planner_py import route as rt
 
 EAST = (57.6, 10.0)  # east of the pier (y0 > 6.1), far up the pond
 WEST_FACE = (-3.0, -1.0)  # the default berth, alongside the west face
@@ -175,7 +176,7 @@ def test_region_helpers() -> None:
 
 def test_route_around_pier_tip(inukai: pt.Port) -> None:
     margin = 0.6
-    route = co.shortest_route(inukai, EAST, WEST_FACE, margin)
+    route = rt.shortest_route(inukai, EAST, WEST_FACE, margin)
     assert route[0] == pytest.approx(EAST) and route[-1] == pytest.approx(WEST_FACE)
     assert np.any(route[:, 0] > 0.1)  # rounds the pier tip (x0 ~ 0.1)
     line = LineString(route)
@@ -186,7 +187,7 @@ def test_route_around_pier_tip(inukai: pt.Port) -> None:
 
 
 def test_route_from_slip_around_pier(inukai: pt.Port) -> None:
-    route = co.shortest_route(inukai, (-10.0, 10.0), (-10.0, -1.0), 0.6)
+    route = rt.shortest_route(inukai, (-10.0, 10.0), (-10.0, -1.0), 0.6)
     line = LineString(route)
     assert line.within(inukai.water)
     assert route[:, 0].max() > 0.1 + 0.6 - 1e-6  # goes round the tip with the margin
@@ -194,7 +195,7 @@ def test_route_from_slip_around_pier(inukai: pt.Port) -> None:
 
 
 def test_straight_route(inukai: pt.Port) -> None:
-    route = co.shortest_route(inukai, (60.0, 0.0), WEST_FACE, 0.5)
+    route = rt.shortest_route(inukai, (60.0, 0.0), WEST_FACE, 0.5)
     seg = LineString([(60.0, 0.0), WEST_FACE])
     assert max(seg.distance(Point(p)) for p in route) < 1e-9
     assert LineString(route).length == pytest.approx(seg.length)
@@ -202,28 +203,28 @@ def test_straight_route(inukai: pt.Port) -> None:
 
 def test_route_projects_endpoints(inukai: pt.Port) -> None:
     start = (-10.0, -0.4)  # 0.3 m off the west face, inside the 1 m margin
-    route = co.shortest_route(inukai, start, (30.0, 0.0), 1.0)
+    route = rt.shortest_route(inukai, start, (30.0, 0.0), 1.0)
     assert route[0] == pytest.approx(start)
     assert inukai.water.boundary.distance(Point(route[1])) == pytest.approx(1.0, abs=0.01)
     assert LineString(route[1:]).within(inukai.water.buffer(-0.99))
 
 
 def test_route_around_island(island: pt.Port) -> None:
-    route = co.shortest_route(island, (10.0, 10.0), (30.0, 10.0), 1.0)
+    route = rt.shortest_route(island, (10.0, 10.0), (30.0, 10.0), 1.0)
     assert len(route) >= 3
     assert not LineString(route).intersects(box(17.0, 8.0, 23.0, 12.0).buffer(0.99))
 
 
 def test_route_unreachable(inukai: pt.Port) -> None:
     with pytest.raises(ValueError):
-        co.shortest_route(inukai, EAST, WEST_FACE, 40.0)
+        rt.shortest_route(inukai, EAST, WEST_FACE, 40.0)
 
 
 def test_route_timing(inukai: pt.Port) -> None:
-    co.shortest_route(inukai, EAST, WEST_FACE, 0.7)  # builds and caches the corner graph
+    rt.shortest_route(inukai, EAST, WEST_FACE, 0.7)  # builds and caches the corner graph
     t = time.perf_counter()
     for _ in range(20):
-        route = co.shortest_route(inukai, EAST, WEST_FACE, 0.7)
+        route = rt.shortest_route(inukai, EAST, WEST_FACE, 0.7)
     per_call = (time.perf_counter() - t) / 20
     # measured on the 2-core dev machine: ~1 ms per query after caching (~4 ms to build
     # the graph once); the budget is 50 ms. Not asserted, timing is machine dependent.
@@ -240,7 +241,7 @@ def test_route_timing(inukai: pt.Port) -> None:
 )  # fmt: skip
 @pytest.mark.parametrize("aspect", [1.0, 3.0])
 def test_corridor(inukai: pt.Port, start, goal, aspect) -> None:
-    route = co.shortest_route(inukai, start, goal, 0.6)
+    route = rt.shortest_route(inukai, start, goal, 0.6)
     regions = co.corridor(inukai, route, spacing=3.0, aspect=aspect)
     assert len(regions) >= 2
     polys = [assert_region_ok(inukai, r, disk=aspect == 1.0) for r in regions]
@@ -261,12 +262,12 @@ def test_corridor(inukai: pt.Port, start, goal, aspect) -> None:
 def test_corridor_goal_region_holds_minimum_domain(inukai: pt.Port) -> None:
     g = pt.default_goal()
     dom = dm.domain_vertices(dm.DomainParams(3.0, 0.4843, 1 / 47.0, 7.5), g.x, g.y, g.psi, 0, 0)
-    regions = co.corridor(inukai, co.shortest_route(inukai, EAST, (g.x, g.y), 0.6), spacing=3.0)
+    regions = co.corridor(inukai, rt.shortest_route(inukai, EAST, (g.x, g.y), 0.6), spacing=3.0)
     assert np.all(regions[-1].contains(dom))
 
 
 def test_corridor_around_island(island: pt.Port) -> None:
-    route = co.shortest_route(island, (5.0, 10.0), (35.0, 10.0), 1.0)
+    route = rt.shortest_route(island, (5.0, 10.0), (35.0, 10.0), 1.0)
     regions = co.corridor(island, route, spacing=2.0)
     for r in regions:
         assert_region_ok(island, r)

@@ -10,6 +10,7 @@ from .bounds import (
     band_allowance,
     constraint_upper_bounds,
     domain_allowance,
+    start_domain_excess,
     variable_bounds,
 )
 from .layout import (
@@ -29,7 +30,15 @@ from .options import (
     PlannerOptions,
     SpeedBand,
 )
-from .request import START_SPEED_RANGE, PlanRequest, check_goal, check_in_port, check_request
+from .request import (
+    START_SPEED_RANGE,
+    PlanRequest,
+    check_goal,
+    check_in_port,
+    check_request,
+    default_actuators,
+    start_actuators,
+)
 
 __all__ = [
     "BAND_MARGIN",
@@ -56,7 +65,10 @@ __all__ = [
     "check_request",
     "constraint_layout",
     "constraint_upper_bounds",
+    "default_actuators",
     "domain_allowance",
+    "start_actuators",
+    "start_domain_excess",
     "uses_terminal_hold",
     "variable_bounds",
 ]

@@ -130,3 +130,22 @@ def constraint_upper_bounds(
     ubg[a : a + 2 * (S - 1) : 2] = BAND_SCALE * band_allowance(s[IU] - hi0, t, margin)
     ubg[a + 1 : a + 2 * (S - 1) : 2] = BAND_SCALE * band_allowance(lo0 - s[IU], t)
     return ubg
+
+
+def start_domain_excess(domain_f, params, start, P: np.ndarray, tf: float) -> float:
+    """How far [m] the start's ship domain reaches past the free regions of the collision
+    samples of the first DOMAIN_RECOVERY_HOLD s (of a plan lasting ``tf`` [s]; 0 when
+    inside, or without collision samples, ``domain_f`` None): the recovery allowance of
+    this request. ``domain_f``: one sample's domain constraints (the transcription's);
+    ``params``: the ParameterLayout of P."""
+    if domain_f is None:
+        return 0.0
+    normals, offsets = params.halfplanes(P)
+    S = params.S
+    n = int(np.clip(DOMAIN_RECOVERY_HOLD / (tf / (S - 1)), 1, S - 1))
+    x0 = np.array(start)
+    g = [
+        np.asarray(domain_f(x0, normals[:, 2 * s : 2 * s + 2], offsets[:, s])).ravel()
+        for s in range(1, n + 1)
+    ]
+    return max(float(np.max(g)), 0.0)

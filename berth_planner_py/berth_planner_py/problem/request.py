@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
+import numpy as np
 import shapely
 
 from ..domain import DomainParams, domain_vertices
@@ -89,6 +90,27 @@ def check_goal(goal: DockingPose, port: Port, dom: DomainParams) -> None:
             f"the ship domain at the docking pose x={goal.x:.2f}, "
             f"y={goal.y:.2f} m is not inside the port's water",
         )
+
+
+def default_actuators(limits) -> np.ndarray:
+    """Actuator positions a plan starts from when none are given, and the linear guess's:
+    neutral, a free propeller at half its largest rate. ``limits``: ActuatorLimits."""
+    n = limits.neutral()
+    names = limits.names
+    if "n_prop" in names and limits.fixed[names.index("n_prop")] is None:
+        n[names.index("n_prop")] = 0.5 * limits.hi[names.index("n_prop")]
+    return n
+
+
+def start_actuators(req: PlanRequest, limits) -> np.ndarray:
+    """The request's start actuators (``default_actuators`` when None), clipped to the
+    limits, fixed actuators at their value."""
+    a0 = default_actuators(limits) if req.start_actuators is None else req.start_actuators
+    a0 = np.clip(np.array(a0, dtype=float), limits.lo, limits.hi)
+    for i, f in enumerate(limits.fixed):
+        if f is not None:
+            a0[i] = f
+    return a0
 
 
 def _finite(v) -> bool:
