@@ -21,6 +21,7 @@ from berth_planner_py.studies.feasibility import (
     random_case,
 )
 from berth_planner_py.studies.study_runner import comparable, run_study
+from berth_planner_py.trajectory import PlanResult
 
 
 def test_multiplier_follows_algorithm_1():
@@ -120,15 +121,10 @@ def test_recomputations_follow_the_configured_strategies(monkeypatch):
 
     calls = []
 
-    class Res:
-        def __init__(self, ok):
-            self.ok, self.plan, self.iterations, self.tf = ok, None, 1, 1.0
-            self.status = "feasible" if ok else "failed"
-            self.reason = self.status
-
     def attempt(cfg, strategy, case):
         calls.append(strategy)
-        return Res(strategy == "stretched_corridor")
+        status = "feasible" if strategy == "stretched_corridor" else "failed"
+        return PlanResult(status, status, iterations=1, tf=1.0)
 
     monkeypatch.setattr(feasibility, "_attempt", attempt)
     case = random_case(0, seed=5)
