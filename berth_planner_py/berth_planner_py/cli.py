@@ -92,11 +92,15 @@ def _options(args):
 
 
 def _port_goal(args):
-    from .port import DockingPose, default_port, load_port
+    """The port (``--port`` file or the pond) and the docking pose: ``--goal``, else the
+    port's berth ``--berth`` (or its only berth)."""
+    from .port import DockingPose, default_port
+    from .port_geojson import load_port
 
     port = load_port(args.port) if getattr(args, "port", None) else default_port()
-    goal = None
     if getattr(args, "goal", None):
+        if getattr(args, "berth", None):
+            raise InputError("berth", "give --berth or --goal, not both")
         parts = args.goal.split(",")
         try:
             vals = [float(p) for p in parts]
@@ -104,8 +108,8 @@ def _port_goal(args):
             raise InputError("goal", f"expected x,y,psi numbers, got {args.goal!r}") from None
         if len(vals) != 3 or not all(math.isfinite(v) for v in vals):
             raise InputError("goal", "expected three finite numbers x,y,psi (m, m, rad)")
-        goal = DockingPose(*vals)
-    return port, goal
+        return port, DockingPose(*vals)
+    return port, port.berth(getattr(args, "berth", None)).pose
 
 
 def _read_warm_start(path: str, planner):
@@ -401,8 +405,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--case", type=int, help="one of the paper's six cases")
     p.add_argument("--start", help="x,u,y,v,psi,r (m, m/s, m, m/s, rad, rad/s)")
     _add_wind(p)
-    p.add_argument("--goal", help="docking pose x,y,psi (m, m, rad); default: the port's")
-    p.add_argument("--port", help="port GeoJSON (default: Inukai pond)")
+    p.add_argument("--goal", help="docking pose x,y,psi (m, m, rad); default: the port's berth")
+    p.add_argument("--port", help="port GeoJSON, docs/port_format.md (default: Inukai pond)")
+    p.add_argument("--berth", help="name of the port's berth (default: its only one)")
     p.add_argument("--no-speed-limit", action="store_true", help="no speed-reduction band")
     p.add_argument("--no-collision", action="store_true", help="no collision avoidance")
     p.add_argument("--warm-start", help="previous Plan JSON to start from")

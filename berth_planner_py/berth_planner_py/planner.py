@@ -20,12 +20,13 @@ from .corridor import plan_corridor, sample_assignment, sample_halfplanes
 from .domain import DomainParams
 from .errors import InputError
 from .guess import Guess, linear_guess, shifted_guess, surge_balanced_actuators
-from .port import DockingPose, Port, default_goal, default_port
+from .port import DockingPose, Port, default_port
 from .problem import (
     PlannerOptions,
     PlanRequest,
     check_goal,
     check_in_port,
+    check_port_scale,
     check_request,
     constraint_upper_bounds,
     default_actuators,
@@ -61,6 +62,9 @@ class Planner:
         goal: DockingPose | None = None,
         mismatch: dict | None = None,
     ) -> None:
+        """``goal``: the default docking pose (None: the port's only berth); ``mismatch``:
+        factors on the model's coefficients. InputError for a port at another scale than
+        the ship, or without a single berth and no goal."""
         self.options = (options or PlannerOptions()).validated()
         self.model = build_model(ship, self.options.saturation_profile, mismatch)
         self.limits = ActuatorLimits.from_specs(self.model.params.actuators)
@@ -68,7 +72,8 @@ class Planner:
         self.dom = domain_params(self.model)
         self.L = self.model.params["principal"]["L"]
         self.B = self.model.params["principal"]["B"]
-        self._goal = goal or default_goal()
+        check_port_scale(self.port, self.L)
+        self._goal = goal or self.port.berth().pose  # InputError unless the port has one
         self._tr: Transcription | None = None
         self._backend = None
         self.build_time = 0.0

@@ -9,19 +9,14 @@ the right, that exterior looks clockwise.)
 
 from __future__ import annotations
 
-import json
 import math
-import numbers
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
-from pathlib import Path
-from typing import Any
 
 import numpy as np
 import shapely
-from shapely.geometry import LinearRing, LineString, Point, Polygon
+from shapely.geometry import LineString, Point, Polygon
 from shapely.geometry.base import BaseGeometry
 from shapely.geometry.polygon import orient
 from shapely.validation import explain_validity
@@ -30,6 +25,7 @@ from .errors import InputError
 
 __all__ = [
     "INUKAI_SOURCE",
+    "Berth",
     "BerthFace",
     "DockingPose",
     "Port",
@@ -38,10 +34,7 @@ __all__ = [
     "contains",
     "default_goal",
     "default_port",
-    "load_port",
     "points_inside",
-    "port_from_geojson",
-    "port_to_geojson",
     "ship_outline",
 ]
 
@@ -67,6 +60,32 @@ class BerthFace:
 
 
 @dataclass(frozen=True)
+class DockingPose:
+    """Berthing goal in the MMG frame: x, y = (x0, y0) [m] of midship, psi [rad], u, v, r.
+
+    Field names follow the Plan JSON ``goal`` block (docs/ros_interface.md, "JSON messages").
+    """
+
+    x: float
+    y: float
+    psi: float
+    u: float = 0.0
+    v: float = 0.0
+    r: float = 0.0
+
+    def to_dict(self) -> dict[str, float]:
+        return {"x": self.x, "y": self.y, "psi": self.psi, "u": self.u, "v": self.v, "r": self.r}
+
+
+@dataclass(frozen=True)
+class Berth:
+    """A named docking pose of a port (the ship's midship position and heading at rest)."""
+
+    name: str
+    pose: DockingPose
+
+
+@dataclass(frozen=True)
 class Port:
     """Navigable water of a port.
 
@@ -78,6 +97,7 @@ class Port:
     source: str
     water: Polygon
     berth_faces: tuple[BerthFace, ...] = field(default=())
+    berths: tuple[Berth, ...] = field(default=())
 
     def __post_init__(self) -> None:
         if not isinstance(self.water, Polygon) or self.water.is_empty:
@@ -85,6 +105,27 @@ class Port:
         if not self.water.is_valid:
             raise PortError(f"water: invalid polygon ({explain_validity(self.water)})")
         shapely.prepare(self.water)  # speeds up repeated covers/contains tests
+
+    def berth(self, name: str | None = None) -> Berth:
+        """The berth ``name``, or the port's only berth when ``name`` is None (InputError
+        naming ``berth`` otherwise)."""
+        names = [b.name for b in self.berths]
+        if name is None:
+            if len(self.berths) == 1:
+                return self.berths[0]
+            if not self.berths:
+                raise InputError("berth", f"port {self.name!r} has no berth: give a goal pose")
+            raise InputError("berth", f"port {self.name!r} has several berths: name one of {names}")
+        for b in self.berths:
+            if b.name == name:
+                return b
+        raise InputError("berth", f"port {self.name!r} has no berth {name!r} (it has {names})")
+
+    @property
+    def extent(self) -> float:
+        """The larger side [m] of the water's bounding box."""
+        x_min, y_min, x_max, y_max = self.water.bounds
+        return float(max(x_max - x_min, y_max - y_min))
 
     @property
     def bounds(self) -> tuple[float, float, float, float]:
@@ -103,24 +144,6 @@ class Port:
             c = np.asarray(ring.coords, dtype=float)[:, :2]
             segs.append(np.stack([c[:-1], c[1:]], axis=1))
         return np.concatenate(segs, axis=0)
-
-
-@dataclass(frozen=True)
-class DockingPose:
-    """Berthing goal in the MMG frame: x, y = (x0, y0) [m] of midship, psi [rad], u, v, r.
-
-    Field names follow the Plan JSON ``goal`` block (docs/ros_interface.md, "JSON messages").
-    """
-
-    x: float
-    y: float
-    psi: float
-    u: float = 0.0
-    v: float = 0.0
-    r: float = 0.0
-
-    def to_dict(self) -> dict[str, float]:
-        return {"x": self.x, "y": self.y, "psi": self.psi, "u": self.u, "v": self.v, "r": self.r}
 
 
 # --- the default port: Inukai pond --------------------------------------------------------
@@ -167,6 +190,13 @@ _INUKAI_BERTH = (
 )
 
 
+#: The pond's berth "west": alongside the pier's west face (y0 ~ -0.1), midship (x0, y0) =
+#: (-3.0, -1.0) m, heading pi (toward -x0), stopped (docs/ship_model.md, "Ship outline and
+#: the pond"). The minimum ship domain of either ship (0.75 L = 2.25 m fore/aft, B ~ 0.49
+#: m abeam) then keeps about 0.44 m from the pier face (tested).
+INUKAI_WEST_BERTH = DockingPose(x=-3.0, y=-1.0, psi=math.pi)
+
+
 def _largest_polygon(geom: BaseGeometry) -> Polygon:
     if isinstance(geom, Polygon):
         return geom
@@ -199,6 +229,7 @@ def default_port() -> Port:
         source=INUKAI_SOURCE,
         water=water,
         berth_faces=(west_face, east_face),
+        berths=(Berth("west", INUKAI_WEST_BERTH),),
     )
 
 
@@ -215,13 +246,8 @@ def _face_end(
 
 
 def default_goal() -> DockingPose:
-    """Default berthing pose in Inukai pond: alongside the pier's west face (y0 ~ -0.1).
-
-    Midship (x0, y0) = (-3.0, -1.0) m, heading pi (toward -x0), stopped (docs/ship_model.md,
-    "Ship outline and the pond"). The minimum ship domain of either ship (0.75 L = 2.25 m
-    fore/aft, B ~ 0.49 m abeam) then keeps about 0.44 m from the pier face (tested).
-    """
-    return DockingPose(x=-3.0, y=-1.0, psi=math.pi)
+    """The pond's berth "west" (``INUKAI_WEST_BERTH``)."""
+    return INUKAI_WEST_BERTH
 
 
 # --- exact tests ----------------------------------------------------------------------------
@@ -302,222 +328,3 @@ def clearance(
         else:
             lo = mid
     return -0.5 * (lo + hi)
-
-
-# --- GeoJSON ------------------------------------------------------------------------------
-
-
-def port_to_geojson(port: Port) -> dict[str, Any]:
-    """FeatureCollection: one water Polygon feature plus one LineString per berth face."""
-    props = {
-        "frame": FRAME,
-        "units": "m",
-        "coordinates": COORDINATES_NOTE,
-        "name": port.name,
-        "source": port.source,
-    }
-
-    def ring(r: LinearRing) -> list[list[float]]:
-        return [[float(x), float(y)] for x, y, *_ in r.coords]
-
-    features: list[dict[str, Any]] = [
-        {
-            "type": "Feature",
-            "properties": {"role": "water", **props},
-            "geometry": {
-                "type": "Polygon",
-                "coordinates": [ring(port.water.exterior)]
-                + [ring(h) for h in port.water.interiors],
-            },
-        }
-    ]
-    for face in port.berth_faces:
-        features.append(
-            {
-                "type": "Feature",
-                "properties": {"role": "berth_face", "name": face.name},
-                "geometry": {"type": "LineString", "coordinates": [list(face.p0), list(face.p1)]},
-            }
-        )
-    # RFC 7946 allows foreign members; the collection-level properties repeat the frame note
-    return {"type": "FeatureCollection", "properties": props, "features": features}
-
-
-def load_port(path: str | Path, name: str | None = None) -> Port:
-    """Read a port from a GeoJSON file (see port_from_geojson)."""
-    p = Path(path)
-    try:
-        obj = json.loads(p.read_text(encoding="utf-8"))
-    except OSError as e:
-        raise PortError(f"{p}: cannot read ({e.strerror or e})") from e
-    except json.JSONDecodeError as e:
-        raise PortError(f"{p}: not valid JSON (line {e.lineno}, column {e.colno}: {e.msg})") from e
-    return port_from_geojson(obj, name=name, source=str(p))
-
-
-def port_from_geojson(obj: Any, name: str | None = None, source: str | None = None) -> Port:
-    """Build a validated Port from parsed GeoJSON.
-
-    Accepts a FeatureCollection with exactly one Polygon feature (plus optional LineString
-    features with ``properties.role == "berth_face"``; other LineString/Point features are
-    ignored), a single Polygon Feature, or a bare Polygon geometry. Coordinates are
-    [x0, y0] in metres (MMG earth frame); a third value per position is ignored.
-
-    Checks: rings closed with >= 4 positions of finite numbers, each ring simple, the
-    polygon valid (shapely) with area > 0. ``properties.frame`` / ``units``, when present,
-    must be "mmg_earth" / "m". Decision on units: an extent below 1 m in both directions
-    with all values inside [-180, 180] x [-90, 90] is rejected as longitude/latitude
-    degrees (no real berth fits in 1 m); coordinates beyond 1e5 m only warn (shift to a
-    local origin for good NLP scaling). Orientation is normalised, holes kept.
-    Raises PortError naming the path, e.g. "features[0].geometry.coordinates[0][3]: ...".
-    """
-    if not isinstance(obj, dict):
-        raise PortError("(root): expected a GeoJSON object")
-    kind = obj.get("type")
-    props: dict[str, Any] = {}
-    faces: list[BerthFace] = []
-    if kind == "FeatureCollection":
-        props.update(_props(obj, "properties", check=True))
-        feats = obj.get("features")
-        if not isinstance(feats, list):
-            raise PortError("features: expected a list of Features")
-        water_at: list[int] = []
-        for i, f in enumerate(feats):
-            fpath = f"features[{i}]"
-            gtype = _feature_geometry(f, fpath).get("type")
-            if gtype == "Polygon":
-                water_at.append(i)
-            elif gtype == "LineString":
-                fprops = _props(f, f"{fpath}.properties")
-                if fprops.get("role") == "berth_face":
-                    faces.append(_berth_face(f, fpath, len(faces)))
-            elif gtype != "Point":
-                raise PortError(
-                    f"{fpath}.geometry.type: {gtype!r} not supported (one water Polygon, "
-                    "optional LineString berth faces)"
-                )
-        if len(water_at) != 1:
-            raise PortError(
-                f"features: expected exactly one Polygon feature, found {len(water_at)}"
-            )
-        i = water_at[0]
-        props.update(_props(feats[i], f"features[{i}].properties", check=True))
-        geom, gpath = feats[i]["geometry"], f"features[{i}].geometry"
-    elif kind == "Feature":
-        geom, gpath = _feature_geometry(obj, "(root)"), "geometry"
-        props.update(_props(obj, "properties", check=True))
-    elif kind == "Polygon":
-        geom, gpath = obj, ""
-    else:
-        raise PortError(f"type: expected FeatureCollection, Feature or Polygon, got {kind!r}")
-
-    if geom.get("type") != "Polygon":
-        raise PortError(f"{_join(gpath, 'type')}: expected 'Polygon', got {geom.get('type')!r}")
-    water = _parse_polygon(geom.get("coordinates"), _join(gpath, "coordinates"))
-    return Port(
-        name=str(name or props.get("name") or "custom"),
-        source=str(props.get("source") or source or "user GeoJSON"),
-        water=water,
-        berth_faces=tuple(faces),
-    )
-
-
-def _join(prefix: str, key: str) -> str:
-    return f"{prefix}.{key}" if prefix else key
-
-
-def _props(obj: dict[str, Any], path: str, check: bool = False) -> dict[str, Any]:
-    p = obj.get("properties")
-    if p is None:
-        return {}
-    if not isinstance(p, dict):
-        raise PortError(f"{path}: expected an object or null")
-    if check:
-        _check_frame(p, path)
-    return p
-
-
-def _feature_geometry(f: Any, path: str) -> dict[str, Any]:
-    if not isinstance(f, dict) or f.get("type") != "Feature":
-        raise PortError(f"{path}: expected a Feature object")
-    g = f.get("geometry")
-    if not isinstance(g, dict):
-        raise PortError(f"{path}.geometry: expected a geometry object")
-    return g
-
-
-def _check_frame(props: dict[str, Any], path: str) -> None:
-    frame = props.get("frame")
-    if frame is not None and frame != FRAME:
-        raise PortError(
-            f"{path}.frame: {frame!r} not supported; give [x0, y0] in metres in the {FRAME!r} frame"
-        )
-    units = props.get("units")
-    if units is not None and units not in ("m", "metre", "meter", "metres", "meters"):
-        raise PortError(f"{path}.units: {units!r} not supported; coordinates must be metres")
-
-
-def _number(v: Any, path: str) -> float:
-    if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(float(v)):
-        raise PortError(f"{path}: not a finite number ({v!r})")
-    return float(v)
-
-
-def _position(p: Any, path: str) -> tuple[float, float]:
-    if not isinstance(p, (list, tuple)) or len(p) not in (2, 3):
-        raise PortError(f"{path}: expected a position [x0, y0]")
-    return _number(p[0], f"{path}[0]"), _number(p[1], f"{path}[1]")
-
-
-def _parse_ring(coords: Any, path: str) -> list[tuple[float, float]]:
-    if not isinstance(coords, list):
-        raise PortError(f"{path}: expected a list of positions")
-    pts = [_position(p, f"{path}[{j}]") for j, p in enumerate(coords)]
-    if len(pts) < 4:
-        raise PortError(f"{path}: a ring needs at least 4 positions (closed), got {len(pts)}")
-    if pts[0] != pts[-1]:
-        raise PortError(f"{path}: ring not closed (first {list(pts[0])} != last {list(pts[-1])})")
-    ring = LinearRing(pts)
-    if not ring.is_simple:
-        raise PortError(f"{path}: ring is not simple ({explain_validity(Polygon(pts))})")
-    return pts
-
-
-def _parse_polygon(coords: Any, path: str) -> Polygon:
-    if not isinstance(coords, list) or not coords:
-        raise PortError(f"{path}: expected a non-empty list of rings")
-    rings = [_parse_ring(r, f"{path}[{i}]") for i, r in enumerate(coords)]
-    poly = Polygon(rings[0], rings[1:])
-    if not poly.is_valid:
-        raise PortError(f"{path}: invalid polygon ({explain_validity(poly)})")
-    if not poly.area > 0.0:
-        raise PortError(f"{path}: polygon has zero area")
-    x_min, y_min, x_max, y_max = poly.bounds
-    if (
-        x_max - x_min < 1.0
-        and y_max - y_min < 1.0
-        and max(abs(x_min), abs(x_max)) <= 180.0
-        and max(abs(y_min), abs(y_max)) <= 90.0
-    ):
-        raise PortError(
-            f"{path}: extent {x_max - x_min:.3g} x {y_max - y_min:.3g} looks like "
-            "longitude/latitude degrees; coordinates must be [x0, y0] in metres"
-        )
-    if max(abs(x_min), abs(x_max), abs(y_min), abs(y_max)) > 1e5:
-        warnings.warn(
-            f"{path}: coordinates beyond 100 km from the origin; shift them to a local "
-            "origin near the berth for good numerical scaling",
-            stacklevel=3,
-        )
-    return orient(poly, sign=1.0)
-
-
-def _berth_face(f: dict[str, Any], path: str, k: int) -> BerthFace:
-    coords = f["geometry"].get("coordinates")
-    cpath = f"{path}.geometry.coordinates"
-    if not isinstance(coords, list) or len(coords) != 2:
-        raise PortError(f"{cpath}: a berth face is a LineString of exactly 2 positions")
-    p0 = _position(coords[0], f"{cpath}[0]")
-    p1 = _position(coords[1], f"{cpath}[1]")
-    name = (f.get("properties") or {}).get("name") or f"face{k}"
-    return BerthFace(str(name), p0, p1)

@@ -11,6 +11,7 @@ from shapely.geometry import Polygon, box
 
 from berth_planner_py import domain as dm
 from berth_planner_py import port as pt
+from berth_planner_py import port_geojson as pg
 
 SHIP_A = dm.DomainParams(L=3.0, B=0.4843, lam=1 / 47.0, W=7.5)
 SHIP_B = dm.DomainParams(L=3.0, B=0.48925, lam=3 / 325, W=7.5)
@@ -135,16 +136,16 @@ def test_default_goal_clear_of_pier(inukai: pt.Port, params: dm.DomainParams) ->
 
 
 def test_geojson_round_trip(inukai: pt.Port) -> None:
-    gj = pt.port_to_geojson(inukai)
+    gj = pg.port_to_geojson(inukai)
     assert gj["type"] == "FeatureCollection"
-    props = gj["features"][0]["properties"]
-    assert props["frame"] == "mmg_earth"
-    assert props["coordinates"] == "coordinates are [x0, y0] in metres"
+    props = gj["properties"]
+    assert props["frame"] == "mmg_earth" and props["coordinates"] == "local"
     assert props["name"] == "inukai" and props["source"] == inukai.source
-    back = pt.port_from_geojson(json.loads(json.dumps(gj)))
+    assert gj["features"][0]["properties"]["kind"] == "water"
+    back = pg.port_from_geojson(json.loads(json.dumps(gj)))
     assert back.water.equals_exact(inukai.water, 1e-12)
     assert back.name == inukai.name and back.source == inukai.source
-    assert back.berth_faces == inukai.berth_faces
+    assert back.berth_faces == inukai.berth_faces and back.berths == inukai.berths
     assert back == inukai
 
 
@@ -153,17 +154,17 @@ def test_load_port_file_and_hole(tmp_path) -> None:
     gj = square_collection([SQUARE[0], hole])
     path = tmp_path / "port.geojson"
     path.write_text(json.dumps(gj))
-    p = pt.load_port(path)
+    p = pg.load_port(path)
     assert p.source == str(path) and p.name == "custom"
     assert len(p.water.interiors) == 1
     assert p.water.area == pytest.approx(200.0 - 6.0)
     assert not pt.contains(p, (6.0, 5.0))
-    assert pt.port_from_geojson(pt.port_to_geojson(p)) == p
+    assert pg.port_from_geojson(pg.port_to_geojson(p)) == p
 
 
 def test_bare_polygon_and_feature_and_orientation() -> None:
     cw = [list(reversed(SQUARE[0]))]
-    p = pt.port_from_geojson({"type": "Polygon", "coordinates": cw}, name="sq")
+    p = pg.port_from_geojson({"type": "Polygon", "coordinates": cw}, name="sq")
     assert p.name == "sq"
     assert p.water.exterior.is_ccw
     f = {
@@ -171,7 +172,7 @@ def test_bare_polygon_and_feature_and_orientation() -> None:
         "properties": {"name": "feat"},
         "geometry": {"type": "Polygon", "coordinates": SQUARE},
     }
-    assert pt.port_from_geojson(f).name == "feat"
+    assert pg.port_from_geojson(f).name == "feat"
 
 
 def bad(mutate) -> dict:
@@ -186,12 +187,12 @@ def bad(mutate) -> dict:
         (lambda g: g["features"][0]["geometry"]["coordinates"][0][3].__setitem__(1, float("nan")),
          r"^features\[0\]\.geometry\.coordinates\[0\]\[3\]\[1\]: not a finite number"),
         (lambda g: g["features"][0]["geometry"]["coordinates"][0][2].__setitem__(0, "20"),
-         r"^features\[0\]\.geometry\.coordinates\[0\]\[2\]\[0\]: not a finite number"),
+         r"^features\[0\]\.geometry\.coordinates\[0\]\[2\]\[0\]: '20' is not of type 'number'"),
         (lambda g: g["features"][0]["geometry"]["coordinates"][0].pop(),
          r"^features\[0\]\.geometry\.coordinates\[0\]: ring not closed"),
         (lambda g: g["features"][0]["geometry"]["coordinates"].__setitem__(
             0, [[0, 0], [1, 0], [0, 0]]),
-         r"coordinates\[0\]: a ring needs at least 4 positions"),
+         r"coordinates\[0\]: .* is too short"),
         (lambda g: g["features"][0]["geometry"]["coordinates"].__setitem__(
             0, [[0, 0], [20, 10], [20, 0], [0, 10], [0, 0]]),
          r"coordinates\[0\]: ring is not simple"),
@@ -205,30 +206,30 @@ def bad(mutate) -> dict:
             "coordinates", [[[0, 0], [10, 0], [20, 0], [0, 0]]]),
          r"coordinates(\[0\])?: (ring is not simple|invalid polygon|polygon has zero area)"),
         (lambda g: g["features"].append(copy.deepcopy(g["features"][0])),
-         r"^features: expected exactly one Polygon feature, found 2"),
+         r"^features: expected exactly one water Polygon, found 2"),
         (lambda g: g["features"][0]["properties"].__setitem__("frame", "enu"),
-         r"^features\[0\]\.properties\.frame: 'enu' not supported"),
+         r"^features\[0\]\.properties\.frame: 'mmg_earth' was expected"),
         (lambda g: g["features"][0]["geometry"].__setitem__("type", "MultiPolygon"),
-         r"^features\[0\]\.geometry\.type: 'MultiPolygon' not supported"),
+         r"^features\[0\]\.geometry\.type: 'MultiPolygon' is not one of"),
         (lambda g: g.__setitem__("type", "GeometryCollection"),
-         r"^type: expected FeatureCollection, Feature or Polygon"),
+         r"^type: 'FeatureCollection' was expected"),
     ],
     ids=["nan", "string", "open", "short", "bowtie", "hole-outside", "degrees", "degenerate",
          "two-polygons", "frame", "multipolygon", "type"],
 )  # fmt: skip
 def test_geojson_validation(mutate, match: str) -> None:
     with pytest.raises(pt.PortError, match=match):
-        pt.port_from_geojson(bad(mutate))
+        pg.port_from_geojson(bad(mutate))
 
 
 def test_port_error_is_value_error(tmp_path) -> None:
     path = tmp_path / "broken.geojson"
     path.write_text("{not json")
     with pytest.raises(ValueError, match=r"broken\.geojson: not valid JSON"):
-        pt.load_port(path)
+        pg.load_port(path)
 
 
 def test_far_coordinates_warn() -> None:
     utm = [[[500000.0 + x, 3800000.0 + y] for x, y in ring] for ring in SQUARE]
     with pytest.warns(UserWarning, match="100 km"):
-        pt.port_from_geojson({"type": "Polygon", "coordinates": utm})
+        pg.port_from_geojson({"type": "Polygon", "coordinates": utm})

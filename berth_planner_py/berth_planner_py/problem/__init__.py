@@ -31,10 +31,12 @@ from .options import (
     SpeedBand,
 )
 from .request import (
+    PORT_SIZE_RANGE,
     START_SPEED_RANGE,
     PlanRequest,
     check_goal,
     check_in_port,
+    check_port_scale,
     check_request,
     default_actuators,
     start_actuators,
@@ -50,6 +52,7 @@ __all__ = [
     "DOMAIN_RECOVERY_TIME",
     "HESSIANS",
     "OBJECTIVES",
+    "PORT_SIZE_RANGE",
     "SOLVERS",
     "START_SPEED_RANGE",
     "ConstraintLayout",
@@ -62,6 +65,7 @@ __all__ = [
     "band_allowance",
     "check_goal",
     "check_in_port",
+    "check_port_scale",
     "check_request",
     "constraint_layout",
     "constraint_upper_bounds",

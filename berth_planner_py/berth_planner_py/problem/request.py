@@ -8,6 +8,7 @@ naming the field.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -78,6 +79,30 @@ def check_in_port(req: PlanRequest, port: Port, dom: DomainParams, L: float, B: 
             "start",
             "speed outside the low-speed model's range "
             f"(|u| <= {u_max:g} m/s, |v| <= {v_max:g} m/s, |r| <= {r_max:g} rad/s)",
+        )
+
+
+#: A port's water must be this many ship lengths across at least (else an error), and
+#: at most the second number (else a warning: a full-scale chart with a model ship?).
+PORT_SIZE_RANGE = (3.0, 2000.0)
+
+
+def check_port_scale(port: Port, L: float) -> None:
+    """Reject a port too small for a ship of length ``L`` [m]; warn about one far too big
+    (the two were drawn at different scales)."""
+    lo, hi = PORT_SIZE_RANGE
+    across = port.extent / L
+    if across < lo:
+        raise InputError(
+            "port",
+            f"{port.name!r} is {port.extent:.3g} m across, {across:.2g} ship lengths of "
+            f"{L:g} m (at least {lo:g}): are the port and the ship at the same scale?",
+        )
+    if across > hi:
+        warnings.warn(
+            f"port {port.name!r} is {port.extent:.4g} m across, {across:.4g} ship lengths of "
+            f"{L:g} m (more than {hi:g}): are the port and the ship at the same scale?",
+            stacklevel=3,
         )
 
 

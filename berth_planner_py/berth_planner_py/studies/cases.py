@@ -42,7 +42,7 @@ def run_cases(
     """Plan every case with and without the speed band; write plans, plots and summaries."""
     from ..plan_message import to_plan_dict
     from ..plots import plot_plan
-    from ..port import port_to_geojson
+    from ..port_geojson import port_to_geojson
 
     out.mkdir(parents=True, exist_ok=True)
     base = options or PlannerOptions()

@@ -246,7 +246,8 @@ def comparable(report: dict) -> dict:
 
 
 def write_report(report: dict, results: list[dict], out: Path) -> None:
-    from ..port import default_port, port_to_geojson
+    from ..port import default_port
+    from ..port_geojson import port_to_geojson
 
     out.mkdir(parents=True, exist_ok=True)
     (out / "port.geojson").write_text(json.dumps(port_to_geojson(default_port())))

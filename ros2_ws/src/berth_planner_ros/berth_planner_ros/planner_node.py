@@ -41,7 +41,8 @@ from berth_planner_py.errors import InputError
 from berth_planner_py.following import active_plan, predict, schedule
 from berth_planner_py.plan_message import to_message
 from berth_planner_py.planner import Planner
-from berth_planner_py.port import DockingPose
+from berth_planner_py.port import DockingPose, default_port
+from berth_planner_py.port_geojson import load_port
 from berth_planner_py.problem import PlannerOptions
 from berth_planner_py.trajectory import PlanResult, Trajectory, WarmStart
 
@@ -87,7 +88,11 @@ class PlannerNode(LifecycleNode):
             return declare(self, name, default, description, bounds)
 
         self.autostart = p("autostart", True, "configure and activate by itself at start")
-        self.ship = p("ship", "A", "ship model: 'A' or 'B'")
+        self.ship = p("ship", "A", "ship model: 'A', 'B' or a ship YAML file")
+        self.port_file = p(
+            "port", "", "port GeoJSON file (docs/port_format.md); '' = the built-in pond"
+        )
+        self.berth = p("berth", "", "name of the port's berth to go to; '' = its only berth")
         self.n_segments = p("n_segments", 30, "number of shooting segments of the NLP", (2, 400))
         self.max_solve_time = p(
             "max_solve_time",
@@ -170,14 +175,17 @@ class PlannerNode(LifecycleNode):
             options = PlannerOptions(
                 n_segments=int(self.n_segments), max_solve_time=float(self.max_solve_time)
             )
-            planner = Planner(ship=self.ship, options=options)
+            port = load_port(self.port_file) if self.port_file else default_port()
+            goal = port.berth(self.berth or None).pose
+            planner = Planner(ship=self.ship, port=port, options=options, goal=goal)
             t = planner.prepare()
         except Exception as exc:  # a bad ship name or options: stay unconfigured, say why
             self.get_logger().error(f"configure failed: {exc}")
             return TransitionCallbackReturn.FAILURE
         self.planner = planner
         self.get_logger().info(
-            f"NLP for ship {self.ship} with N={self.n_segments} built in {t:.1f} s"
+            f"NLP for ship {self.ship} in port {planner.port.name!r} with N={self.n_segments} "
+            f"built in {t:.1f} s"
         )
         io = self._io
         self._subs = [

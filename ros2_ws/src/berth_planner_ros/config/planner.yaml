@@ -4,6 +4,8 @@ berth_planner:
     autostart: true           # configure + activate by itself (managed node); false: wait
                               # for lifecycle transitions on berth_planner/change_state
     ship: "A"
+    port: ""                  # port GeoJSON (docs/port_format.md); "" = the built-in pond
+    berth: ""                 # the port's berth to go to; "" = its only berth
     n_segments: 30
     max_solve_time: 60.0      # s, bound of the first plan (nothing to follow yet)
     replan_solve_time: 15.0   # s, bound of a replan while the ship follows a valid plan

@@ -1,0 +1,59 @@
+"""The planner node takes its port and berth as parameters; a bad port file leaves it
+unconfigured with one line naming the field."""
+
+from __future__ import annotations
+
+import json
+
+import rclpy
+from rclpy.lifecycle import TransitionCallbackReturn
+
+from berth_planner_ros.planner_node import PlannerNode
+
+BASIN = [[0.0, 0.0], [60.0, 0.0], [60.0, 30.0], [0.0, 30.0], [0.0, 0.0]]
+
+
+def port_file(tmp_path, berths) -> str:
+    feats = [{"type": "Feature", "properties": {"kind": "water"},
+              "geometry": {"type": "Polygon", "coordinates": [BASIN]}}]  # fmt: skip
+    for name, x, y, heading in berths:
+        props = {"kind": "berth", "name": name, "heading_deg": heading}
+        feats.append({"type": "Feature", "properties": props,
+                      "geometry": {"type": "Point", "coordinates": [x, y]}})  # fmt: skip
+    path = tmp_path / "basin.geojson"
+    path.write_text(json.dumps({"type": "FeatureCollection", "features": feats}))
+    return str(path)
+
+
+def configure(*params: str) -> tuple[TransitionCallbackReturn, PlannerNode]:
+    args = ["--ros-args", "-p", "autostart:=false", "-p", "n_segments:=20"]
+    for p in params:
+        args += ["-p", p]
+    rclpy.init(args=args)
+    node = PlannerNode()
+    return node.trigger_configure(), node
+
+
+def test_the_node_plans_to_the_named_berth_of_its_port(tmp_path):
+    path = port_file(tmp_path, [("a", 20.0, 2.0, 0.0), ("b", 40.0, 2.0, 180.0)])
+    try:
+        ret, node = configure(f"port:={path}", "berth:=b")
+        assert ret == TransitionCallbackReturn.SUCCESS
+        assert node.planner.port.name == "custom"
+        g = node.planner.goal
+        assert (g.x, g.y) == (40.0, 2.0) and abs(g.psi - 3.14159265) < 1e-6
+        node.destroy_node()
+    finally:
+        rclpy.shutdown()
+
+
+def test_a_bad_port_file_leaves_the_node_unconfigured(tmp_path, capfd):
+    path = port_file(tmp_path, [("a", 80.0, 2.0, 0.0)])  # a berth on land
+    try:
+        ret, node = configure(f"port:={path}")
+        assert ret == TransitionCallbackReturn.FAILURE and node.planner is None
+        node.destroy_node()
+    finally:
+        rclpy.shutdown()
+    err = [line for line in capfd.readouterr().err.splitlines() if "configure failed" in line]
+    assert len(err) == 1 and "berth 'a': midship x0=80.00" in err[0], err
