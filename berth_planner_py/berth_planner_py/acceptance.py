@@ -98,3 +98,37 @@ def min_clearance(port: Port, polygons) -> float:
     depth = [np.max(shapely.distance(port.water, shapely.points(shapely.get_coordinates(p))))
              for p in out]  # fmt: skip
     return clearance(port, out[int(np.argmax(depth))])
+
+
+#: A path loops when its heading turns, in one sense, this much more than the shorter way
+#: round between its first and last heading would need [rad]: a full circle, or the long
+#: way round to nearly the same heading.
+LOOP_EXCESS = 1.5 * math.pi
+
+
+def path_quality(port: Port, states) -> dict:
+    """Quality of a path (states (n, 6), lab order, in time order): its length [m], the
+    shortest water route between its ends [m] and their ratio, the total turning
+    sum |dpsi| [rad], the net heading change [rad], and ``loop`` (``LOOP_EXCESS``).
+    Reported, not pass criteria."""
+    from .route import shortest_route
+
+    S = np.asarray(states, float).reshape(-1, 6)
+    xy = S[:, [IX, IY]]
+    length = float(np.sum(np.hypot(*np.diff(xy, axis=0).T)))
+    try:
+        route = shortest_route(port, xy[0], xy[-1], margin=0.0)
+        route_length = float(np.sum(np.hypot(*np.diff(route, axis=0).T)))
+    except ValueError:  # the ends are not connected through the water
+        route_length = math.nan
+    dpsi = np.diff(S[:, IPSI])
+    net = float(np.sum(dpsi))
+    excess = abs(net) - abs(float(wrap_angle(net)))
+    return {
+        "path_length": length,
+        "route_length": route_length,
+        "path_ratio": length / route_length if route_length > 0 else math.nan,
+        "turning": float(np.sum(np.abs(dpsi))),
+        "net_heading_change": net,
+        "loop": bool(excess > LOOP_EXCESS),
+    }

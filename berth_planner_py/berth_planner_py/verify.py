@@ -3,7 +3,7 @@ fine time grid, terminal pose. Nothing here uses the NLP's own constraint functi
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
@@ -12,6 +12,7 @@ from .acceptance import (
     domain_polygons,
     hull_polygons,
     min_clearance,
+    path_quality,
     plan_end_tolerance,
     terminal_error,
     within,
@@ -54,6 +55,8 @@ class Checks:
     terminal_ok: bool
     finite: bool
     collision_required: bool = True
+    #: ``acceptance.path_quality`` of the re-simulated path (reported, not judged)
+    quality: dict = field(default_factory=dict)
 
     @property
     def passed(self) -> bool:
@@ -98,6 +101,7 @@ class Checks:
             "band_violation": self.band_violation,
             "hull_inside": self.hull_inside,
             "terminal_error": self.terminal_error,
+            **self.quality,
             "terminal_ok": self.terminal_ok,
             "finite": self.finite,
             "passed": self.passed,
@@ -215,6 +219,7 @@ def verify(
         bool(term_ok),
         True,
         collision,
+        path_quality(port, np.vstack([X[:, 0], G])),
     )
 
 

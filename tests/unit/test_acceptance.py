@@ -75,3 +75,27 @@ def test_every_plan_end_is_a_berthing():
     tol = GoalTolerance()
     corner = at(dx=tol.position, dpsi=tol.heading, u=tol.speed, v=tol.speed, r=tol.yaw_rate)
     assert is_berthed(corner, GOAL)
+
+
+def test_path_quality_flags_a_loop_and_measures_the_detour():
+    from berth_planner_py.acceptance import path_quality
+    from berth_planner_py.port import default_port
+
+    port = default_port()
+    s = np.linspace(0.0, 1.0, 200)
+    straight = np.column_stack([20 + 20 * s, 0 * s, 5 + 0 * s, 0 * s, 0 * s, 0 * s])
+    q = path_quality(port, straight)
+    assert q["path_ratio"] == pytest.approx(1.0) and not q["loop"]
+    assert q["path_length"] == pytest.approx(20.0)
+    # the same ends, with a full circle of 3 m radius on the way
+    a = 2 * math.pi * s
+    circle = np.column_stack([30 + 3 * np.sin(a), 0 * s, 5 + 3 * (1 - np.cos(a)), 0 * s, a, 0 * s])
+    after = straight[straight[:, 0] >= 30].copy()
+    after[:, 4] = 2 * math.pi  # headings are continuous (unwrapped), as a ship's are
+    looped = np.vstack([straight[straight[:, 0] < 30], circle, after])
+    q = path_quality(port, looped)
+    assert q["loop"] and q["net_heading_change"] == pytest.approx(2 * math.pi)
+    assert q["path_ratio"] > 1.9  # 20 m + a 18.8 m circle
+    # the long way round (300 degrees to end 60 degrees to the other side) is no loop
+    turn = np.column_stack([20 + 0 * s, 0 * s, 5 + 0 * s, 0 * s, -5 / 3 * math.pi * s, 0 * s])
+    assert not path_quality(port, turn)["loop"]
