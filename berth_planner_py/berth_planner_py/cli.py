@@ -179,6 +179,15 @@ def cmd_cases(args) -> int:
     return 0 if ok == len(rows) else 1
 
 
+def cmd_harbours(args) -> int:
+    from .studies.harbour_cases import run_harbour_cases
+
+    rows = run_harbour_cases(Path(args.out), args.ship, _options(args))
+    ok = sum(r["status"] in ("optimal", "feasible") for r in rows)
+    print(f"{ok}/{len(rows)} solved and verified -> {args.out}/summary.md")
+    return 0 if ok == len(rows) else 1
+
+
 def cmd_demo(args) -> int:
     from .studies.cases import PAPER_CASES
 
@@ -406,7 +415,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--start", help="x,u,y,v,psi,r (m, m/s, m, m/s, rad, rad/s)")
     _add_wind(p)
     p.add_argument("--goal", help="docking pose x,y,psi (m, m, rad); default: the port's berth")
-    p.add_argument("--port", help="port GeoJSON, docs/port_format.md (default: Inukai pond)")
+    p.add_argument(
+        "--port",
+        help="port GeoJSON file (docs/port_format.md) or a built-in port: inukai (the "
+        "default pond), slip, inner_basin, island, corner (docs/harbours.md)",
+    )
     p.add_argument("--berth", help="name of the port's berth (default: its only one)")
     p.add_argument("--no-speed-limit", action="store_true", help="no speed-reduction band")
     p.add_argument("--no-collision", action="store_true", help="no collision avoidance")
@@ -414,6 +427,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True)
     p.add_argument("--plot")
     p.set_defaults(func=cmd_plan)
+
+    p = sub.add_parser("harbours", help="a fixed scenario in each built-in harbour")
+    _add_planner_options(p)
+    p.add_argument("--out", required=True)
+    p.set_defaults(func=cmd_harbours)
 
     p = sub.add_parser("cases", help="the paper's six cases, with and without speed band")
     _add_planner_options(p)

@@ -28,7 +28,7 @@ from shapely.geometry import LinearRing, Point, Polygon
 from shapely.geometry.polygon import orient
 from shapely.validation import explain_validity
 
-from .port import FRAME, Berth, BerthFace, DockingPose, Port, PortError
+from .port import FRAME, Berth, BerthFace, DockingPose, Port, PortError, default_port
 
 #: Metres per degree of latitude on the WGS 84 mean sphere (6371008.8 m radius).
 METRES_PER_DEGREE = 6371008.8 * math.pi / 180.0
@@ -43,9 +43,23 @@ def port_schema() -> dict:
     return json.loads(text)
 
 
+def builtin_ports() -> tuple[str, ...]:
+    """Names of the built-in ports: the pond ("inukai") and the harbours of
+    docs/harbours.md (package files ``ports/<name>.geojson``)."""
+    files = resources.files("berth_planner_py").joinpath("ports").iterdir()
+    names = sorted(f.name.removesuffix(".geojson") for f in files if f.name.endswith(".geojson"))
+    return ("inukai", *names)
+
+
 def load_port(path: str | Path, name: str | None = None) -> Port:
-    """Read a port from a GeoJSON file (see :func:`port_from_geojson`)."""
+    """Read a port from a GeoJSON file (see :func:`port_from_geojson`), or a built-in port
+    by name (``builtin_ports``) when no such file exists."""
     p = Path(path)
+    if not p.exists() and str(path) in builtin_ports():
+        if str(path) == "inukai":
+            return default_port()
+        ref = resources.files("berth_planner_py").joinpath(f"ports/{path}.geojson")
+        return port_from_geojson(json.loads(ref.read_text()), name=name, source=None)
     try:
         obj = json.loads(p.read_text(encoding="utf-8"))
     except OSError as e:

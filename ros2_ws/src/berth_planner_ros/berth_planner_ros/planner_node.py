@@ -90,7 +90,9 @@ class PlannerNode(LifecycleNode):
         self.autostart = p("autostart", True, "configure and activate by itself at start")
         self.ship = p("ship", "A", "ship model: 'A', 'B' or a ship YAML file")
         self.port_file = p(
-            "port", "", "port GeoJSON file (docs/port_format.md); '' = the built-in pond"
+            "port",
+            "",
+            "port GeoJSON file (docs/port_format.md) or a built-in port's name; '' = the pond",
         )
         self.berth = p("berth", "", "name of the port's berth to go to; '' = its only berth")
         self.n_segments = p("n_segments", 30, "number of shooting segments of the NLP", (2, 400))
