@@ -1,5 +1,5 @@
 """The one adapter between the core's :class:`~berth_planner_py.trajectory.Trajectory` and
-the ``berth_msgs_json`` Plan message (docs/ros_interface.md, "Plan"): the node publishes
+the ``berth_msgs_json`` Plan message (docs/ros_interface.md, "JSON messages"): the node publishes
 what this writes, the mock ship and the CLI read through it."""
 
 from __future__ import annotations
