@@ -180,3 +180,31 @@ def test_the_documented_example_is_a_valid_port():
     port = port_from_geojson(json.loads(re.search(r"```json\n(.*?)```", doc, re.S).group(1)))
     assert [b.name for b in port.berths] == ["quay", "north"]
     assert port.water.area == pytest.approx(60 * 30 - 20)
+
+
+def test_a_lonlat_port_and_the_same_port_in_metres_give_the_same_plan():
+    from berth_planner_py.problem import PlannerOptions
+
+    lon0, lat0 = 4.3, 51.9
+    east = METRES_PER_DEGREE * math.cos(math.radians(lat0))
+
+    def lonlat(x, y):
+        return [lon0 + y / east, lat0 + x / METRES_PER_DEGREE]
+
+    gj = harbour(
+        feature("Point", lonlat(20.0, 2.0), kind="berth", name="quay", heading_deg=0.0),
+        coordinates="lonlat",
+        origin=[lon0, lat0],
+    )
+    gj["features"][0]["geometry"]["coordinates"] = [[lonlat(x, y) for x, y in BASIN]]
+    # converged optima (no early stop), so that equal problems give equal plans
+    opts = PlannerOptions(n_segments=20, early_stop=False, hessian="exact", max_solve_time=120)
+    plans = []
+    for port in (port_from_geojson(gj), port_from_geojson(harbour(BERTH))):
+        pl = Planner("A", port=port, options=opts)
+        res = pl.plan(pl.request((40.0, 0.2, 15.0, 0.0, math.pi, 0.0)))
+        assert res.ok, res.reason
+        plans.append(res.trajectory)
+    a, b = plans
+    assert a.tf == pytest.approx(b.tf, rel=1e-4)
+    assert abs(a.X[[0, 2]] - b.X[[0, 2]]).max() < 1e-3  # m
