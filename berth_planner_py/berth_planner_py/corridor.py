@@ -9,8 +9,10 @@ the measurements. Pipeline:
   stacked_halfplanes(regions, idx, m)         padded (A, b) per knot, as NLP parameters
   plan_corridor / sample_halfplanes           the same for a planner's guess and samples
 
-In the NLP, every ship-domain vertex z of knot k must satisfy A_k z <= b_k (rows are unit
-normals, so A z - b is the signed distance to each face, in metres).
+In the NLP, the elliptical ship domain of every collision sample s (the start and each RK4
+sub-step end) must lie in its region: n_i . c + h(n_i) <= b_i for each row (unit normal
+n_i, offset b_i [m]) with c the midship position and h the ellipse's support function
+(constraints.domain_function).
 
 Frame: MMG earth (x0, y0) [m], as in port.py. numpy + shapely only.
 """

@@ -33,6 +33,9 @@ from .port import FRAME, Berth, BerthFace, DockingPose, Port, PortError, default
 #: Metres per degree of latitude on the WGS 84 mean sphere (6371008.8 m radius).
 METRES_PER_DEGREE = 6371008.8 * math.pi / 180.0
 COORDINATE_SYSTEMS = ("local", "lonlat")
+#: Positions converted from lon/lat are rounded to this many decimals of a metre (1 um,
+#: far below a chart's accuracy and far above the conversion's rounding error).
+LONLAT_DECIMALS = 6
 KINDS = ("water", "obstacle", "berth", "berth_face")
 
 
@@ -178,7 +181,10 @@ def _converter(props: dict):
     east = METRES_PER_DEGREE * math.cos(math.radians(lat0))
 
     def lonlat(lon: float, lat: float) -> tuple[float, float]:
-        return (lat - lat0) * METRES_PER_DEGREE, (lon - lon0) * east  # x0 north, y0 east
+        # x0 north, y0 east, kept to LONLAT_RESOLUTION: the same port drawn in metres gives
+        # the same positions, hence the same corridor and the same plan
+        x, y = (lat - lat0) * METRES_PER_DEGREE, (lon - lon0) * east
+        return round(x, LONLAT_DECIMALS), round(y, LONLAT_DECIMALS)
 
     return lonlat
 

@@ -7,6 +7,7 @@ import copy
 import json
 import math
 
+import numpy as np
 import pytest
 
 from berth_planner_py.errors import InputError
@@ -82,9 +83,7 @@ def test_a_lonlat_file_gives_the_same_port_as_local_metres():
     gj["features"][0]["geometry"]["coordinates"] = [[lonlat(x, y) for x, y in BASIN]]
     port = port_from_geojson(gj)
     local = port_from_geojson(harbour(BERTH))
-    assert port.water.symmetric_difference(local.water).area < 1e-6
-    b, c = port.berth().pose, local.berth().pose
-    assert (b.x, b.y, b.psi) == pytest.approx((c.x, c.y, c.psi), abs=1e-6)
+    assert port.water.equals_exact(local.water, 0.0) and port.berths == local.berths
 
 
 def test_the_written_file_reads_back():
@@ -183,8 +182,6 @@ def test_the_documented_example_is_a_valid_port():
 
 
 def test_a_lonlat_port_and_the_same_port_in_metres_give_the_same_plan():
-    from berth_planner_py.problem import PlannerOptions
-
     lon0, lat0 = 4.3, 51.9
     east = METRES_PER_DEGREE * math.cos(math.radians(lat0))
 
@@ -197,14 +194,11 @@ def test_a_lonlat_port_and_the_same_port_in_metres_give_the_same_plan():
         origin=[lon0, lat0],
     )
     gj["features"][0]["geometry"]["coordinates"] = [[lonlat(x, y) for x, y in BASIN]]
-    # converged optima (no early stop), so that equal problems give equal plans
-    opts = PlannerOptions(n_segments=20, early_stop=False, hessian="exact", max_solve_time=120)
     plans = []
     for port in (port_from_geojson(gj), port_from_geojson(harbour(BERTH))):
-        pl = Planner("A", port=port, options=opts)
+        pl = Planner("A", port=port)
         res = pl.plan(pl.request((40.0, 0.2, 15.0, 0.0, math.pi, 0.0)))
         assert res.ok, res.reason
         plans.append(res.trajectory)
     a, b = plans
-    assert a.tf == pytest.approx(b.tf, rel=1e-4)
-    assert abs(a.X[[0, 2]] - b.X[[0, 2]]).max() < 1e-3  # m
+    assert a.tf == b.tf and np.array_equal(a.X, b.X) and np.array_equal(a.A, b.A)
