@@ -190,9 +190,13 @@ def cmd_harbours(args) -> int:
 
 def cmd_demo(args) -> int:
     from .studies.cases import PAPER_CASES
+    from .studies.harbour_cases import harbour_scenario
 
     if args.case not in PAPER_CASES:
         raise InputError("case", f"expected 1..{len(PAPER_CASES)}")
+    if args.port is not None:
+        harbour_scenario(args.port)  # a built-in harbour with a scenario, or InputError
+    where = f"paper case {args.case}" if args.port is None else f"harbour {args.port}"
     try:
         noise = [float(v) for v in args.noise.split(",")]
     except ValueError:
@@ -211,9 +215,8 @@ def cmd_demo(args) -> int:
                 "use --no-ros for the in-process loop",
             ) from None
         print(
-            f"closed-loop berthing demo over ROS 2: ship {args.ship}, paper case "
-            f"{args.case}, mock ship and planner as separate processes, replanning every "
-            f"{args.replan_period:g} s"
+            f"closed-loop berthing demo over ROS 2: ship {args.ship}, {where}, mock ship "
+            f"and planner as separate processes, replanning every {args.replan_period:g} s"
         )
         try:
             s = run_demo(
@@ -225,26 +228,33 @@ def cmd_demo(args) -> int:
                 args.time_scale,
                 args.model_mismatch,
                 noise=noise,
+                harbour=args.port,
             )
         except RuntimeError as exc:  # a node process died: its log is named in the message
             print(f"berth-planner demo: {exc}", file=sys.stderr)
             return 1
         return 0 if s["berthed"] else 1
     from .closed_loop import run_closed_loop, trajectory_doc
+    from .plan_message import to_plan_dict
     from .plots import plot_closed_loop
 
     print(
-        f"closed-loop berthing demo: ship {args.ship}, paper case {args.case}, replanning "
+        f"closed-loop berthing demo: ship {args.ship}, {where}, replanning "
         f"every {args.replan_period:g} s (simulated ship, no ROS)"
     )
     mismatch = {"hull": args.model_mismatch} if args.model_mismatch != 1.0 else None
     res = run_closed_loop(
-        args.ship, args.case, args.replan_period, args.max_time, mismatch=mismatch
+        args.ship,
+        args.case,
+        args.replan_period,
+        args.max_time,
+        mismatch=mismatch,
+        harbour=args.port,
     )
     _write_json(str(out / "summary.json"), res.summary)
     _write_json(str(out / "trajectory.json"), trajectory_doc(res, args.ship))
     if res.plans:
-        _write_json(str(out / "last_plan.json"), res.plans[-1])
+        _write_json(str(out / "last_plan.json"), to_plan_dict(res.plans[-1]))
     plot_closed_loop(res, res.port, out / "trajectory.png", res.dom)
     s = res.summary
     print(
@@ -442,6 +452,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("demo", help="closed-loop berthing demo (receding horizon)")
     p.add_argument("--ship", default="A")
     p.add_argument("--case", type=int, default=6, help="paper case (default 6)")
+    p.add_argument(
+        "--port",
+        help="a built-in harbour (slip, inner_basin, island, corner): its scenario "
+        "(docs/harbours.md) instead of a paper case",
+    )
     p.add_argument("--replan-period", type=float, default=10.0, help="[s] of simulated time")
     p.add_argument("--max-time", type=float, default=600.0, help="[s] of simulated time")
     p.add_argument(

@@ -25,6 +25,7 @@ from .problem import PlannerOptions
 from .ships.model import STATE_NAMES, build_model
 from .simulate import limits, simulate
 from .studies.cases import case_request
+from .studies.harbour_cases import harbour_scenario
 from .trajectory import Trajectory
 
 
@@ -50,15 +51,22 @@ def run_closed_loop(
     mismatch: dict | None = None,
     options: PlannerOptions | None = None,
     log=print,
+    harbour: str | None = None,
 ) -> LoopResult:
-    """Berth from a paper case; the simulated ship may differ from the planner's model
+    """Berth from a paper case, or from the scenario of a built-in ``harbour``
+    (docs/harbours.md); the simulated ship may differ from the planner's model
     (``mismatch`` scales its coefficients). Stops when berthed or at ``max_time`` [s]."""
     wall0 = time.perf_counter()
-    planner = Planner(ship, options=options)
+    if harbour is None:
+        planner = Planner(ship, options=options)
+        req0 = case_request(planner, case)
+    else:
+        port, start, wind0 = harbour_scenario(harbour)
+        planner = Planner(ship, port=port, options=options)
+        req0 = planner.request(start, *wind0)
     truth = build_model(ship, planner.options.saturation_profile, mismatch)
     lim = limits(truth)
     tol = DOCKING_ACCEPTANCE
-    req0 = case_request(planner, case)
     goal, wind = req0.goal, (req0.wind_speed, req0.wind_direction)
     x = np.array(req0.start)
     a = planner.start_actuators(req0)
@@ -111,7 +119,8 @@ def run_closed_loop(
     st = np.array(solve_times) if solve_times else np.array([np.nan])
     summary = {
         "berthed": berthed,
-        "case": case,
+        "case": case if harbour is None else None,
+        "harbour": harbour,
         "ship": ship,
         "final_error": err,
         "tolerance": {

@@ -51,3 +51,14 @@ def test_closed_loop_on_the_simulated_clock(tmp_path, ros_env):
     assert s["berthed"], _why(s, tmp_path)
     assert s["sim_time"] > 1.3 * s["wall_time"], _why(s, tmp_path)
     assert s["replans"] >= 2 and s["min_clearance"] > 0.0
+
+
+def test_closed_loop_berths_in_a_builtin_harbour(tmp_path, ros_env):
+    """The planner node takes the harbour as its port parameter; the ship comes through
+    the inner basin's 3 m entrance channel and berths (simulated clock x3)."""
+    s = run_demo(
+        tmp_path, harbour="inner_basin", time_scale=3.0, max_time=500.0, log=lambda *_: None
+    )
+    assert s["berthed"], _why(s, tmp_path)
+    assert s["harbour"] == "inner_basin" and s["case"] is None
+    assert s["replans"] >= 2 and s["min_clearance"] > 0.0

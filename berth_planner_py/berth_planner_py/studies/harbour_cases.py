@@ -24,6 +24,18 @@ HARBOUR_STARTS = {
 HARBOUR_WIND = (0.5, math.radians(45.0))
 
 
+def harbour_scenario(name: str):
+    """(port, start, wind) of a built-in harbour's scenario (InputError naming ``port``
+    for another name)."""
+    from ..errors import InputError
+
+    if name not in HARBOUR_STARTS:
+        raise InputError(
+            "port", f"expected a built-in harbour with a scenario, one of {list(HARBOUR_STARTS)}"
+        )
+    return load_port(name), HARBOUR_STARTS[name], HARBOUR_WIND
+
+
 def run_harbour_cases(
     out: Path | None, ship: str = "A", options: PlannerOptions | None = None, log=print
 ) -> list[dict]:

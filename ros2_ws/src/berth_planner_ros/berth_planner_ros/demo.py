@@ -34,8 +34,10 @@ from berth_planner_py.closed_loop import LoopResult
 from berth_planner_py.errors import InputError
 from berth_planner_py.plan_message import from_message
 from berth_planner_py.planner import Planner
+from berth_planner_py.port import default_port
 from berth_planner_py.problem import PlannerOptions
 from berth_planner_py.studies.cases import PAPER_CASES
+from berth_planner_py.studies.harbour_cases import harbour_scenario
 from berth_planner_py.trajectory import Trajectory
 
 from . import conversions as conv
@@ -191,8 +193,10 @@ def run_demo(
     n_segments: int = 30,
     log=print,
     noise=(0.0, 0.0, 0.0, 0.0),
+    harbour: str | None = None,
 ) -> dict:
-    """Berth from a paper case over ROS; returns the summary (also in summary.json).
+    """Berth from a paper case, or from the scenario of a built-in ``harbour``
+    (docs/harbours.md), over ROS; returns the summary (also in summary.json).
     ``noise``: the mock ship's odometry 1-sigma (position m, heading rad, speed m/s, yaw
     rate rad/s); ``time_scale`` != 1 runs the graph on the mock ship's /clock."""
     from .bag import BagWriter
@@ -215,14 +219,19 @@ def run_demo(
     out.mkdir(parents=True, exist_ok=True)
     # build (or load from the compiled cache) the node's NLP here first: the planner node's
     # own build is then a cache hit, and the port/domain are at hand for the summary
-    planner = Planner(ship, options=PlannerOptions(n_segments=n_segments))
+    options = PlannerOptions(n_segments=n_segments)
+    if harbour is None:
+        start, wind_dir_deg, wind_speed = PAPER_CASES[case]
+        port, wind = default_port(), (float(wind_speed), math.radians(wind_dir_deg))
+    else:
+        port, start, wind = harbour_scenario(harbour)
+    planner = Planner(ship, port=port, options=options)
     setup = planner.prepare()
     log(
         f"NLP ready in {setup:.1f} s (ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}, "
         "discovery LOCALHOST)"
     )
     wall0 = time.perf_counter()  # the run proper: from starting the nodes
-    start, wind_dir_deg, wind_speed = PAPER_CASES[case]
     # faster than real time: the mock ship is the clock (/clock), the planner follows it
     sim_clock = time_scale != 1.0
     logs = out / "logs"
@@ -234,8 +243,8 @@ def run_demo(
             "--ros-args",
             *_param("ship", ship),
             *_param("initial_state", list(start)),
-            *_param("wind_speed", float(wind_speed)),
-            *_param("wind_direction", math.radians(wind_dir_deg)),
+            *_param("wind_speed", float(wind[0])),
+            *_param("wind_direction", float(wind[1])),
             *_param("time_scale", float(time_scale)),
             *_param("publish_clock", sim_clock),
             *_param("noise", noise),
@@ -245,6 +254,7 @@ def run_demo(
             _executable("berth-planner-node"),
             "--ros-args",
             *_param("ship", ship),
+            *_param("port", harbour or ""),
             *_param("n_segments", int(n_segments)),
             *_param("use_sim_time", sim_clock),
             *_param("replan_period", float(replan_period)),
@@ -301,6 +311,7 @@ def run_demo(
         ship,
         model_mismatch,
         time_scale,
+        harbour,
     )
     summary["setup_time"] = round(setup, 2)  # NLP build (a compile on a fresh machine)
     summary["odometry_noise"] = noise
@@ -324,6 +335,7 @@ def _summary(
     ship: str,
     mismatch: float,
     time_scale: float,
+    harbour: str | None = None,
 ) -> dict:
     S = np.array(monitor.states) if monitor.states else np.zeros((0, 6))
     sample = S[:: max(1, len(S) // 400)]
@@ -333,7 +345,8 @@ def _summary(
     return {
         "berthed": reason == "berthed",
         "stop_reason": reason,
-        "case": case,
+        "case": case if harbour is None else None,
+        "harbour": harbour,
         "ship": ship,
         "sim_time": float(monitor.t[-1] - monitor.t[0]) if monitor.t else 0.0,
         "wall_time": round(wall, 2),
