@@ -68,8 +68,8 @@ def test_obstacles_are_taken_out_of_the_water():
     assert len(port.water.interiors) == 1
 
 
-def test_a_lonlat_file_gives_the_same_port_as_local_metres():
-    lon0, lat0 = 135.0, 34.0
+def lonlat_harbour(lon0: float, lat0: float) -> dict:
+    """``harbour(BERTH)`` drawn in lon/lat around (lon0, lat0)."""
     east = METRES_PER_DEGREE * math.cos(math.radians(lat0))
 
     def lonlat(x, y):
@@ -81,7 +81,11 @@ def test_a_lonlat_file_gives_the_same_port_as_local_metres():
         origin=[lon0, lat0],
     )
     gj["features"][0]["geometry"]["coordinates"] = [[lonlat(x, y) for x, y in BASIN]]
-    port = port_from_geojson(gj)
+    return gj
+
+
+def test_a_lonlat_file_gives_the_same_port_as_local_metres():
+    port = port_from_geojson(lonlat_harbour(135.0, 34.0))
     local = port_from_geojson(harbour(BERTH))
     assert port.water.equals_exact(local.water, 0.0) and port.berths == local.berths
 
@@ -182,18 +186,7 @@ def test_the_documented_example_is_a_valid_port():
 
 
 def test_a_lonlat_port_and_the_same_port_in_metres_give_the_same_plan():
-    lon0, lat0 = 4.3, 51.9
-    east = METRES_PER_DEGREE * math.cos(math.radians(lat0))
-
-    def lonlat(x, y):
-        return [lon0 + y / east, lat0 + x / METRES_PER_DEGREE]
-
-    gj = harbour(
-        feature("Point", lonlat(20.0, 2.0), kind="berth", name="quay", heading_deg=0.0),
-        coordinates="lonlat",
-        origin=[lon0, lat0],
-    )
-    gj["features"][0]["geometry"]["coordinates"] = [[lonlat(x, y) for x, y in BASIN]]
+    gj = lonlat_harbour(4.3, 51.9)
     plans = []
     for port in (port_from_geojson(gj), port_from_geojson(harbour(BERTH))):
         pl = Planner("A", port=port)
