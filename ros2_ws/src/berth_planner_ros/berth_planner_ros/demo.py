@@ -254,7 +254,7 @@ def run_demo(
             _executable("berth-planner-node"),
             "--ros-args",
             *_param("ship", ship),
-            *_param("port", harbour or ""),
+            *(_param("port", harbour) if harbour else []),  # none: the node's pond
             *_param("n_segments", int(n_segments)),
             *_param("use_sim_time", sim_clock),
             *_param("replan_period", float(replan_period)),
