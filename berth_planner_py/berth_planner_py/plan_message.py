@@ -64,7 +64,9 @@ def from_message(plan: Plan) -> Trajectory:
         wind=(float(plan.wind.speed), float(plan.wind.direction)),
         t=np.asarray(plan.t, float),
         X=np.stack([np.asarray(getattr(plan.states, n), float) for n in STATE_NAMES]),
-        A=np.stack([np.asarray(plan.actuators[n], float) for n in names]),
+        A=np.array([np.asarray(plan.actuators[n], float) for n in names]).reshape(
+            len(names), len(plan.t)
+        ),
         actuator_names=names,
         solver=SolverReport(
             plan.solver.name,
