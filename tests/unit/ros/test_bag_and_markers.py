@@ -61,10 +61,15 @@ def test_berth_goal_is_converted_from_enu():
 def test_port_markers_are_in_enu():
     port, g = default_port(), default_goal()
     dom = domain_vertices(domain_params(build_model("A")), g.x, g.y, g.psi, 0.0, 0.0)
-    arr = conv.port_markers(port.water, (g.x, g.y, g.psi), dom, "map")
+    berths = [(b.pose.x, b.pose.y, b.pose.psi) for b in port.berths]
+    arr = conv.port_markers(port.water, (g.x, g.y, g.psi), dom, "map", berths)
     names = [m.ns for m in arr.markers]
     assert names.count("port") == 1 and "goal" in names and "ship_domain" in names
     assert names.count("pier") == len(port.water.interiors)
+    assert names.count("berth") == len(port.berths) == 1
+    berth = next(m for m in arr.markers if m.ns == "berth")
+    bx, by = frames.mmg_point_to_enu(g.x, g.y)  # the pond's only berth is the goal
+    assert (berth.pose.position.x, berth.pose.position.y) == pytest.approx((bx, by))
     outline = arr.markers[0]
     x0, y0 = port.water.exterior.coords[0]
     ex, ey = frames.mmg_point_to_enu(x0, y0)

@@ -139,10 +139,29 @@ def _line_marker(ns: str, mid: int, points_mmg, frame_id: str, rgba, width: floa
     return m
 
 
-def port_markers(water, goal, domain_polygon, frame_id: str):
-    """MarkerArray (ENU) of the port: water boundary, pier (interior rings), docking pose
-    (arrow) and the ship domain at the docking pose. Shapes are given in the MMG frame."""
-    from visualization_msgs.msg import Marker, MarkerArray
+def _pose_arrow(ns: str, k: int, pose, frame_id: str, rgba, length: float):
+    """An ARROW marker at a pose (x0, y0, psi) of the MMG frame, in ENU."""
+    from visualization_msgs.msg import Marker
+
+    m = Marker()
+    m.header.frame_id = frame_id
+    m.ns, m.id, m.type, m.action = ns, k, Marker.ARROW, Marker.ADD
+    x, y, yaw = frames.mmg_pose_to_enu(pose[0], pose[1], pose[2])
+    qx, qy, qz, qw = frames.yaw_to_quaternion(yaw)
+    m.pose.position.x, m.pose.position.y = float(x), float(y)
+    m.pose.orientation.x, m.pose.orientation.y = float(qx), float(qy)
+    m.pose.orientation.z, m.pose.orientation.w = float(qz), float(qw)
+    m.scale.x, m.scale.y, m.scale.z = length, 0.3, 0.3
+    m.color.r, m.color.g, m.color.b, m.color.a = rgba
+    return m
+
+
+def port_markers(water, goal, domain_polygon, frame_id: str, berths=()):
+    """MarkerArray (ENU) of the port: water boundary, holes (piers, islands, obstacles:
+    the interior rings), the docking pose (arrow), the ship domain at the docking pose and
+    the port's ``berths`` (poses (x0, y0, psi), smaller arrows). Shapes are given in the
+    MMG frame."""
+    from visualization_msgs.msg import MarkerArray
 
     arr = MarkerArray()
     arr.markers.append(
@@ -154,15 +173,7 @@ def port_markers(water, goal, domain_polygon, frame_id: str):
         )
     dom = [tuple(p) for p in domain_polygon] + [tuple(domain_polygon[0])]
     arr.markers.append(_line_marker("ship_domain", 0, dom, frame_id, (0.9, 0.2, 0.2, 1.0), 0.05))
-    g = Marker()
-    g.header.frame_id = frame_id
-    g.ns, g.id, g.type, g.action = "goal", 0, Marker.ARROW, Marker.ADD
-    x, y, yaw = frames.mmg_pose_to_enu(goal[0], goal[1], goal[2])
-    qx, qy, qz, qw = frames.yaw_to_quaternion(yaw)
-    g.pose.position.x, g.pose.position.y = float(x), float(y)
-    g.pose.orientation.x, g.pose.orientation.y = float(qx), float(qy)
-    g.pose.orientation.z, g.pose.orientation.w = float(qz), float(qw)
-    g.scale.x, g.scale.y, g.scale.z = 2.0, 0.3, 0.3
-    g.color.g, g.color.a = 0.8, 1.0
-    arr.markers.append(g)
+    arr.markers.append(_pose_arrow("goal", 0, goal, frame_id, (0.0, 0.8, 0.0, 1.0), 2.0))
+    for k, pose in enumerate(berths):
+        arr.markers.append(_pose_arrow("berth", k, pose, frame_id, (0.5, 0.5, 0.1, 1.0), 1.0))
     return arr

@@ -300,9 +300,10 @@ class PlannerNode(LifecycleNode):
     def _publish_markers(self) -> None:
         g = self.planner.goal
         dom = domain_vertices(self.planner.dom, g.x, g.y, g.psi, 0.0, 0.0)
-        self.markers_pub.publish(
-            conv.port_markers(self.planner.port.water, (g.x, g.y, g.psi), dom, self.map_frame)
-        )
+        port = self.planner.port
+        berths = [(b.pose.x, b.pose.y, b.pose.psi) for b in port.berths]
+        markers = conv.port_markers(port.water, (g.x, g.y, g.psi), dom, self.map_frame, berths)
+        self.markers_pub.publish(markers)
 
     # -- planning -------------------------------------------------------------------
     def _on_replan(self, request, response):
