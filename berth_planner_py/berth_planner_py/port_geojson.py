@@ -103,7 +103,7 @@ def port_from_geojson(obj: Any, name: str | None = None, source: str | None = No
             berths += [berth] if berth is not None else []
         elif kinds[j] == "berth":
             berths.append(_berth_point(f, j, to_local))
-    _check_berths(berths, water, feats)
+    _check_berths(berths, water)
     water_props = feats[i].get("properties") or {}
     return Port(
         name=str(name or props.get("name") or water_props.get("name") or "custom"),
@@ -277,7 +277,8 @@ def _berth_face(f: dict, j: int, k: int, to_local) -> tuple[BerthFace, Berth | N
     return face, Berth(name, DockingPose(mid[0], mid[1], math.atan2(dy, dx)))
 
 
-def _check_berths(berths: list[Berth], water: Polygon, feats: list) -> None:
+def _check_berths(berths: list[Berth], water: Polygon) -> None:
+    """Berth names unique, every berth's midship in the water."""
     seen: set[str] = set()
     for b in berths:
         if b.name in seen:
