@@ -95,9 +95,17 @@ def min_clearance(port: Port, polygons) -> float:
     if covered.all():
         return float(np.min(shapely.distance(port.water.boundary, polys)))
     out = polys[~covered]
-    depth = [np.max(shapely.distance(port.water, shapely.points(shapely.get_coordinates(p))))
-             for p in out]  # fmt: skip
-    return clearance(port, out[int(np.argmax(depth))])
+    return clearance(port, out[int(np.argmax(vertex_depths(port.water, out)))])
+
+
+def vertex_depths(water, polygons) -> np.ndarray:
+    """For each polygon, how far [m] its farthest vertex lies from the water (0 inside)."""
+    return np.array(
+        [
+            np.max(shapely.distance(water, shapely.points(shapely.get_coordinates(p))))
+            for p in polygons
+        ]
+    )
 
 
 #: A path loops when its heading turns, in one sense, this much more than the shorter way

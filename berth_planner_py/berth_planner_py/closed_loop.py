@@ -24,8 +24,7 @@ from .planner import Planner
 from .problem import PlannerOptions
 from .ships.model import STATE_NAMES, build_model
 from .simulate import limits, simulate
-from .studies.cases import case_request
-from .studies.harbour_cases import harbour_scenario
+from .studies.harbour_cases import scenario
 from .trajectory import Trajectory
 
 
@@ -57,13 +56,9 @@ def run_closed_loop(
     (docs/harbours.md); the simulated ship may differ from the planner's model
     (``mismatch`` scales its coefficients). Stops when berthed or at ``max_time`` [s]."""
     wall0 = time.perf_counter()
-    if harbour is None:
-        planner = Planner(ship, options=options)
-        req0 = case_request(planner, case)
-    else:
-        port, start, wind0 = harbour_scenario(harbour)
-        planner = Planner(ship, port=port, options=options)
-        req0 = planner.request(start, *wind0)
+    port, start, wind0 = scenario(case, harbour)
+    planner = Planner(ship, port=port, options=options)
+    req0 = planner.request(start, *wind0)
     truth = build_model(ship, planner.options.saturation_profile, mismatch)
     lim = limits(truth)
     tol = DOCKING_ACCEPTANCE

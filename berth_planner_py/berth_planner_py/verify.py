@@ -15,6 +15,7 @@ from .acceptance import (
     path_quality,
     plan_end_tolerance,
     terminal_error,
+    vertex_depths,
     within,
 )
 from .actuators import ActuatorLimits, plan_command
@@ -201,8 +202,7 @@ def verify(
     min_clear = min_clearance(port, polys)
     if not inside and domain_excess > 0.0:
         out = np.flatnonzero(~contained)
-        verts = [np.asarray(polys[i].exterior.coords) for i in out]
-        reach = np.array([np.max(shapely.distance(water, shapely.points(v))) for v in verts])
+        reach = vertex_depths(water, polys[out])
         inside = bool(np.all(reach <= domain_allowance(domain_excess, tg[out]) + RECOVERY_TOL))
     err = terminal_error(G[-1], req.goal)
     term_ok = within(err, plan_end_tolerance(tol))

@@ -11,7 +11,13 @@ import pytest
 
 from berth_planner_py.actuators import ActuatorLimits
 from berth_planner_py.planner import domain_params
-from berth_planner_py.problem import PlannerOptions, SpeedBand, constraint_upper_bounds
+from berth_planner_py.problem import (
+    BAND_MARGIN,
+    BAND_RECOVERY_TIME,
+    PlannerOptions,
+    SpeedBand,
+    constraint_upper_bounds,
+)
 from berth_planner_py.problem.layout import BAND_SCALE, ParameterLayout, VariableLayout
 from berth_planner_py.ships.model import build_model
 from berth_planner_py.transcription import Transcription
@@ -91,6 +97,13 @@ def test_request_bounds_change_only_the_band_and_collision_rows():
         ((changed >= band.start) & (changed < band.stop))
         | ((changed >= coll.start) & (changed < coll.stop))
     )
-    # band rows are scaled: the upper-limit rows carry -BAND_SCALE x the planning margin
-    assert np.all(ubg[band.start : band.stop : 2] < 0) and BAND_SCALE == 10.0
+    # band rows are scaled: after the recovery time the upper-limit rows carry -BAND_SCALE x
+    # the planning margin, BAND_MARGIN of the limit along X (here the start, held)
+    t = 40 * np.arange(1, tr.S) / (tr.S - 1)
+    D = np.hypot(req.start[0] - req.goal.x, req.start[2] - req.goal.y)
+    hi = opts.speed_band.limits(D, 3.0)[1]
+    late = t >= BAND_RECOVERY_TIME
+    np.testing.assert_allclose(
+        ubg[band.start : band.stop : 2][late], -BAND_SCALE * BAND_MARGIN * hi
+    )
     assert np.all(ubg[coll.rows][: tr.m] > 0.2)  # the start's excess allowed near the start

@@ -8,7 +8,7 @@ import numpy as np
 import shapely
 
 from berth_planner_py.port import default_goal, default_port
-from berth_planner_py.route import ROUTE_MARGIN, guide_route
+from berth_planner_py.route import guide_route
 
 
 def test_guide_route_turns_from_the_start_heading_and_stays_in_the_water():
@@ -22,4 +22,4 @@ def test_guide_route_turns_from_the_start_heading_and_stays_in_the_water():
     assert port.water.buffer(1e-6).contains(shapely.LineString(route))
     # after the turn it is a shortest route: no longer than twice the straight distance
     length = float(np.sum(np.hypot(*np.diff(route, axis=0).T)))
-    assert length < 2.0 * math.hypot(28.8 - g.x, 0.0 - g.y) and ROUTE_MARGIN > 0
+    assert length < 2.0 * math.hypot(28.8 - g.x, 0.0 - g.y)

@@ -36,6 +36,18 @@ def harbour_scenario(name: str):
     return load_port(name), HARBOUR_STARTS[name], HARBOUR_WIND
 
 
+def scenario(case: int, harbour: str | None = None):
+    """(port, start, wind (speed m/s, direction rad)) of a paper case in the pond, or of a
+    built-in ``harbour``'s scenario when one is named (the demo and the closed loop)."""
+    if harbour is not None:
+        return harbour_scenario(harbour)
+    from ..port import default_port
+    from .cases import PAPER_CASES
+
+    start, wind_dir_deg, wind_speed = PAPER_CASES[case]
+    return default_port(), start, (wind_speed, math.radians(wind_dir_deg))
+
+
 def run_harbour_cases(
     out: Path | None, ship: str = "A", options: PlannerOptions | None = None, log=print
 ) -> list[dict]:

@@ -34,10 +34,9 @@ from berth_planner_py.closed_loop import LoopResult
 from berth_planner_py.errors import InputError
 from berth_planner_py.plan_message import from_message
 from berth_planner_py.planner import Planner
-from berth_planner_py.port import default_port
 from berth_planner_py.problem import PlannerOptions
 from berth_planner_py.studies.cases import PAPER_CASES
-from berth_planner_py.studies.harbour_cases import harbour_scenario
+from berth_planner_py.studies.harbour_cases import scenario
 from berth_planner_py.trajectory import Trajectory
 
 from . import conversions as conv
@@ -220,11 +219,7 @@ def run_demo(
     # build (or load from the compiled cache) the node's NLP here first: the planner node's
     # own build is then a cache hit, and the port/domain are at hand for the summary
     options = PlannerOptions(n_segments=n_segments)
-    if harbour is None:
-        start, wind_dir_deg, wind_speed = PAPER_CASES[case]
-        port, wind = default_port(), (float(wind_speed), math.radians(wind_dir_deg))
-    else:
-        port, start, wind = harbour_scenario(harbour)
+    port, start, wind = scenario(case, harbour)
     planner = Planner(ship, port=port, options=options)
     setup = planner.prepare()
     log(
