@@ -340,7 +340,7 @@ def _add_hessian(p: argparse.ArgumentParser) -> None:
 
 
 def cmd_feasibility(args) -> int:
-    from .studies.feasibility import DEFAULT_STRATEGIES, StudyConfig
+    from .studies.feasibility import DEFAULT_STRATEGIES, StudyConfig, study_port
     from .studies.study_runner import run_study
 
     if args.n < 1:
@@ -351,6 +351,8 @@ def cmd_feasibility(args) -> int:
     strategies = tuple(s.strip() for s in names.split(",") if s.strip())
     cfg = StudyConfig(
         ship=args.ship,
+        port=args.port,
+        berth=args.berth,
         n_segments=args.n_segments,  # checks the names
         max_solve_time=args.max_solve_time,
         strategies=strategies,
@@ -366,11 +368,16 @@ def cmd_feasibility(args) -> int:
         ("tcp://", "tls://", "inproc://")
     ):
         raise InputError("scheduler", "expected a Dask address such as tcp://HOST:8786")
+    if args.berth is not None and args.port is None:
+        raise InputError("berth", "names a berth of --port; give --port too")
+    if args.port is not None:
+        study_port(cfg)  # a bad port or berth: exit 2 before any worker starts
     out = Path(args.out)
     rep = run_study(args.n, args.retries, args.seed, args.workers, args.scheduler, cfg, out)
     shares = ", ".join(f"{s:.1f} %" for s in rep["feasible_share_after_attempt"])
+    paper = " (paper: 50, 62.5, 71, 75 %)" if args.port is None else ""
     print(
-        f"feasible after each attempt: {shares} (paper: 50, 62.5, 71, 75 %); "
+        f"feasible after each attempt: {shares}{paper}; "
         f"wall {rep['timing']['wall']:.0f} s -> {out / 'report.md'}"
     )
     return 0
@@ -485,6 +492,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("feasibility", help="stochastic feasibility study (paper Alg. 1-3)")
     p.add_argument("--ship", default="A")
+    p.add_argument(
+        "--port",
+        help="built-in harbour or port file (default: the pond with the paper's random "
+        "starts; any port given: route-based random starts, docs/studies.md)",
+    )
+    p.add_argument("--berth", help="berth of --port (default: its only berth)")
     p.add_argument("--n", type=int, default=200, help="number of random cases")
     p.add_argument("--retries", type=int, default=3, help="recomputations (0-3)")
     p.add_argument(

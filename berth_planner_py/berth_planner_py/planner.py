@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import time
 import uuid
+from dataclasses import replace
 
 import numpy as np
 
@@ -37,6 +38,7 @@ from .problem import (
 from .problem.describe import describe_problem
 from .route import guide_route
 from .ships.model import IPSI, build_model
+from .similarity import Similarity
 from .solvers import NlpInstance, SolveKind, SolveOutcome, early_stop_rule, make_backend
 from .trajectory import PlanResult, SolverReport, Trajectory, WarmStart
 from .transcription import Transcription
@@ -44,10 +46,16 @@ from .verify import Checks, open_loop_drifts, verify
 
 
 def domain_params(model) -> DomainParams:
+    """The ship domain of a model's ship; its smoothing speeds [m/s] scale with the square
+    root of the ship's Froude ratio (docs/scaling.md)."""
     p = model.params
-    return DomainParams(
+    k = math.sqrt(p.froude_ratio)
+    base = DomainParams(
         L=p["principal"]["L"], B=p["principal"]["B"], lam=p["domain"]["lambda"], W=p["domain"]["W"]
     )
+    if k == 1.0:
+        return base
+    return replace(base, smooth_width=base.smooth_width * k, speed_eps=base.speed_eps * k)
 
 
 class Planner:
@@ -77,6 +85,18 @@ class Planner:
         self._tr: Transcription | None = None
         self._backend = None
         self.build_time = 0.0
+        #: A ship of another length than the reference is planned as its reference copy
+        #: (docs/scaling.md): ``_similar`` converts, ``_reference`` plans.
+        self._similar: Similarity | None = None
+        self._reference: Planner | None = None
+        if self.model.params.froude_ratio != 1.0:
+            sim = self._similar = Similarity.of(self.model.params)
+            self._reference = Planner(
+                self.model.params.reference,
+                port=sim.port(self.port, up=False),
+                options=self.options,
+                goal=sim.pose(self._goal, up=False),
+            )
 
     @property
     def goal(self) -> DockingPose:
@@ -87,10 +107,15 @@ class Planner:
         """A new default docking pose (InputError when its ship domain is not in the water)."""
         check_goal(goal, self.port, self.dom)
         self._goal = goal
+        if self._reference is not None:
+            self._reference.set_goal(self._similar.pose(goal, up=False))
 
     @property
     def transcription(self) -> Transcription:
-        """The NLP, built (with the cold solver) at first use."""
+        """The NLP, built (with the cold solver) at first use; a scaled ship's is its
+        reference copy's."""
+        if self._reference is not None:
+            return self._reference.transcription
         if self._tr is None:
             t0 = time.perf_counter()
             w = self.port.water
@@ -103,6 +128,8 @@ class Planner:
 
     def prepare(self) -> float:
         """Build the NLP and both solvers now (the slow part); returns seconds taken."""
+        if self._reference is not None:
+            return self._reference.prepare()
         t0 = time.perf_counter()
         _ = self.transcription
         self._backend.prepare(warm=True)
@@ -133,6 +160,12 @@ class Planner:
         """Plan from ``req``, from ``warm_start`` (e.g. the previous result's) when given;
         ``time_budget`` [s]: a tighter wall-time bound than ``max_solve_time`` for this
         call (e.g. an online replan while the ship follows its current plan)."""
+        if self._reference is not None:  # checked, planned and verified at reference scale
+            sim = self._similar
+            res = self._reference.plan(
+                sim.request(req, up=False), sim.warm_start(warm_start, up=False), time_budget
+            )
+            return sim.result(res, self.model.name, req.stamp)
         try:
             check_request(req, self.model.n_act)
             check_in_port(req, self.port, self.dom, self.L, self.B)

@@ -58,12 +58,15 @@ class Checks:
     collision_required: bool = True
     #: ``acceptance.path_quality`` of the re-simulated path (reported, not judged)
     quality: dict = field(default_factory=dict)
+    #: Scale of the defect tolerance: lambda for a plan scaled up from the reference copy
+    #: it was verified for (docs/scaling.md), else 1.
+    length_unit: float = 1.0
 
     @property
     def passed(self) -> bool:
         return (
             self.finite
-            and self.max_defect < DEFECT_TOL
+            and self.max_defect < DEFECT_TOL * self.length_unit
             and self.speed_band
             and (self.inside_port or not self.collision_required)
             and self.hull_inside
@@ -75,8 +78,9 @@ class Checks:
         out = []
         if not self.finite:
             return ["non-finite values in the plan or its re-simulation"]
-        if self.max_defect >= DEFECT_TOL:
-            out.append(f"segment re-simulation defect {self.max_defect:.4f} m >= {DEFECT_TOL} m")
+        tol = DEFECT_TOL * self.length_unit
+        if self.max_defect >= tol:
+            out.append(f"segment re-simulation defect {self.max_defect:.4f} m >= {tol:.4g} m")
         if not self.speed_band:
             out.append(f"speed band violated by {self.band_violation:.4f} m/s")
         if self.collision_required and not self.inside_port:

@@ -10,6 +10,7 @@ positions ``a`` in the order of :attr:`ShipModel.actuator_names` (rad, rps). Win
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -21,6 +22,7 @@ from .params import ShipParams, load_ship
 from .propeller import propeller_forces
 from .rudder_single import single_rudder_forces
 from .rudder_vectwin import vectwin_forces
+from .scaling import ACTUATOR_POWERS, FORCE_POWERS, STATE_POWERS
 from .smooth import EPS_SPEED
 from .thruster import bow_thruster_forces
 from .wind import fujiwara_coefficients, wind_forces
@@ -85,6 +87,25 @@ def _forces(p: ShipParams, wind_coeffs: dict, x, a, w) -> dict:
     return out
 
 
+def _similar_forces(p: ShipParams, x, a, w) -> dict:
+    """The forces of a ship of another length than ``REFERENCE_LENGTH``: those of its
+    reference copy at the Froude-similar state, actuators and wind, scaled back
+    (docs/scaling.md). The same as evaluating the scaled coefficients with every smoothing
+    width scaled too."""
+    lam = p.froude_ratio
+    ref = p.reference
+    s = ca.DM([lam**-k for k in STATE_POWERS])
+    k_act = ca.DM([lam ** -ACTUATOR_POWERS[spec.unit][0] for spec in p.actuators])
+    w_ref = ca.vertcat(w[0] / math.sqrt(lam), w[1])
+    coeffs = fujiwara_coefficients(ref["principal"]["L"], ref["wind"])
+    F = _forces(ref, coeffs, x * s, a * k_act, w_ref)
+    out = {}
+    for k, v in F.items():
+        power = FORCE_POWERS.get(k, FORCE_POWERS.get(k[0], 0.0) if k in FORCE_NAMES else 0.0)
+        out[k] = v * lam**power
+    return out
+
+
 @dataclass(eq=False)
 class ShipModel:
     """A ship's 3-DOF low-speed MMG dynamics as CasADi functions (built once, SX, expanded).
@@ -118,7 +139,9 @@ class ShipModel:
         x = ca.SX.sym("x", 6)
         a = ca.SX.sym("a", self.n_act)
         w = ca.SX.sym("w", 2)
-        return x, a, w, _forces(self.params, self.wind_coeffs, x, a, w)
+        if self.params.froude_ratio == 1.0:
+            return x, a, w, _forces(self.params, self.wind_coeffs, x, a, w)
+        return x, a, w, _similar_forces(self.params, x, a, w)
 
     @cached_property
     def forces(self) -> ca.Function:

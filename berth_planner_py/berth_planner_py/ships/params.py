@@ -9,17 +9,21 @@ dotted key and the reason.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
 import yaml
 
 from ..errors import InputError
+from .scaling import REFERENCE_LENGTH, check_ratio, scale_file_data
 
 DATA_DIR = Path(__file__).with_name("data")
-BUILTIN = ("A", "B")
+#: Built-in ships: the 3 m models and their full-scale ships (froude_scale files).
+BUILTIN = ("A", "B", "A_full", "B_full")
 
 # --- schema ---------------------------------------------------------------------------
 # A leaf is (kind, lo, hi): "num" a finite number in [lo, hi]; "vec<n>" n finite numbers;
@@ -62,7 +66,7 @@ _COMMON = {
     },
     "actuators": "ACTUATORS",
     "saturation": "SATURATION",
-    "domain": {"lambda": _num(1e-4, 1.0), "W": _num(0.1, 1e4)},
+    "domain": {"lambda": _num(1e-4, 10.0), "W": _num(0.1, 1e4)},
     "opt:bow_thruster": {
         "D": _num(1e-3, 10.0),
         "x": _NUM,
@@ -196,9 +200,31 @@ class ShipParams:
     data: dict[str, Any]
     actuators: tuple[ActuatorSpec, ...]
     saturation_profile: str
+    #: For a ship scaled from a model (``froude_scale`` file): the model's reference copy
+    #: and this ship's ratio to it, kept exact (None: derived from L).
+    scaled_from: tuple[ShipParams, float] | None = None
 
     def __getitem__(self, key: str) -> Any:
         return self.data[key]
+
+    @property
+    def froude_ratio(self) -> float:
+        """L / ``scaling.REFERENCE_LENGTH``: the scale of this ship relative to its
+        reference copy (1 for the 3 m models)."""
+        if self.scaled_from is not None:
+            return self.scaled_from[1]
+        return self.data["principal"]["L"] / REFERENCE_LENGTH
+
+    @cached_property
+    def reference(self) -> ShipParams:
+        """This ship's Froude-similar copy of length ``REFERENCE_LENGTH`` (itself when it
+        has that length): what the model evaluates and the planner plans (docs/scaling.md)."""
+        if self.froude_ratio == 1.0:
+            return self
+        if self.scaled_from is not None:
+            return self.scaled_from[0]
+        data = scale_file_data(self.data, 1.0 / self.froude_ratio)
+        return parse_ship(data, self.source + " (reference copy)", self.saturation_profile)
 
     @property
     def rudder_model(self) -> str:
@@ -239,6 +265,9 @@ class ShipParams:
             data,
             self.actuators,
             self.saturation_profile,
+            None
+            if self.scaled_from is None
+            else (self.scaled_from[0].scaled(factors), self.scaled_from[1]),
         )
 
 
@@ -367,7 +396,8 @@ def _actuators(data: dict, rudder: str, profile: str | None) -> tuple[tuple, str
 
 
 def load_ship(spec: str | Path, saturation_profile: str | None = None) -> ShipParams:
-    """Load and validate a ship: a built-in name (``A``, ``B``) or a YAML path."""
+    """Load and validate a ship: a built-in name (``BUILTIN``) or a YAML path. A file with
+    a ``froude_scale`` block is its model's ship scaled by the ratio (docs/scaling.md)."""
     if isinstance(spec, str) and spec in BUILTIN:
         path = DATA_DIR / f"{spec}.yaml"
     else:
@@ -381,7 +411,40 @@ def load_ship(spec: str | Path, saturation_profile: str | None = None) -> ShipPa
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
         raise InputError("ship", f"{path}: not valid YAML ({exc})") from None
+    if isinstance(data, dict) and "froude_scale" in data:
+        return _froude_scaled_ship(data, path, saturation_profile)
     return parse_ship(data, source=str(path), saturation_profile=saturation_profile)
+
+
+def _froude_scaled_ship(data: dict, path: Path, saturation_profile: str | None) -> ShipParams:
+    """The ship of a ``froude_scale`` file: its model (a built-in name or a path relative
+    to the file) with every dimensional value scaled by ``ratio``, and the file's own name
+    and description."""
+    for k in data:
+        if k not in ("name", "description", "froude_scale"):
+            raise InputError(
+                k, "unknown key (a froude_scale ship file holds name, description, froude_scale)"
+            )
+    block = data["froude_scale"]
+    if not isinstance(block, dict) or set(block) != {"model", "ratio"}:
+        raise InputError("froude_scale", "expected the keys model and ratio")
+    model = block["model"]
+    if not isinstance(model, str) or not model:
+        raise InputError("froude_scale.model", "expected a built-in ship or a ship file path")
+    ratio = check_ratio(block["ratio"], "froude_scale.ratio")
+    spec = model if model in BUILTIN else path.parent / model
+    try:
+        base = load_ship(spec, saturation_profile)
+    except InputError as exc:
+        raise InputError("froude_scale.model", f"{model!r}: {exc}") from None
+    out = scale_file_data(base.data, ratio)
+    for k in ("name", "description"):
+        if k not in data:
+            raise InputError(k, "missing")
+        out[k] = data[k]
+    ship = parse_ship(out, source=str(path), saturation_profile=saturation_profile)
+    ref = base.reference
+    return dataclasses.replace(ship, scaled_from=(ref, base.froude_ratio * ratio))
 
 
 def parse_ship(

@@ -1,10 +1,14 @@
 """Feasibility study (paper: "Stochastic Generation of Initial Conditions and Positions").
 
-Random starts follow the paper's Algorithms 1-3: the base state (24, 0.29, -5, 0, 3.14, 0)
+In the Inukai pond (no ``port`` given), random starts follow the paper's Algorithms 1-3:
+the base state (24, 0.29, -5, 0, 3.14, 0)
 (lab order x, u, y, v, psi, r) times a random multiplier vector whose heading factor depends
 on the quadrant of the position factors; starts whose ship domain leaves the water or whose
 surge speed lies outside the speed band are drawn again; wind direction uniform in [0, 360)
-degrees and speed uniform in [0, 1] m/s.
+degrees and speed uniform in [0, 1] m/s. In any other port (``StudyConfig.port``, a
+built-in harbour or a port file, and its ``berth``) the starts come from
+``starts.route_start`` (route distance, heading along the route, speed in the band) and the
+wind is drawn the same way.
 
 Every case has its own random stream (``SeedSequence(seed).spawn``), so a case's start does
 not depend on how many workers run or in which order. A case is a pure function of
@@ -30,15 +34,18 @@ from dataclasses import asdict, dataclass, replace
 import numpy as np
 import shapely
 
+from ..actuators import ActuatorLimits
 from ..domain import domain_vertices
 from ..errors import InputError
 from ..plan_message import to_plan_dict
 from ..planner import Planner, domain_params
-from ..port import default_goal, default_port, ship_outline
-from ..problem import PlannerOptions, SpeedBand
+from ..port import DockingPose, Port, default_goal, default_port, ship_outline
+from ..port_geojson import load_port
+from ..problem import PlannerOptions, SpeedBand, default_actuators
 from ..ships.model import IPSI, IU, IV, IX, IY, build_model
 from ..simulate import simulate
 from ..trajectory import WarmStart
+from .starts import route_start
 
 #: The paper's base state x (its order x0, u, y0, v_m, psi, r equals our lab order).
 BASE_STATE = np.array([24.0, 0.29, -5.0, 0.0, 3.14, 0.0])
@@ -63,6 +70,8 @@ class StudyConfig:
     """What every case is solved with (one NLP per strategy, built once per worker)."""
 
     ship: str = "A"
+    port: str | None = None  # built-in name or port file; None: the pond, paper's starts
+    berth: str | None = None  # berth of ``port`` (None: its only berth)
     n_segments: int = 30
     max_solve_time: float = 60.0
     max_iter: int = 800
@@ -104,14 +113,42 @@ def multiplier(rng: np.random.Generator) -> np.ndarray:
     return np.array([v1, u["v2"], v3, u["v4"], v5, u["v6"]])
 
 
-def random_case(index: int, seed: int, ship: str = "A") -> dict:
-    """Case ``index`` of the study with ``seed``: start (Algorithms 1, 2) and wind (3)."""
+def study_port(cfg: StudyConfig) -> tuple[Port, DockingPose]:
+    """The study's port and docking pose (the pond and its berth when ``cfg.port`` is None;
+    InputError naming ``port`` or ``berth``)."""
+    if cfg.port is None:
+        return default_port(), default_goal()
+    key = (cfg.port, cfg.berth)
+    if key not in _PORTS:
+        port = load_port(cfg.port)
+        _PORTS[key] = (port, port.berth(cfg.berth).pose)
+    return _PORTS[key]
+
+
+_PORTS: dict[tuple, tuple[Port, DockingPose]] = {}
+
+
+def random_case(index: int, seed: int, cfg: StudyConfig | None = None) -> dict:
+    """Case ``index`` of the study with ``seed``: start and wind. In the pond (``cfg.port``
+    None) the paper's Algorithms 1-3; elsewhere ``starts.route_start`` and Algorithm 3."""
+    cfg = cfg or StudyConfig()
     rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(index + 1)[index])
-    model = build_model(ship)
+    model = build_model(cfg.ship)
     dom = domain_params(model)
-    port = default_port()
     L = model.params["principal"]["L"]
     band = SpeedBand()
+    if cfg.port is not None:
+        port, goal_pose = study_port(cfg)
+        wind = _wind(rng)
+        limits = ActuatorLimits.from_specs(model.params.actuators)
+        wind_rad = (wind[0], math.radians(wind[1]))
+
+        def can_stop(x) -> bool:
+            return hard_braking(model, limits, port, x, wind_rad)["stops_in_water"]
+
+        x, draws, D = route_start(rng, port, goal_pose, L, dom, band, admissible=can_stop)
+        return _record(index, x, draws, D, wind)
+    port = default_port()
     g = default_goal()
     goal = np.array([g.x, g.y])
     draws = 0
@@ -125,8 +162,18 @@ def random_case(index: int, seed: int, ship: str = "A") -> dict:
         lo, hi = band.limits(D, L)
         if port.water.contains(shape) and lo <= x[IU] <= hi:
             break
+    return _record(index, x, draws, D, _wind(rng))
+
+
+def _wind(rng: np.random.Generator) -> tuple[float, float]:
+    """Algorithm 3: (speed uniform in [0, 1] m/s, direction uniform in [0, 360) deg)."""
     wind_dir_deg = float(rng.uniform(0.0, 360.0))
-    wind_speed = float(rng.uniform(0.0, 1.0))
+    return float(rng.uniform(0.0, 1.0)), wind_dir_deg
+
+
+def _record(index: int, x, draws: int, D: float, wind: tuple[float, float]) -> dict:
+    """The case record: start, its draws, distance D [m] and wind (m/s, deg)."""
+    wind_speed, wind_dir_deg = wind
     return {
         "case": index,
         "start": [float(v) for v in x],
@@ -144,6 +191,8 @@ _PLANNERS: dict[tuple, Planner] = {}
 def _planner(cfg: StudyConfig, **kw) -> Planner:
     key = (
         cfg.ship,
+        cfg.port,
+        cfg.berth,
         cfg.n_segments,
         cfg.max_solve_time,
         cfg.max_iter,
@@ -153,7 +202,8 @@ def _planner(cfg: StudyConfig, **kw) -> Planner:
         kw = dict(kw)
         n = kw.pop("n_segments", cfg.n_segments)
         opts = replace(cfg.options(**kw), n_segments=n).validated()
-        _PLANNERS[key] = Planner(cfg.ship, options=opts)
+        port, goal = study_port(cfg)
+        _PLANNERS[key] = Planner(cfg.ship, port=port, options=opts, goal=goal)
     return _PLANNERS[key]
 
 
@@ -188,35 +238,37 @@ def _request(planner: Planner, case: dict):
 
 
 def braking_check(cfg: StudyConfig, case: dict, duration: float = 120.0) -> dict:
-    """Can the start be saved at all? Brake as hard as the saturation allows (ship A: both
-    VecTwin blades outboard; ship B: full astern) from the start and see whether the hull
-    stays in the water until the ship stops."""
-    model = build_model(cfg.ship)
+    """Can the start be saved at all? ``hard_braking`` from the case's start in its wind."""
     pl = _planner(cfg)
-    lim, names = pl.limits, pl.limits.names
-    a = lim.neutral()
+    wind = (case["wind_speed"], math.radians(case["wind_direction_deg"]))
+    return hard_braking(pl.model, pl.limits, pl.port, case["start"], wind, duration)
+
+
+def hard_braking(model, limits, port: Port, start, wind, duration: float = 120.0) -> dict:
+    """Brake as hard as the saturation allows (ship A: both VecTwin blades outboard; ship
+    B: full astern) from ``start`` (lab order) in the frozen ``wind`` (m/s, rad) and see
+    whether the hull stays in the water until the surge speed is below 0.02 m/s: a dict
+    with ``stops_in_water``, ``stop_time`` [s] and ``stop_distance`` [m]."""
+    names = limits.names
+    a = limits.neutral()
     if "delta_stbd" in names:
         i_s, i_p = names.index("delta_stbd"), names.index("delta_port")
-        c = min(lim.hi[i_s], -lim.lo[i_p])
+        c = min(limits.hi[i_s], -limits.lo[i_p])
         a[i_s], a[i_p] = c, -c
     elif "n_prop" in names:
-        a[names.index("n_prop")] = lim.lo[names.index("n_prop")]
+        a[names.index("n_prop")] = limits.lo[names.index("n_prop")]
     dt = 0.25
     n = int(duration / dt)
-    sim = simulate(
-        model,
-        case["start"],
-        pl.default_actuators(),
-        np.tile(a, (n, 1)),
-        dt,
-        (case["wind_speed"], math.radians(case["wind_direction_deg"])),
-    )
+    sim = simulate(model, start, default_actuators(limits), np.tile(a, (n, 1)), dt, wind)
     X = sim.states
-    stop = np.argmax(np.abs(X[:, IU]) < 0.02) if np.any(np.abs(X[:, IU]) < 0.02) else n
-    water = pl.port.water
+    stopped = np.abs(X[:, IU]) < 0.02
+    stop = int(np.argmax(stopped)) if np.any(stopped) else n
+    p = model.params["principal"]
     inside = all(
-        water.contains(shapely.Polygon(ship_outline(X[k, IX], X[k, IY], X[k, IPSI], pl.L, pl.B)))
-        for k in range(0, int(stop) + 1, 4)
+        port.water.contains(
+            shapely.Polygon(ship_outline(X[k, IX], X[k, IY], X[k, IPSI], p["L"], p["B"]))
+        )
+        for k in range(0, stop + 1, 4)
     )
     return {
         "stops_in_water": bool(inside),

@@ -21,7 +21,14 @@ from pathlib import Path
 import numpy as np
 
 from ..ships.model import STATE_NAMES
-from .feasibility import PAPER_SHARES, StudyConfig, config_dict, random_case, solve_case
+from .feasibility import (
+    PAPER_SHARES,
+    StudyConfig,
+    config_dict,
+    random_case,
+    solve_case,
+    study_port,
+)
 
 
 def _progress(total: int, enabled: bool):
@@ -93,7 +100,7 @@ def run_study(
     cfg = StudyConfig(**{**config_dict(cfg), "retries": retries})
     for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(var, "1")  # one core per case; inherited by local workers
-    cases = [random_case(i, seed, cfg.ship) for i in range(n)]
+    cases = [random_case(i, seed, cfg) for i in range(n)]
     results: list[dict] = []
     bar = _progress(n, progress)
     t0 = time.perf_counter()
@@ -187,8 +194,9 @@ def build_report(
         "solve_time": _stats(first),
         "cases": cases,
         "feasible_share_after_attempt": shares,
-        "paper_share_after_attempt": list(PAPER_SHARES[: cfg.retries + 1]),
+        "paper_share_after_attempt": [] if cfg.port else list(PAPER_SHARES[: cfg.retries + 1]),
         "feasible_by_strategy": by_strategy,
+        "quality": plan_quality_summary(results),
         "outcomes": outcomes,
         "timing": {
             "executor": executor,
@@ -201,6 +209,29 @@ def build_report(
                 for r in results
             ],
         },
+    }
+
+
+def plan_quality_summary(results: list[dict]) -> dict:
+    """Quality of the feasible final plans (``acceptance.path_quality`` in their checks):
+    path length over the shortest water route (median, worst), the cases whose plan loops
+    (and of those, the ones that say no loop-free plan was found), median and max tf [s]."""
+    plans = [r["plan"] for r in results if r["feasible"] and r.get("plan") is not None]
+    ratios = [p["checks"]["path_ratio"] for p in plans if "path_ratio" in p["checks"]]
+    ratios = [x for x in ratios if math.isfinite(x)]
+    loops = [r["case"] for r in results if r["feasible"] and r["plan"]["checks"].get("loop")]
+    declared = [
+        r["case"] for r in results if r["feasible"] and r["plan"]["checks"].get("loop_unavoidable")
+    ]
+    tf = [p["tf"] for p in plans]
+    return {
+        "plans": len(plans),
+        "path_ratio_median": float(np.median(ratios)) if ratios else None,
+        "path_ratio_max": float(np.max(ratios)) if ratios else None,
+        "loops": loops,
+        "loops_declared_unavoidable": declared,
+        "tf_median": float(np.median(tf)) if tf else None,
+        "tf_max": float(np.max(tf)) if tf else None,
     }
 
 
@@ -239,6 +270,7 @@ def comparable(report: dict) -> dict:
             "attempts",
             "final_share",
             "feasible_by_strategy",
+            "quality",
             "cases",
             "outcomes",
         )
@@ -246,11 +278,11 @@ def comparable(report: dict) -> dict:
 
 
 def write_report(report: dict, results: list[dict], out: Path) -> None:
-    from ..port import default_port
     from ..port_geojson import port_to_geojson
 
+    port, _ = study_port(StudyConfig(**report["config"]))
     out.mkdir(parents=True, exist_ok=True)
-    (out / "port.geojson").write_text(json.dumps(port_to_geojson(default_port())))
+    (out / "port.geojson").write_text(json.dumps(port_to_geojson(port)))
     (out / "report.json").write_text(json.dumps(report, indent=1))
     (out / "report.md").write_text(_markdown(report))
     _plots(report, results, out)
@@ -259,16 +291,17 @@ def write_report(report: dict, results: list[dict], out: Path) -> None:
 def _markdown(rep: dict) -> str:
     t = rep["timing"]
     lines = [
-        f"# Feasibility study: ship {rep['config']['ship']}, {rep['n']} cases, seed {rep['seed']}",
+        f"# Feasibility study: ship {rep['config']['ship']}, {_where(rep['config'])}, "
+        f"{rep['n']} cases, seed {rep['seed']}",
         "",
         f"Executor {t['executor']}, wall time {t['wall']:.1f} s on {t['cpus']} CPUs.",
         "",
         "| attempt | feasible here (%) | paper (%) |",
         "|---|---|---|",
     ]
+    paper = rep["paper_share_after_attempt"]
     for k, s in enumerate(rep["feasible_share_after_attempt"]):
-        p = rep["paper_share_after_attempt"][k] if k < len(rep["paper_share_after_attempt"]) else ""
-        lines.append(f"| {k} | {s:.1f} | {p} |")
+        lines.append(f"| {k} | {s:.1f} | {paper[k] if k < len(paper) else '-'} |")
     f, a = t["first_attempt"], t["all_attempts"]
     if f.get("n"):
         lines += [
@@ -278,6 +311,16 @@ def _markdown(rep: dict) -> str:
             f"{a['median']:.1f} s, max {a['max']:.1f} s.",
             "",
             f"Feasible by strategy: {rep['feasible_by_strategy']}",
+        ]
+    q = rep.get("quality")
+    if q and q["plans"]:
+        lines += [
+            "",
+            f"Plan quality over the {q['plans']} feasible plans: path length over the shortest "
+            f"water route median {q['path_ratio_median']:.3f}, worst {q['path_ratio_max']:.3f}; "
+            f"tf median {q['tf_median']:.1f} s, max {q['tf_max']:.1f} s; plans that loop: "
+            f"{q['loops'] or 'none'} (declared unavoidable: "
+            f"{q['loops_declared_unavoidable'] or 'none'}).",
         ]
     bad = [o for o in rep["outcomes"] if not o["feasible"]]
     if bad:
@@ -298,20 +341,25 @@ def _markdown(rep: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _where(cfg: dict) -> str:
+    if cfg.get("port") is None:
+        return "Inukai pond (paper's starts)"
+    return f"port {cfg['port']}, berth {cfg.get('berth') or '(its only one)'}"
+
+
 def _plots(rep: dict, results: list[dict], out: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from ..port import default_port
-
-    port = default_port()
+    port, goal = study_port(StudyConfig(**rep["config"]))
     K = rep["config"]["retries"] + 1
     fig, axes = plt.subplots(1, K, figsize=(4.2 * K, 4), squeeze=False)
     for k, ax in enumerate(axes[0]):
-        x, y = port.water.exterior.xy
-        ax.plot(x, y, "k-", lw=0.8)
+        for ring in (port.water.exterior, *port.water.interiors):
+            ax.plot(*ring.xy, "k-", lw=0.8)
+        ax.plot(goal.x, goal.y, "k*", ms=9)
         for o in rep["outcomes"]:
             ok = o["feasible"] and o["attempt"] <= k
             ax.plot(o["start"][0], o["start"][2], "o", ms=3, color="tab:green" if ok else "tab:red")

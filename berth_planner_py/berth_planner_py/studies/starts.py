@@ -1,0 +1,82 @@
+"""Random starts in any port (docs/studies.md, "Random starts in any port").
+
+The paper's Algorithms 1-3 multiply one base state of the Inukai pond, so they cannot be
+used elsewhere. This generator draws, for a port and a berth:
+
+- a position uniformly in the water whose shortest water route to the berth is
+  ``ROUTE_DISTANCE`` ship lengths long (route: ``route.shortest_route``);
+- a heading along the route's first leg, turned by a uniform angle within
+  +-``HEADING_SPREAD`` (a ship heading roughly toward its berth, as a pilot would start);
+- a surge speed uniform in the speed band at the start's distance (``SpeedBand.limits``),
+  sway and yaw rate zero (as the paper's base state);
+- the draw is repeated until the start's ship domain lies inside the water and the
+  caller's ``admissible`` test passes (the study's: braking as hard as the saturation
+  allows, in the case's wind, stops the ship with its hull in the water; a start that
+  runs aground even then is not a planning problem).
+
+Wind is drawn by the caller, as in the paper (Algorithm 3), before the start.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+import shapely
+
+from ..domain import DomainParams, domain_vertices
+from ..port import DockingPose, Port
+from ..problem import SpeedBand
+from ..route import shortest_route
+
+#: Shortest-water-route distance of a start from the berth [ship lengths]: from just off
+#: the berth to what N = 30 segments reach at the band's speeds (300 s, docs/harbours.md).
+ROUTE_DISTANCE = (2.0, 12.0)
+#: Largest turn of the start heading away from the route's first leg [rad].
+HEADING_SPREAD = math.radians(45.0)
+#: Rejection-sampling bound per start.
+MAX_DRAWS = 10_000
+
+
+def route_start(
+    rng: np.random.Generator,
+    port: Port,
+    goal: DockingPose,
+    L: float,
+    dom: DomainParams,
+    band: SpeedBand,
+    distance: tuple[float, float] = ROUTE_DISTANCE,
+    admissible: Callable[[np.ndarray], bool] | None = None,
+) -> tuple[np.ndarray, int, float]:
+    """One random start (lab order x0, u, y0, v, psi, r) for ``goal`` in ``port``, the
+    number of draws it took and its route distance [m]. ``L`` ship length [m]; ``dom``
+    the ship-domain parameters; ``admissible`` a last test of a drawn start (None: none).
+    RuntimeError after ``MAX_DRAWS`` draws."""
+    d_lo, d_hi = distance[0] * L, distance[1] * L
+    x_min, y_min, x_max, y_max = port.bounds
+    lo = np.array([max(x_min, goal.x - d_hi), max(y_min, goal.y - d_hi)])
+    hi = np.array([min(x_max, goal.x + d_hi), min(y_max, goal.y + d_hi)])
+    water = port.water
+    for draw in range(1, MAX_DRAWS + 1):
+        p = rng.uniform(lo, hi)
+        line = math.hypot(p[0] - goal.x, p[1] - goal.y)
+        if line > d_hi or not water.contains(shapely.Point(p)):
+            continue
+        try:
+            route = shortest_route(port, p, (goal.x, goal.y), margin=0.0)
+        except ValueError:  # not connected to the berth through the water
+            continue
+        length = float(np.sum(np.hypot(*np.diff(route, axis=0).T)))
+        if not d_lo <= length <= d_hi:
+            continue
+        leg = route[1] - route[0]
+        psi = math.atan2(leg[1], leg[0]) + rng.uniform(-HEADING_SPREAD, HEADING_SPREAD)
+        psi = math.atan2(math.sin(psi), math.cos(psi))
+        u_lo, u_hi = band.limits(line, L)
+        u = rng.uniform(u_lo, u_hi)
+        shape = shapely.Polygon(domain_vertices(dom, p[0], p[1], psi, u, 0.0))
+        x = np.array([p[0], u, p[1], 0.0, psi, 0.0])
+        if water.contains(shape) and (admissible is None or admissible(x)):
+            return x, draw, length
+    raise RuntimeError(f"no admissible start in {MAX_DRAWS} draws")
