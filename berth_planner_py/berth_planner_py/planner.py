@@ -193,6 +193,22 @@ class Planner:
         if time_budget is not None:
             budget = min(o.max_solve_time, max(time_budget, 0.0))
         deadline = t_start + budget
+        span = (t_start, deadline)
+        result = self._solve_in_corridor(req, guess, regions, assignment, a0, tf_bounds, span)
+        if result.ok and result.checks.quality.get("loop"):
+            cold = self._guess(req, route, a0, tf_bounds, None)
+            result = self._without_loop(req, result, cold, regions, a0, tf_bounds, span)
+        return result
+
+    def _solve_in_corridor(
+        self, req, guess, regions, assignment, a0, tf_bounds, span, heading=None
+    ) -> PlanResult:
+        """Solve from ``guess`` within ``span`` (start of the plan call, deadline) [s];
+        ``heading``: bounds [rad] of every heading after the start (None: the default
+        box). When that fails in a corridor, re-assign its regions along the failed
+        iterate and solve once more, time permitting."""
+        tr = self.transcription
+        t_start, deadline = span
         for attempt in range(2):
             if regions is not None and assignment is None:
                 assignment = sample_assignment(regions, guess.X, guess.tf, tr.S, self.dom)[0]
@@ -203,15 +219,35 @@ class Planner:
             assignment = None  # a retry re-assigns along the failed iterate
             tf0 = float(np.clip(guess.tf, *tf_bounds))
             excess = start_domain_excess(tr.domain_f, tr.params, req.start, P, tf0)
-            outcome = self._solve(req, guess, P, a0, tf_bounds, deadline, excess)
+            outcome = self._solve(req, guess, P, a0, tf_bounds, deadline, excess, heading)
             result = self._finish(req, outcome, P, guess, t_start, excess, regions)
-            out_of_time = time.perf_counter() > deadline - 0.1 * budget
+            out_of_time = time.perf_counter() > deadline - 0.1 * (deadline - t_start)
             if result.ok or regions is None or attempt == 1 or out_of_time:
                 break
-            # re-assign the corridor regions along the failed iterate and try once more
             X, A, tf = tr.variables.unpack(outcome.x)
             guess = Guess(X, A, tf, guess.init + "+reassign", warm=True)
         return result
+
+    def _without_loop(self, req, looped: PlanResult, cold, regions, a0, tf_bounds, span):
+        """A plan that loops (``acceptance.path_quality``) is replaced by one whose heading
+        stays within ``LOOP_FREE_MARGIN`` of the heading range of the cold guess (which
+        follows the water route), if one is found in the time left; otherwise the looping
+        plan is returned saying so (checks ``loop_unavoidable``, docs/nlp.md, "Loops")."""
+        why = "no time left to look for one"
+        if time.perf_counter() < span[1]:
+            psi = cold.X[IPSI]
+            heading = (float(psi.min()) - LOOP_FREE_MARGIN, float(psi.max()) + LOOP_FREE_MARGIN)
+            res = self._solve_in_corridor(req, cold, regions, None, a0, tf_bounds, span, heading)
+            if res.ok and not res.checks.quality.get("loop"):
+                res.reason += "; a first plan looped, this one does not"
+                res.trajectory.checks["loop_free_replan"] = True
+                return res
+            why = f"the heading-bounded re-plan was {res.status}: {res.reason}"
+        looped.checks.quality["loop_unavoidable"] = True
+        looped.trajectory.checks["loop_unavoidable"] = True
+        looped.reason += f"; the plan loops and no loop-free plan was found ({why})"
+        looped.solve_time = time.perf_counter() - span[0]
+        return looped
 
     def _guess(self, req, route, a0, tf_bounds, warm_start: WarmStart | None) -> Guess:
         o = self.options
@@ -234,10 +270,12 @@ class Planner:
         band = self.options.speed_band
         return constraint_upper_bounds(tr.constraints, tr.S, tr.m, req, band, self.L, tf, X, excess)
 
-    def _solve(self, req, guess: Guess, P, a0, tf_bounds, deadline, excess) -> SolveOutcome:
+    def _solve(
+        self, req, guess: Guess, P, a0, tf_bounds, deadline, excess, heading=None
+    ) -> SolveOutcome:
         tr, o = self.transcription, self.options
         lbx, ubx = variable_bounds(
-            tr.variables, req, self.port.water.bounds, self.limits, a0, tf_bounds, o
+            tr.variables, req, self.port.water.bounds, self.limits, a0, tf_bounds, o, heading
         )
         tf0 = float(np.clip(guess.tf, *tf_bounds))
         x0 = np.clip(tr.variables.pack(guess.X, guess.A, tf0), lbx, ubx)
@@ -299,6 +337,11 @@ class Planner:
         if res.ok:
             res.warm_start = WarmStart(t, X, A, req.stamp, regions)
         return res
+
+
+#: How far [rad] the heading of a loop-free re-plan may leave the heading range of the
+#: route-following cold guess.
+LOOP_FREE_MARGIN = 0.5 * math.pi
 
 
 def _goal_branch(psi_goal: float, psi_end: float) -> float:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 
+import pytest
 import rclpy
 from rclpy.lifecycle import TransitionCallbackReturn
 
@@ -13,9 +14,10 @@ from berth_planner_ros.planner_node import PlannerNode
 BASIN = [[0.0, 0.0], [60.0, 0.0], [60.0, 30.0], [0.0, 30.0], [0.0, 0.0]]
 
 
-def port_file(tmp_path, berths) -> str:
+def port_file(tmp_path, berths, scale: float = 1.0) -> str:
+    basin = [[scale * x, scale * y] for x, y in BASIN]
     feats = [{"type": "Feature", "properties": {"kind": "water"},
-              "geometry": {"type": "Polygon", "coordinates": [BASIN]}}]  # fmt: skip
+              "geometry": {"type": "Polygon", "coordinates": [basin]}}]  # fmt: skip
     for name, x, y, heading in berths:
         props = {"kind": "berth", "name": name, "heading_deg": heading}
         feats.append({"type": "Feature", "properties": props,
@@ -57,3 +59,26 @@ def test_a_bad_port_file_leaves_the_node_unconfigured(tmp_path, capfd):
         rclpy.shutdown()
     err = [line for line in capfd.readouterr().err.splitlines() if "configure failed" in line]
     assert len(err) == 1 and "berth 'a': midship x0=80.00" in err[0], err
+
+
+def test_the_node_takes_a_ship_at_full_scale_with_its_port(tmp_path):
+    path = port_file(tmp_path, [("quay", 47.0 * 40.0, 47.0 * 2.0, 180.0)], scale=47.0)
+    try:
+        ret, node = configure("ship:=A_full", f"port:={path}")
+        assert ret == TransitionCallbackReturn.SUCCESS
+        assert node.planner.L == pytest.approx(141.1, abs=0.1)
+        assert node.planner.goal.x == pytest.approx(1880.0)
+        node.destroy_node()
+    finally:
+        rclpy.shutdown()
+
+
+def test_a_full_scale_ship_in_the_model_scale_pond_is_refused(capfd):
+    try:
+        ret, node = configure("ship:=A_full")
+        assert ret == TransitionCallbackReturn.FAILURE and node.planner is None
+        node.destroy_node()
+    finally:
+        rclpy.shutdown()
+    err = [line for line in capfd.readouterr().err.splitlines() if "configure failed" in line]
+    assert len(err) == 1 and "ship lengths" in err[0], err

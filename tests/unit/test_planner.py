@@ -17,6 +17,7 @@ from berth_planner_py.plan_message import from_message, to_plan_dict
 from berth_planner_py.planner import Planner
 from berth_planner_py.port import DockingPose
 from berth_planner_py.problem import PlannerOptions
+from berth_planner_py.trajectory import WarmStart
 from berth_planner_py.verify import verify
 
 START = (14.0, 0.2, -2.0, 0.0, math.pi, 0.0)  # 17 m from the default docking pose
@@ -230,3 +231,24 @@ def test_a_start_with_the_domain_over_the_pier_gets_a_recovering_plan(planner):
         )
         assert planner.port.water.contains(poly), k
     assert res.trajectory.checks["hull_inside"] is True
+
+
+def test_a_looping_plan_is_replaced_by_a_loop_free_one():
+    """A start handed in that circles once leads the solver to a plan that loops; the
+    planner notices (``checks.loop``) and returns the loop-free plan it finds from the
+    route-following guess instead, saying so (docs/nlp.md, "Loops")."""
+    planner = Planner("A")  # N = 30: room in the horizon for the circle
+    req = planner.request((40.0, 0.25, -6.0, 0.0, math.pi, 0.0), 0.3, 1.0)
+    res = planner.plan(req)
+    assert res.ok and not res.trajectory.checks["loop"], res.reason
+    w = res.warm_start
+    phase = 2.0 * math.pi * np.clip(3.0 * w.t / w.t[-1], 0.0, 1.0)  # a circle, first third
+    X = w.X.copy()
+    X[0] += 5.0 * np.sin(phase)
+    X[2] += 5.0 * (1.0 - np.cos(phase))
+    X[4] += phase
+    out = planner.plan(req, warm_start=WarmStart(w.t, X, w.A, w.stamp, None, own=False))
+    assert out.ok, out.reason
+    c = out.trajectory.checks
+    assert not c["loop"] and c.get("loop_free_replan") and "looped" in out.reason
+    assert abs(c["net_heading_change"] - res.trajectory.checks["net_heading_change"]) < 0.5

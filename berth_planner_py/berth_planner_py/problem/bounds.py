@@ -71,10 +71,13 @@ def variable_bounds(
     a0: np.ndarray,
     tf_bounds: tuple[float, float],
     options: PlannerOptions,
+    heading: tuple[float, float] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(lbx, ubx), scaled: the start state and start actuators ``a0`` fixed, the end at
     rest within the goal tolerance, actuators inside their limits (fixed ones at their
-    value), tf inside ``tf_bounds`` [s]. ``limits``: the ship's ``ActuatorLimits``."""
+    value), tf inside ``tf_bounds`` [s], every heading after the start inside ``heading``
+    [rad] (None: +-``HEADING_TURNS`` about the start's). ``limits``: the ship's
+    ``ActuatorLimits``."""
     N = layout.N
     x0 = np.array(req.start)
     xmin, ymin, xmax, ymax = water_bounds
@@ -84,6 +87,8 @@ def variable_bounds(
     hi = np.array([xmax + pad, u_hi, ymax + pad, v_hi, x0[IPSI] + turns, r_hi])
     Xlo = np.tile(lo[:, None], (1, N + 1))
     Xhi = np.tile(hi[:, None], (1, N + 1))
+    if heading is not None:
+        Xlo[IPSI], Xhi[IPSI] = heading
     Xlo[:, 0] = Xhi[:, 0] = x0
     tol = options.goal_tolerance
     for i, v in ((IU, tol.speed), (IV, tol.speed), (IR, tol.yaw_rate)):

@@ -5,8 +5,10 @@ used elsewhere. This generator draws, for a port and a berth:
 
 - a position uniformly in the water whose shortest water route to the berth is
   ``ROUTE_DISTANCE`` ship lengths long (route: ``route.shortest_route``);
-- a heading along the route's first leg, turned by a uniform angle within
-  +-``HEADING_SPREAD`` (a ship heading roughly toward its berth, as a pilot would start);
+- a heading along the route: its first leg's direction, turned toward the berth's heading
+  by the weight exp(-distance / ``HEADING_BLEND``) (a ship close to its berth lies
+  nearly parallel to it, as on an approach), then by a uniform angle within
+  +-``HEADING_SPREAD``;
 - a surge speed uniform in the speed band at the start's distance (``SpeedBand.limits``),
   sway and yaw rate zero (as the paper's base state);
 - the draw is repeated until the start's ship domain lies inside the water and the
@@ -26,15 +28,20 @@ import numpy as np
 import shapely
 
 from ..domain import DomainParams, domain_vertices
+from ..frames import wrap_angle
 from ..port import DockingPose, Port
 from ..problem import SpeedBand
 from ..route import shortest_route
 
-#: Shortest-water-route distance of a start from the berth [ship lengths]: from just off
-#: the berth to what N = 30 segments reach at the band's speeds (300 s, docs/harbours.md).
-ROUTE_DISTANCE = (2.0, 12.0)
-#: Largest turn of the start heading away from the route's first leg [rad].
+#: Shortest-water-route distance of a start from the berth [ship lengths]: from an
+#: approach (closer, a ship shifts along its quay rather than berths) to what N = 30
+#: segments reach at the band's speeds (300 s, docs/harbours.md).
+ROUTE_DISTANCE = (3.0, 20.0)
+#: Largest turn of the start heading away from its nominal heading [rad].
 HEADING_SPREAD = math.radians(45.0)
+#: Route distance [ship lengths] over which the nominal heading turns from the route's
+#: first leg to the berth's heading (weight exp(-distance / HEADING_BLEND)).
+HEADING_BLEND = 4.0
 #: Rejection-sampling bound per start.
 MAX_DRAWS = 10_000
 
@@ -71,8 +78,10 @@ def route_start(
         if not d_lo <= length <= d_hi:
             continue
         leg = route[1] - route[0]
-        psi = math.atan2(leg[1], leg[0]) + rng.uniform(-HEADING_SPREAD, HEADING_SPREAD)
-        psi = math.atan2(math.sin(psi), math.cos(psi))
+        tangent = math.atan2(leg[1], leg[0])
+        weight = math.exp(-length / (HEADING_BLEND * L))
+        psi = tangent + weight * float(wrap_angle(goal.psi - tangent))
+        psi = float(wrap_angle(psi + rng.uniform(-HEADING_SPREAD, HEADING_SPREAD)))
         u_lo, u_hi = band.limits(line, L)
         u = rng.uniform(u_lo, u_hi)
         shape = shapely.Polygon(domain_vertices(dom, p[0], p[1], psi, u, 0.0))

@@ -64,7 +64,9 @@ class MockShipNode(Node):
         def p(name, default, description):
             return declare(self, name, default, description)
 
-        self.ship = p("ship", "A", "ship model: 'A' or 'B'")
+        self.ship = p(
+            "ship", "A", "ship: 'A', 'B', 'A_full', 'B_full' or a ship YAML file (docs/scaling.md)"
+        )
         start = p(
             "initial_state",
             DEFAULT_START,

@@ -88,7 +88,12 @@ class PlannerNode(LifecycleNode):
             return declare(self, name, default, description, bounds)
 
         self.autostart = p("autostart", True, "configure and activate by itself at start")
-        self.ship = p("ship", "A", "ship model: 'A', 'B' or a ship YAML file")
+        self.ship = p(
+            "ship",
+            "A",
+            "ship: 'A', 'B', 'A_full', 'B_full' or a ship YAML file (a froude_scale file: "
+            "the ship at another scale, docs/scaling.md)",
+        )
         self.port_file = p(
             "port",
             "",
