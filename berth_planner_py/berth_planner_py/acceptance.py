@@ -54,6 +54,16 @@ def within(err: dict, tol: GoalTolerance):
     )
 
 
+def docking_acceptance(froude_ratio: float = 1.0) -> GoalTolerance:
+    """``DOCKING_ACCEPTANCE`` of a ship ``froude_ratio`` times the reference length
+    (docs/scaling.md): position x lambda, speed x sqrt(lambda), yaw rate / sqrt(lambda)."""
+    if froude_ratio == 1.0:
+        return DOCKING_ACCEPTANCE
+    k = math.sqrt(froude_ratio)
+    tol = DOCKING_ACCEPTANCE
+    return GoalTolerance(tol.position * froude_ratio, tol.heading, tol.speed * k, tol.yaw_rate / k)
+
+
 def is_berthed(state, goal: DockingPose, tol: GoalTolerance = DOCKING_ACCEPTANCE) -> bool:
     """Whether a ship in ``state`` (6,) rests at ``goal`` (``DOCKING_ACCEPTANCE``)."""
     return bool(within(terminal_error(state, goal), tol))

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .acceptance import (
-    DOCKING_ACCEPTANCE,
+    docking_acceptance,
     domain_polygons,
     min_clearance,
     terminal_error,
@@ -61,7 +61,7 @@ def run_closed_loop(
     req0 = planner.request(start, *wind0)
     truth = build_model(ship, planner.options.saturation_profile, mismatch)
     lim = limits(truth)
-    tol = DOCKING_ACCEPTANCE
+    tol = docking_acceptance(planner.model.params.froude_ratio)
     goal, wind = req0.goal, (req0.wind_speed, req0.wind_direction)
     x = np.array(req0.start)
     a = planner.start_actuators(req0)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 import time
 import uuid
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -194,19 +194,24 @@ class Planner:
             budget = min(o.max_solve_time, max(time_budget, 0.0))
         deadline = t_start + budget
         span = (t_start, deadline)
-        result = self._solve_in_corridor(req, guess, regions, assignment, a0, tf_bounds, span)
+        staged = warm_start is None and o.cold_stage_iter > 0 and "speed_band" in tr.constraints
+        stage = Stage(max_iter=o.cold_stage_iter) if staged else Stage()
+        result = self._solve_in_corridor(
+            req, guess, regions, assignment, a0, tf_bounds, span, stage
+        )
+        if staged and not result.ok and time.perf_counter() < deadline:
+            result = self._through_band_free(req, result, guess, regions, a0, tf_bounds, span)
         if result.ok and result.checks.quality.get("loop"):
             cold = self._guess(req, route, a0, tf_bounds, None)
             result = self._without_loop(req, result, cold, regions, a0, tf_bounds, span)
         return result
 
     def _solve_in_corridor(
-        self, req, guess, regions, assignment, a0, tf_bounds, span, heading=None
+        self, req, guess, regions, assignment, a0, tf_bounds, span, stage: Stage
     ) -> PlanResult:
-        """Solve from ``guess`` within ``span`` (start of the plan call, deadline) [s];
-        ``heading``: bounds [rad] of every heading after the start (None: the default
-        box). When that fails in a corridor, re-assign its regions along the failed
-        iterate and solve once more, time permitting."""
+        """Solve from ``guess`` within ``span`` (start of the plan call, deadline) [s], as
+        ``stage`` says. When that fails in a corridor, re-assign its regions along the
+        failed iterate and solve once more, time permitting."""
         tr = self.transcription
         t_start, deadline = span
         for attempt in range(2):
@@ -219,7 +224,7 @@ class Planner:
             assignment = None  # a retry re-assigns along the failed iterate
             tf0 = float(np.clip(guess.tf, *tf_bounds))
             excess = start_domain_excess(tr.domain_f, tr.params, req.start, P, tf0)
-            outcome = self._solve(req, guess, P, a0, tf_bounds, deadline, excess, heading)
+            outcome = self._solve(req, guess, P, a0, tf_bounds, deadline, excess, stage)
             result = self._finish(req, outcome, P, guess, t_start, excess, regions)
             out_of_time = time.perf_counter() > deadline - 0.1 * (deadline - t_start)
             if result.ok or regions is None or attempt == 1 or out_of_time:
@@ -227,6 +232,29 @@ class Planner:
             X, A, tf = tr.variables.unpack(outcome.x)
             guess = Guess(X, A, tf, guess.init + "+reassign", warm=True)
         return result
+
+    def _through_band_free(self, req, first: PlanResult, guess, regions, a0, tf_bounds, span):
+        """A cold solve that is not ok after ``cold_stage_iter`` iterations goes on through
+        the band-free problem: solve without the speed band from the same guess, then the
+        full problem from that solution (a homotopy on the band, docs/nlp.md, "Staged
+        cold solve"). ``first``: the capped solve's result, returned when this fails too."""
+        relaxed = self._solve_in_corridor(
+            req, guess, regions, None, a0, tf_bounds, span, Stage(band=False)
+        )
+        traj = relaxed.trajectory
+        if traj is None or time.perf_counter() >= span[1]:
+            return first
+        start = Guess(traj.X, traj.A, traj.tf, guess.init + "+band_free", warm=False)
+        full = self._solve_in_corridor(req, start, regions, None, a0, tf_bounds, span, Stage())
+        if full.ok:
+            full.reason += (
+                f"; from the band-free solution (the first solve was not ok after "
+                f"{first.iterations} iterations)"
+            )
+            return full
+        first.reason += f"; through the band-free problem: {full.status}"
+        first.solve_time = time.perf_counter() - span[0]
+        return first
 
     def _without_loop(self, req, looped: PlanResult, cold, regions, a0, tf_bounds, span):
         """A plan that loops (``acceptance.path_quality``) is replaced by one whose heading
@@ -237,7 +265,8 @@ class Planner:
         if time.perf_counter() < span[1]:
             psi = cold.X[IPSI]
             heading = (float(psi.min()) - LOOP_FREE_MARGIN, float(psi.max()) + LOOP_FREE_MARGIN)
-            res = self._solve_in_corridor(req, cold, regions, None, a0, tf_bounds, span, heading)
+            stage = Stage(heading=heading)
+            res = self._solve_in_corridor(req, cold, regions, None, a0, tf_bounds, span, stage)
             if res.ok and not res.checks.quality.get("loop"):
                 res.reason += "; a first plan looped, this one does not"
                 res.trajectory.checks["loop_free_replan"] = True
@@ -270,17 +299,17 @@ class Planner:
         band = self.options.speed_band
         return constraint_upper_bounds(tr.constraints, tr.S, tr.m, req, band, self.L, tf, X, excess)
 
-    def _solve(
-        self, req, guess: Guess, P, a0, tf_bounds, deadline, excess, heading=None
-    ) -> SolveOutcome:
+    def _solve(self, req, guess: Guess, P, a0, tf_bounds, deadline, excess, stage: Stage):
         tr, o = self.transcription, self.options
         lbx, ubx = variable_bounds(
-            tr.variables, req, self.port.water.bounds, self.limits, a0, tf_bounds, o, heading
+            tr.variables, req, self.port.water.bounds, self.limits, a0, tf_bounds, o, stage.heading
         )
         tf0 = float(np.clip(guess.tf, *tf_bounds))
         x0 = np.clip(tr.variables.pack(guess.X, guess.A, tf0), lbx, ubx)
         ubg = self._upper_bounds(req, tf0, guess.X, excess)
-        instance = NlpInstance(x0, P, lbx, ubx, tr.lbg, ubg, guess.warm)
+        if not stage.band:
+            ubg[tr.constraints["speed_band"].rows] = np.inf
+        instance = NlpInstance(x0, P, lbx, ubx, tr.lbg, ubg, guess.warm, stage.max_iter)
 
         def accept(x: np.ndarray) -> Checks:
             X, A, tf = tr.variables.unpack(x)
@@ -288,7 +317,7 @@ class Planner:
             return self._verify(req, t, X, A, excess, drifts=False)
 
         rule = None
-        if o.early_stop:
+        if o.early_stop and stage.band:  # a band-free iterate does not pass verification
             tf_ref = guess.tf if guess.init.startswith("previous") else math.inf
             rule = early_stop_rule(accept, tr.variables.tf, guess.warm, tf_bounds[1], tf_ref)
         return self._backend.solve(instance, deadline, rule)
@@ -337,6 +366,17 @@ class Planner:
         if res.ok:
             res.warm_start = WarmStart(t, X, A, req.stamp, regions)
         return res
+
+
+@dataclass(frozen=True)
+class Stage:
+    """How one solve of a plan call differs from the plain problem: bounds [rad] of every
+    heading after the start (None: the default box), an iteration limit (None: the
+    backend's), and whether the speed band holds (False: its rows unbounded)."""
+
+    heading: tuple[float, float] | None = None
+    max_iter: int | None = None
+    band: bool = True
 
 
 #: How far [rad] the heading of a loop-free re-plan may leave the heading range of the

@@ -28,6 +28,7 @@ from shapely.geometry import LinearRing, Point, Polygon
 from shapely.geometry.polygon import orient
 from shapely.validation import explain_validity
 
+from .errors import InputError
 from .port import FRAME, Berth, BerthFace, DockingPose, Port, PortError, default_port
 
 #: Metres per degree of latitude on the WGS 84 mean sphere (6371008.8 m radius).
@@ -63,6 +64,12 @@ def load_port(path: str | Path, name: str | None = None) -> Port:
             return default_port()
         ref = resources.files("berth_planner_py").joinpath(f"ports/{path}.geojson")
         return port_from_geojson(json.loads(ref.read_text()), name=name, source=None)
+    if not p.exists() and p.suffix == "":
+        raise InputError(
+            "port",
+            f"{str(path)!r} is neither a built-in port ({', '.join(builtin_ports())}) "
+            "nor a port file",
+        )
     try:
         obj = json.loads(p.read_text(encoding="utf-8"))
     except OSError as e:

@@ -151,3 +151,56 @@ def test_feasibility_cli_rejects_bad_strategies(tmp_path, capsys, args, message)
     err = capsys.readouterr().err
     assert "strategies" in err and message in err
     assert not (tmp_path / "report.json").exists()
+
+
+@pytest.mark.parametrize("harbour", ["slip", "inner_basin"])
+def test_route_starts_in_a_harbour_are_admissible_and_reproducible(harbour):
+    """Starts in any port (docs/studies.md): in the water with the ship domain inside it,
+    3-20 ship lengths from the berth along the water, heading within 45 degrees of the
+    route-conditioned nominal heading, speed inside the band, and a braking stop in the
+    water; the same case for the same seed whatever else is drawn."""
+    from berth_planner_py.frames import wrap_angle
+    from berth_planner_py.route import shortest_route
+    from berth_planner_py.studies.feasibility import hard_braking, study_port
+    from berth_planner_py.studies.starts import HEADING_BLEND
+
+    cfg = StudyConfig(port=harbour)
+    port, goal = study_port(cfg)
+    model = build_model("A")
+    dom = domain_params(model)
+    L = model.params["principal"]["L"]
+    from berth_planner_py.actuators import ActuatorLimits
+
+    limits = ActuatorLimits.from_specs(model.params.actuators)
+    cases = [random_case(i, seed=11, cfg=cfg) for i in range(12)]
+    assert [random_case(i, seed=11, cfg=cfg) for i in (7, 2)] == [cases[7], cases[2]]
+    for c in cases:
+        x = np.array(c["start"])
+        assert x[3] == 0.0 and x[5] == 0.0
+        route = shortest_route(port, (x[0], x[2]), (goal.x, goal.y), margin=0.0)
+        length = float(np.sum(np.hypot(*np.diff(route, axis=0).T)))
+        assert 3 * L <= length <= 20 * L and length == pytest.approx(c["distance"])
+        tangent = np.arctan2(*(route[1] - route[0])[::-1])
+        nominal = tangent + np.exp(-length / (HEADING_BLEND * L)) * wrap_angle(goal.psi - tangent)
+        assert abs(wrap_angle(x[4] - nominal)) <= np.radians(45.0) + 1e-9
+        assert port.water.contains(
+            shapely.Polygon(domain_vertices(dom, x[0], x[2], x[4], x[1], x[3]))
+        )
+        lo, hi = SpeedBand().limits(np.hypot(x[0] - goal.x, x[2] - goal.y), L)
+        assert lo <= x[1] <= hi
+        wind = (c["wind_speed"], np.radians(c["wind_direction_deg"]))
+        assert hard_braking(model, limits, port, x, wind)["stops_in_water"]
+
+
+@pytest.mark.parametrize(("args", "field"), [
+    (["--port", "atlantis"], "port"),
+    (["--port", "slip", "--berth", "nope"], "berth"),
+    (["--berth", "west"], "berth"),
+])  # fmt: skip
+def test_feasibility_cli_checks_the_port_and_berth_first(tmp_path, capsys, args, field):
+    from berth_planner_py.cli import main
+
+    code = main(["feasibility", "--n", "1", *args, "--out", str(tmp_path)])
+    assert code == 2
+    assert f"error: {field}:" in capsys.readouterr().err
+    assert not (tmp_path / "report.json").exists()

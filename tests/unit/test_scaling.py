@@ -15,6 +15,7 @@ import pytest
 import shapely.affinity
 
 from berth_planner_py.errors import InputError
+from berth_planner_py.plan_message import to_message
 from berth_planner_py.planner import Planner
 from berth_planner_py.port import Berth, Port, default_goal, default_port
 from berth_planner_py.ships import build_model, load_ship
@@ -126,6 +127,7 @@ def test_scaled_plan_is_the_model_plan_scaled_up():
     np.testing.assert_allclose(revs_up(full.model.params, tf.A, 1.0 / lam), tm.A, atol=0.02)
     assert tf.checks["min_clearance"] == pytest.approx(lam * tm.checks["min_clearance"], rel=0.02)
     assert res_f.checks.passed and res_f.warm_start is not None
+    assert to_message(tf).problem["froude_scale"]["ratio"] == pytest.approx(lam)  # validates
     # the warm start goes back in at full scale: a replan 10 s later is warm
     later = full.request(state_up(tm.X[:, 1], lam), wind_speed * math.sqrt(lam), 0.0, stamp=10.0)
     again = full.plan(later, warm_start=res_f.warm_start)
@@ -164,3 +166,14 @@ def test_froude_scale_model_path_is_relative_to_the_file(tmp_path):
     big = load_ship(str(tmp_path / "ships" / "big.yaml"))
     assert big["principal"]["L"] == pytest.approx(60.0) and big.froude_ratio == pytest.approx(20.0)
     assert big.reference.data == load_ship("A").data
+
+
+def test_the_berthed_rule_scales_with_the_ship():
+    from berth_planner_py.acceptance import DOCKING_ACCEPTANCE, docking_acceptance
+
+    assert docking_acceptance(1.0) is DOCKING_ACCEPTANCE
+    tol = docking_acceptance(4.0)
+    assert tol.position == pytest.approx(4.0 * DOCKING_ACCEPTANCE.position)
+    assert tol.speed == pytest.approx(2.0 * DOCKING_ACCEPTANCE.speed)
+    assert tol.yaw_rate == pytest.approx(DOCKING_ACCEPTANCE.yaw_rate / 2.0)
+    assert tol.heading == DOCKING_ACCEPTANCE.heading

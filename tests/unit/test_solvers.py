@@ -55,6 +55,25 @@ def test_the_deadline_stops_a_solve():
     assert m.step(1.0, lambda: np.zeros(1), lambda: np.zeros(1)) and m.reason == "deadline"
 
 
+def test_an_iteration_limit_stops_a_solve_after_that_many_iterations():
+    m = StopMonitor(max_iter=3)
+    steps = [m.step(1.0, lambda: np.zeros(1), lambda: np.zeros(1)) for _ in range(5)]
+    assert steps == [False, False, False, True, True] and m.reason == "iterations"
+
+
+def test_a_cold_solve_stopped_at_the_stage_limit_goes_on_without_the_band():
+    """The staged cold solve (docs/nlp.md): a first solve cut at ``cold_stage_iter``
+    iterations is followed by the band-free problem and the full one from its solution,
+    and the plan says so."""
+    pl = Planner("A", options=PlannerOptions(n_segments=8, codegen="off", cold_stage_iter=2))
+    res = pl.plan(pl.request(NEAR_START))
+    assert res.ok, res.reason
+    assert "from the band-free solution" in res.reason and "after 2 iterations" in res.reason
+    assert res.trajectory.solver.init.endswith("+band_free") and res.checks.speed_band
+    with pytest.raises(Exception, match=r"options\.cold_stage_iter"):
+        PlannerOptions(cold_stage_iter=900).validated()
+
+
 def test_early_stop_verifies_only_a_settled_feasible_iterate():
     tried = []
 

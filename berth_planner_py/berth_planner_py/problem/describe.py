@@ -88,6 +88,7 @@ def describe_problem(
             "early_stop": o.early_stop,
             "collision_formulation": o.collision_formulation,
             "hessian": o.hessian,
+            "cold_stage_iter": o.cold_stage_iter,
             "saturation_profile": model.params.saturation_profile,
         },
     }

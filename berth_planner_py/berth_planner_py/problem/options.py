@@ -87,6 +87,9 @@ class PlannerOptions:
     early_stop: bool = True  # stop at a verified iterate once the objective has settled
     collision_formulation: str = "support"  # or "winding" (the literal baseline)
     hessian: str = "limited-memory"  # or "exact" (HESSIANS)
+    #: A cold solve not ok after this many iterations goes on through the band-free
+    #: problem (docs/nlp.md, "Staged cold solve"); 0: one solve to max_iter.
+    cold_stage_iter: int = 300
 
     def validated(self) -> PlannerOptions:
         def bad(name: str, why: str) -> InputError:
@@ -109,6 +112,9 @@ class PlannerOptions:
                 "expected a number in [1, 10] (axis ratio of the "
                 "ellipse that grows the corridor's regions)",
             )
+        c = self.cold_stage_iter
+        if isinstance(c, bool) or not isinstance(c, int) or not 0 <= c <= self.max_iter:
+            raise bad("cold_stage_iter", "expected an integer in [0, max_iter]")
         if self.objective not in OBJECTIVES:
             raise bad("objective", f"expected one of {', '.join(OBJECTIVES)}")
         if self.codegen not in CODEGEN:

@@ -31,8 +31,9 @@ class SolveKind(enum.Enum):
 @dataclass(frozen=True, eq=False)
 class NlpInstance:
     """One request's numbers for the NLP: start point ``x0``, parameters ``p``, bounds of
-    the variables and constraints (all in the NLP's scaled units), and ``warm``: ``x0`` is
-    close to a solution (e.g. the previous plan shifted in time)."""
+    the variables and constraints (all in the NLP's scaled units), ``warm``: ``x0`` is
+    close to a solution (e.g. the previous plan shifted in time), and ``max_iter``: an
+    iteration limit of this solve below the backend's own (None: none)."""
 
     x0: np.ndarray
     p: np.ndarray
@@ -41,6 +42,7 @@ class NlpInstance:
     lbg: np.ndarray
     ubg: np.ndarray
     warm: bool = False
+    max_iter: int | None = None
 
 
 @dataclass(frozen=True, eq=False)

@@ -31,6 +31,7 @@ STATUS_KINDS = {
 STOP_STATUS = {
     "deadline": "Maximum_Wall_Time_Exceeded",  # the deadline of the whole plan call
     "settled": "Stopped_Early_Objective_Settled",
+    "iterations": "Maximum_Iterations_Exceeded",  # the instance's own iteration limit
 }
 
 
@@ -141,7 +142,7 @@ class IpoptBackend:
         self, instance: NlpInstance, deadline: float = math.inf, early_stop: EarlyStop | None = None
     ) -> SolveOutcome:
         solver = self._solver(instance.warm)
-        monitor = StopMonitor(deadline, early_stop, instance.lbg, instance.ubg)
+        monitor = StopMonitor(deadline, early_stop, instance.lbg, instance.ubg, instance.max_iter)
         self._callback.monitor = monitor
         t0 = time.perf_counter()
         sol = solver(

@@ -52,8 +52,9 @@ def early_stop_rule(accept, tf_of, warm: bool, tf_max: float, tf_ref: float) -> 
 
 
 class StopMonitor:
-    """Decides, at each iteration, whether a solve stops: ``reason`` becomes "deadline"
-    or "settled"; ``verified`` is the last (x, accept(x)) tried."""
+    """Decides, at each iteration, whether a solve stops: ``reason`` becomes "deadline",
+    "iterations" (after ``max_iter`` iterations; None: the backend's own limit only) or
+    "settled"; ``verified`` is the last (x, accept(x)) tried."""
 
     def __init__(
         self,
@@ -61,18 +62,25 @@ class StopMonitor:
         rule: EarlyStop | None = None,
         lbg: np.ndarray | None = None,
         ubg: np.ndarray | None = None,
+        max_iter: int | None = None,
     ) -> None:
         self.deadline, self.rule, self.lbg, self.ubg = deadline, rule, lbg, ubg
+        self.max_iter = max_iter
         self.reason = ""
         self.verified: tuple[np.ndarray, Any] | None = None
         self._f: list[float] = []
         self._tried = -math.inf
+        self._steps = 0
 
     def step(self, f: float, x: Callable[[], np.ndarray], g: Callable[[], np.ndarray]) -> bool:
         """True: stop now. ``f`` the objective of this iterate; ``x()``, ``g()`` its
         variables and constraint values (called only when needed)."""
         if time.perf_counter() > self.deadline:
             self.reason = "deadline"
+            return True
+        self._steps += 1
+        if self.max_iter is not None and self._steps > self.max_iter:
+            self.reason = "iterations"
             return True
         rule = self.rule
         if rule is None:

@@ -73,7 +73,7 @@ class SlsqpBackend:
             J = jac_of(v)
             return np.vstack([-J[up], J[lo]])
 
-        monitor = StopMonitor(deadline, early_stop, lbg, ubg)
+        monitor = StopMonitor(deadline, early_stop, lbg, ubg, instance.max_iter)
         last = {"x": instance.x0, "nit": 0}
 
         def callback(xk):
@@ -102,9 +102,10 @@ class SlsqpBackend:
                 options={"maxiter": self.tr.options.max_iter, "ftol": FTOL},
             )
         except _StopRequestedError:
-            status = "Maximum_Wall_Time_Exceeded" if monitor.reason == "deadline" else ""
-            status = status or "Stopped_Early_Objective_Settled"
-            kind = SolveKind.LIMIT if monitor.reason == "deadline" else SolveKind.SETTLED
+            status, kind = {
+                "deadline": ("Maximum_Wall_Time_Exceeded", SolveKind.LIMIT),
+                "iterations": ("Maximum_Iterations_Exceeded", SolveKind.LIMIT),
+            }.get(monitor.reason, ("Stopped_Early_Objective_Settled", SolveKind.SETTLED))
             x = np.asarray(last["x"], float)
             wall = time.perf_counter() - t0
             return SolveOutcome(x, status, kind, last["nit"], wall, monitor.verified_for(x))

@@ -3,7 +3,7 @@
 The mock ship and the planner run as separate processes (``berth-mock-ship-node``,
 ``berth-planner-node`` with periodic replanning); a monitor node in this process records
 ``odom``, ``wind``, ``plan`` and ``plan_path`` to an MCAP bag, and stops the run when the ship
-rests at the docking pose within :data:`DOCKING_ACCEPTANCE` or on a timeout. Writes
+rests at the docking pose within ``acceptance.docking_acceptance`` or on a timeout. Writes
 ``summary.json``, ``trajectory.png``, ``run.mcap`` and the nodes' logs to ``out``.
 """
 
@@ -24,7 +24,7 @@ import numpy as np
 
 from berth_msgs_json import MessageError, Plan, decode
 from berth_planner_py.acceptance import (
-    DOCKING_ACCEPTANCE,
+    docking_acceptance,
     hull_polygons,
     is_berthed,
     min_clearance,
@@ -100,7 +100,7 @@ def _param(name: str, value) -> list[str]:
 class _Monitor:
     """rclpy node of the demo: records the topics and watches for the berthed condition."""
 
-    def __init__(self, bag, goal) -> None:
+    def __init__(self, bag, goal, tol) -> None:
         import rclpy
         from geometry_msgs.msg import Vector3Stamped
         from nav_msgs.msg import Odometry
@@ -108,6 +108,7 @@ class _Monitor:
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         from std_msgs.msg import String
 
+        self.tol = tol  # the berthed rule's tolerances at the ship's scale
         self.ctx = rclpy.Context()
         rclpy.init(context=self.ctx)
         self.node = rclpy.create_node("berth_demo_monitor", context=self.ctx)
@@ -154,7 +155,7 @@ class _Monitor:
         return terminal_error(self.states[-1], self.goal) if self.states else None
 
     def berthed(self) -> bool:
-        return bool(self.states) and is_berthed(self.states[-1], self.goal)
+        return bool(self.states) and is_berthed(self.states[-1], self.goal, self.tol)
 
     def spin(self, seconds: float) -> None:
         end = time.monotonic() + seconds
@@ -258,7 +259,7 @@ def run_demo(
     bag = BagWriter(out / "run.mcap")
     monitor = None
     try:
-        monitor = _Monitor(bag, planner.goal)
+        monitor = _Monitor(bag, planner.goal, docking_acceptance(planner.model.params.froude_ratio))
         for name, cmd in cmds.items():
             procs[name] = subprocess.Popen(
                 cmd,
@@ -336,7 +337,7 @@ def _summary(
     sample = S[:: max(1, len(S) // 400)]
     clear = min_clearance(planner.port, hull_polygons(planner.L, planner.B, sample))
     solve = [p.solver.solve_time for p in monitor.plans]
-    tol = DOCKING_ACCEPTANCE
+    tol = monitor.tol
     return {
         "berthed": reason == "berthed",
         "stop_reason": reason,
