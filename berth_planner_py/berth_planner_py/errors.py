@@ -13,3 +13,7 @@ class InputError(ValueError):
         self.field = field
         self.reason = reason
         super().__init__(f"{field}: {reason}")
+
+    def __reduce__(self):
+        """Picklable (an error raised in a worker process reaches the parent as it is)."""
+        return (InputError, (self.field, self.reason))

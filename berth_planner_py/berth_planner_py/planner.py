@@ -194,7 +194,11 @@ class Planner:
             budget = min(o.max_solve_time, max(time_budget, 0.0))
         deadline = t_start + budget
         span = (t_start, deadline)
-        staged = warm_start is None and o.cold_stage_iter > 0 and "speed_band" in tr.constraints
+        staged = (
+            warm_start is None
+            and 0 < o.cold_stage_iter < o.max_iter
+            and "speed_band" in tr.constraints
+        )
         stage = Stage(max_iter=o.cold_stage_iter) if staged else Stage()
         result = self._solve_in_corridor(
             req, guess, regions, assignment, a0, tf_bounds, span, stage

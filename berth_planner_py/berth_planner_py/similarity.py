@@ -149,10 +149,22 @@ class Similarity:
                 problem[key] = dict(
                     zip(("x", "u", "y", "v", "psi", "r"), map(float, X), strict=True)
                 )
+        if isinstance(problem.get("wind"), dict):
+            w = problem["wind"]
+            problem["wind"] = {**w, "speed": w["speed"] * self._k(True, 0.5)}
+        if isinstance(problem.get("ship"), dict):
+            sh = problem["ship"]
+            problem["ship"] = {
+                **sh,
+                "name": ship,
+                "L": self.length(sh["L"], True),
+                "B": self.length(sh["B"], True),
+                "reference": sh["name"],
+            }
         problem["froude_scale"] = {
             "ratio": self.ratio,
             "reference_length": REFERENCE_LENGTH,
-            "note": "start, goal and wind are at the ship's scale; the other blocks "
+            "note": "ship, start, goal and wind are at the ship's scale; the other blocks "
             "describe the problem solved for the ship's reference copy in the port "
             "scaled by 1/ratio (docs/scaling.md)",
         }

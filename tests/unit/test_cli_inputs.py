@@ -21,3 +21,15 @@ def test_bad_option_exits_2_naming_the_field(tmp_path, capsys, args, field):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and field in err[0], err
     assert not (tmp_path / "out.json").exists()
+
+
+def test_input_errors_cross_process_boundaries():
+    """A worker's InputError (e.g. bad study options) reaches the parent intact."""
+    import pickle
+
+    from berth_planner_py.errors import InputError
+    from berth_planner_py.port import PortError
+
+    for err in (InputError("options.max_iter", "too small"), PortError("water: empty")):
+        back = pickle.loads(pickle.dumps(err))
+        assert isinstance(back, InputError) and (back.field, back.reason) == (err.field, err.reason)

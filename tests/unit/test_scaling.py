@@ -127,7 +127,12 @@ def test_scaled_plan_is_the_model_plan_scaled_up():
     np.testing.assert_allclose(revs_up(full.model.params, tf.A, 1.0 / lam), tm.A, atol=0.02)
     assert tf.checks["min_clearance"] == pytest.approx(lam * tm.checks["min_clearance"], rel=0.02)
     assert res_f.checks.passed and res_f.warm_start is not None
-    assert to_message(tf).problem["froude_scale"]["ratio"] == pytest.approx(lam)  # validates
+    problem = to_message(tf).problem  # the message validates
+    assert problem["froude_scale"]["ratio"] == pytest.approx(lam)
+    assert problem["ship"]["name"] == "A_full" and problem["ship"]["L"] == pytest.approx(
+        141.1, 1e-3
+    )
+    assert problem["wind"]["speed"] == pytest.approx(wind_speed * math.sqrt(lam))
     # the warm start goes back in at full scale: a replan 10 s later is warm
     later = full.request(state_up(tm.X[:, 1], lam), wind_speed * math.sqrt(lam), 0.0, stamp=10.0)
     again = full.plan(later, warm_start=res_f.warm_start)

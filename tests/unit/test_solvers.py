@@ -71,7 +71,7 @@ def test_a_cold_solve_stopped_at_the_stage_limit_goes_on_without_the_band():
     assert "from the band-free solution" in res.reason and "after 2 iterations" in res.reason
     assert res.trajectory.solver.init.endswith("+band_free") and res.checks.speed_band
     with pytest.raises(Exception, match=r"options\.cold_stage_iter"):
-        PlannerOptions(cold_stage_iter=900).validated()
+        PlannerOptions(cold_stage_iter=-1).validated()
 
 
 def test_early_stop_verifies_only_a_settled_feasible_iterate():

@@ -88,7 +88,7 @@ class PlannerOptions:
     collision_formulation: str = "support"  # or "winding" (the literal baseline)
     hessian: str = "limited-memory"  # or "exact" (HESSIANS)
     #: A cold solve not ok after this many iterations goes on through the band-free
-    #: problem (docs/nlp.md, "Staged cold solve"); 0: one solve to max_iter.
+    #: problem (docs/nlp.md, "Staged cold solve"); 0 or >= max_iter: one solve.
     cold_stage_iter: int = 300
 
     def validated(self) -> PlannerOptions:
@@ -113,8 +113,8 @@ class PlannerOptions:
                 "ellipse that grows the corridor's regions)",
             )
         c = self.cold_stage_iter
-        if isinstance(c, bool) or not isinstance(c, int) or not 0 <= c <= self.max_iter:
-            raise bad("cold_stage_iter", "expected an integer in [0, max_iter]")
+        if isinstance(c, bool) or not isinstance(c, int) or c < 0:
+            raise bad("cold_stage_iter", "expected an integer >= 0 (0: no stages)")
         if self.objective not in OBJECTIVES:
             raise bad("objective", f"expected one of {', '.join(OBJECTIVES)}")
         if self.codegen not in CODEGEN:

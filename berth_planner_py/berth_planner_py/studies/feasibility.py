@@ -136,7 +136,8 @@ def random_case(index: int, seed: int, cfg: StudyConfig | None = None) -> dict:
     model = build_model(cfg.ship)
     dom = domain_params(model)
     L = model.params["principal"]["L"]
-    band = SpeedBand()
+    band = SpeedBand()  # PlannerOptions are the reference copy's (docs/scaling.md)
+    band = replace(band, u_sN=band.u_sN * math.sqrt(model.params.froude_ratio))
     if cfg.port is not None:
         port, goal_pose = study_port(cfg)
         wind = _wind(rng)
