@@ -182,3 +182,15 @@ def test_the_berthed_rule_scales_with_the_ship():
     assert tol.speed == pytest.approx(2.0 * DOCKING_ACCEPTANCE.speed)
     assert tol.yaw_rate == pytest.approx(DOCKING_ACCEPTANCE.yaw_rate / 2.0)
     assert tol.heading == DOCKING_ACCEPTANCE.heading
+
+
+def test_a_cycle_of_froude_scale_files_is_an_error(tmp_path):
+    (tmp_path / "a.yaml").write_text(
+        "name: a\ndescription: x\nfroude_scale: {model: b.yaml, ratio: 2}\n"
+    )
+    (tmp_path / "b.yaml").write_text(
+        "name: b\ndescription: x\nfroude_scale: {model: a.yaml, ratio: 2}\n"
+    )
+    with pytest.raises(InputError) as err:
+        load_ship(str(tmp_path / "a.yaml"))
+    assert err.value.field == "froude_scale.model" and "cycle" in str(err.value)

@@ -395,9 +395,12 @@ def _actuators(data: dict, rudder: str, profile: str | None) -> tuple[tuple, str
     return tuple(out), chosen
 
 
-def load_ship(spec: str | Path, saturation_profile: str | None = None) -> ShipParams:
+def load_ship(
+    spec: str | Path, saturation_profile: str | None = None, _chain: tuple[str, ...] = ()
+) -> ShipParams:
     """Load and validate a ship: a built-in name (``BUILTIN``) or a YAML path. A file with
-    a ``froude_scale`` block is its model's ship scaled by the ratio (docs/scaling.md)."""
+    a ``froude_scale`` block is its model's ship scaled by the ratio (docs/scaling.md);
+    ``_chain``: the froude_scale files that led here (a cycle is an error)."""
     if isinstance(spec, str) and spec in BUILTIN:
         path = DATA_DIR / f"{spec}.yaml"
     else:
@@ -412,11 +415,16 @@ def load_ship(spec: str | Path, saturation_profile: str | None = None) -> ShipPa
     except yaml.YAMLError as exc:
         raise InputError("ship", f"{path}: not valid YAML ({exc})") from None
     if isinstance(data, dict) and "froude_scale" in data:
-        return _froude_scaled_ship(data, path, saturation_profile)
+        key = str(path.resolve())
+        if key in _chain:
+            raise InputError("froude_scale.model", f"{path} scales itself (a cycle of files)")
+        return _froude_scaled_ship(data, path, saturation_profile, (*_chain, key))
     return parse_ship(data, source=str(path), saturation_profile=saturation_profile)
 
 
-def _froude_scaled_ship(data: dict, path: Path, saturation_profile: str | None) -> ShipParams:
+def _froude_scaled_ship(
+    data: dict, path: Path, saturation_profile: str | None, chain: tuple[str, ...]
+) -> ShipParams:
     """The ship of a ``froude_scale`` file: its model (a built-in name or a path relative
     to the file) with every dimensional value scaled by ``ratio``, and the file's own name
     and description."""
@@ -434,7 +442,7 @@ def _froude_scaled_ship(data: dict, path: Path, saturation_profile: str | None) 
     ratio = check_ratio(block["ratio"], "froude_scale.ratio")
     spec = model if model in BUILTIN else path.parent / model
     try:
-        base = load_ship(spec, saturation_profile)
+        base = load_ship(spec, saturation_profile, chain)
     except InputError as exc:
         raise InputError("froude_scale.model", f"{model!r}: {exc}") from None
     out = scale_file_data(base.data, ratio)
