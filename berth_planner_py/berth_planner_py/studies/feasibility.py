@@ -140,7 +140,7 @@ def random_case(index: int, seed: int, cfg: StudyConfig | None = None) -> dict:
     band = replace(band, u_sN=band.u_sN * math.sqrt(model.params.froude_ratio))
     if cfg.port is not None:
         port, goal_pose = study_port(cfg)
-        wind = _wind(rng)
+        wind = _wind(rng, math.sqrt(model.params.froude_ratio))
         limits = ActuatorLimits.from_specs(model.params.actuators)
         wind_rad = (wind[0], math.radians(wind[1]))
 
@@ -166,10 +166,11 @@ def random_case(index: int, seed: int, cfg: StudyConfig | None = None) -> dict:
     return _record(index, x, draws, D, _wind(rng))
 
 
-def _wind(rng: np.random.Generator) -> tuple[float, float]:
-    """Algorithm 3: (speed uniform in [0, 1] m/s, direction uniform in [0, 360) deg)."""
+def _wind(rng: np.random.Generator, scale: float = 1.0) -> tuple[float, float]:
+    """Algorithm 3: (speed uniform in [0, 1] m/s times ``scale`` (sqrt of a scaled ship's
+    Froude ratio, docs/scaling.md), direction uniform in [0, 360) deg)."""
     wind_dir_deg = float(rng.uniform(0.0, 360.0))
-    return float(rng.uniform(0.0, 1.0)), wind_dir_deg
+    return float(rng.uniform(0.0, 1.0)) * scale, wind_dir_deg
 
 
 def _record(index: int, x, draws: int, D: float, wind: tuple[float, float]) -> dict:
