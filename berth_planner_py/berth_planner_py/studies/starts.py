@@ -9,7 +9,8 @@ used elsewhere. This generator draws, for a port and a berth:
   by the weight exp(-distance / ``HEADING_BLEND``) (a ship close to its berth lies
   nearly parallel to it, as on an approach), then by a uniform angle within
   +-``HEADING_SPREAD``;
-- a surge speed uniform in the speed band at the start's distance (``SpeedBand.limits``),
+- a surge speed uniform in the speed band at the start's straight-line distance from the
+  berth (the band's distance, ``SpeedBand.limits``),
   sway and yaw rate zero (as the paper's base state);
 - the draw is repeated until the start's ship domain lies inside the water and the
   caller's ``admissible`` test passes (the study's: braking as hard as the saturation
@@ -34,7 +35,7 @@ from ..problem import SpeedBand
 from ..route import shortest_route
 
 #: Shortest-water-route distance of a start from the berth [ship lengths]: from an
-#: approach (closer, a ship shifts along its quay rather than berths) to what N = 30
+#: approach (closer, a ship shifts along its quay rather than berths) to about what N = 30
 #: segments reach at the band's speeds (300 s, docs/harbours.md).
 ROUTE_DISTANCE = (3.0, 20.0)
 #: Largest turn of the start heading away from its nominal heading [rad].
