@@ -19,6 +19,7 @@ import shapely.affinity
 
 from .port import Berth, BerthFace, DockingPose, Port
 from .problem import PlanRequest
+from .ships.model import STATE_NAMES
 from .ships.scaling import ACTUATOR_POWERS, REFERENCE_LENGTH, STATE_POWERS
 from .trajectory import PlanResult, Trajectory, WarmStart
 from .verify import Checks
@@ -111,6 +112,7 @@ class Similarity:
         )
 
     def checks_dict(self, d: dict, up: bool) -> dict:
+        """The dimensional entries of checks (``CHECK_POWERS``, terminal errors) scaled."""
         out = dict(d)
         for key, power in CHECK_POWERS.items():
             if isinstance(out.get(key), (int, float)) and not isinstance(out[key], bool):
@@ -123,32 +125,21 @@ class Similarity:
         return out
 
     def checks(self, c: Checks | None, up: bool) -> Checks | None:
+        """A plan's verification at the other scale (``checks_dict`` on its fields)."""
         if c is None:
             return None
-        q = self.checks_dict(c.quality, up)
-        err = self.checks_dict({"terminal_error": c.terminal_error}, up)["terminal_error"]
-        return dataclasses.replace(
-            c,
-            max_defect=self.length(c.max_defect, up),
-            open_loop_drift=self.length(c.open_loop_drift, up),
-            open_loop_drift_lagged=self.length(c.open_loop_drift_lagged, up),
-            band_violation=c.band_violation * self._k(up, 0.5),
-            min_clearance=self.length(c.min_clearance, up),
-            terminal_error=err,
-            quality=q,
-            length_unit=self.length(c.length_unit, up),
-        )
+        fields = self.checks_dict({f.name: getattr(c, f.name) for f in dataclasses.fields(c)}, up)
+        fields["quality"] = self.checks_dict(c.quality, up)
+        fields["length_unit"] = self.length(c.length_unit, up)
+        return dataclasses.replace(c, **fields)
 
     def trajectory(self, tr: Trajectory, ship: str, stamp: float) -> Trajectory:
         """A reference plan at the ship's scale, named ``ship``, stamped ``stamp``."""
         problem = dict(tr.problem)
         for key in ("start", "goal"):
             if key in problem:
-                s = problem[key]
-                X = self.states([s["x"], s["u"], s["y"], s["v"], s["psi"], s["r"]], True)
-                problem[key] = dict(
-                    zip(("x", "u", "y", "v", "psi", "r"), map(float, X), strict=True)
-                )
+                X = self.states([problem[key][n] for n in STATE_NAMES], True)
+                problem[key] = dict(zip(STATE_NAMES, map(float, X), strict=True))
         if isinstance(problem.get("wind"), dict):
             w = problem["wind"]
             problem["wind"] = {**w, "speed": w["speed"] * self._k(True, 0.5)}

@@ -99,11 +99,13 @@ def _similar_forces(p: ShipParams, x, a, w) -> dict:
     w_ref = ca.vertcat(w[0] / math.sqrt(lam), w[1])
     coeffs = fujiwara_coefficients(ref["principal"]["L"], ref["wind"])
     F = _forces(ref, coeffs, x * s, a * k_act, w_ref)
-    out = {}
-    for k, v in F.items():
-        power = FORCE_POWERS.get(k, FORCE_POWERS.get(k[0], 0.0) if k in FORCE_NAMES else 0.0)
-        out[k] = v * lam**power
-    return out
+
+    def power(name: str) -> float:  # forces by their first letter; 1-w, 1-t dimensionless
+        if name in FORCE_POWERS:
+            return FORCE_POWERS[name]
+        return FORCE_POWERS[name[0]] if name in FORCE_NAMES else 0.0
+
+    return {k: v * lam ** power(k) for k, v in F.items()}
 
 
 @dataclass(eq=False)
