@@ -16,15 +16,29 @@ from pathlib import Path
 from .errors import InputError
 
 
+def _wind_given(args) -> bool:
+    return any(v is not None for v in (args.wind_speed, args.wind_dir, args.wind_dir_deg))
+
+
 def _wind(args) -> tuple[float, float]:
+    """(speed [m/s], direction [rad]) from --wind-speed and --wind-dir or --wind-dir-deg
+    (calm when none is given); a direction without a speed is an error, not calm."""
     if args.wind_dir_deg is not None and args.wind_dir is not None:
         raise InputError("wind_dir", "give --wind-dir (rad) or --wind-dir-deg, not both")
+    if args.wind_speed is None:
+        if _wind_given(args):
+            raise InputError("wind_speed", "a wind direction was given without --wind-speed")
+        return (0.0, 0.0)
+    if not (math.isfinite(args.wind_speed) and args.wind_speed >= 0.0):
+        raise InputError("wind_speed", "expected a finite speed >= 0 m/s")
     d = math.radians(args.wind_dir_deg) if args.wind_dir_deg is not None else (args.wind_dir or 0.0)
+    if not math.isfinite(d):
+        raise InputError("wind_dir", "expected a finite direction")
     return (args.wind_speed, d)
 
 
 def _add_wind(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--wind-speed", type=float, default=0.0, help="true wind speed [m/s]")
+    p.add_argument("--wind-speed", type=float, default=None, help="true wind speed [m/s]")
     p.add_argument(
         "--wind-dir",
         type=float,
@@ -143,7 +157,7 @@ def cmd_plan(args) -> int:
         if args.case not in PAPER_CASES:
             raise InputError("case", f"expected 1..{len(PAPER_CASES)}")
         req = case_request(planner, args.case)
-        if args.wind_speed or args.wind_dir is not None or args.wind_dir_deg is not None:
+        if _wind_given(args):  # the case's own wind unless one is given
             w = _wind(args)
             req = planner.request(req.start, w[0], w[1])
     else:

@@ -14,6 +14,10 @@ from berth_planner_py.cli import main
     (["cases", "--corridor-aspect", "nan"], "options.corridor_aspect"),
     (["validate", "--wind-speed", "-1"], "wind_speed"),
     (["validate", "--wind-dir-deg", "nan"], "wind_dir_deg"),
+    (["plan", "--case", "1", "--wind-dir-deg", "45"], "wind_speed"),  # not silently calm
+    (["plan", "--case", "1", "--wind-speed", "inf"], "wind_speed"),
+    (["simulate", "--start", "0,0,0,0,0,0", "--hold", "n_bt=0", "--duration", "1",
+      "--wind-dir", "1.0"], "wind_speed"),
 ])  # fmt: skip
 def test_bad_option_exits_2_naming_the_field(tmp_path, capsys, args, field):
     code = main([*args, "--out", str(tmp_path / "out.json")])

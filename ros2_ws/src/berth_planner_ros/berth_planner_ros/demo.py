@@ -281,12 +281,13 @@ def run_demo(
             sim = (monitor.t[-1] - t_first) if monitor.t else 0.0
             if len(monitor.plans) != n_plans or time.monotonic() - last_report > 15:
                 n_plans, last_report = len(monitor.plans), time.monotonic()
-                e = monitor.errors() or {}
-                log(
-                    f"t={sim:6.1f} s  plans={n_plans:3d}  distance to berth="
-                    f"{e.get('position', float('nan')):.2f} m  speed="
-                    f"{e.get('speed', float('nan')):.3f} m/s"
+                e = monitor.errors()
+                where = (
+                    f"distance to berth={e['position']:.2f} m  speed={e['speed']:.3f} m/s"
+                    if e
+                    else "no odometry yet"
                 )
+                log(f"t={sim:6.1f} s  plans={n_plans:3d}  {where}")
             if monitor.plans and monitor.berthed():
                 reason = "berthed"
                 break
