@@ -177,10 +177,10 @@ class Planner:
         tr, o = self.transcription, self.options  # built once, not part of the time bound
         t_start = time.perf_counter()
         a0 = self.start_actuators(req)
-        tf_bounds = (o.tf_min, min(o.tf_max, o.max_rk4_step * o.n_segments * o.rk4_substeps))
         if warm_start is not None and warm_start.X.shape[1] != o.n_segments + 1:
             warm_start = None  # another N: of no use as a start
-        guess = self._guess(req, route, a0, tf_bounds, warm_start)
+        guess = self._guess(req, route, a0, (o.tf_min, o.tf_max), warm_start)
+        tf_bounds = self.horizon(guess.tf, HORIZON_WARM if warm_start is not None else 1.0)
         regions = assignment = None
         if "collision" in tr.constraints and o.collision_formulation == "support":
             shifted = guess.init == "previous"
@@ -203,6 +203,13 @@ class Planner:
         result = self._solve_in_corridor(
             req, guess, regions, assignment, a0, tf_bounds, span, stage
         )
+        longer = self.horizon(guess.tf, HORIZON_LONGER)
+        if warm_start is None and _pressed(result, tf_bounds, longer, deadline):
+            tf_bounds = longer
+            result = self._solve_in_corridor(req, guess, regions, None, a0, longer, span, stage)
+            result.reason += (
+                f"; in a horizon of {longer[1]:.0f} s (the first solve ended at its bound)"
+            )
         if staged and not result.ok and time.perf_counter() < deadline:
             result = self._through_band_free(req, result, guess, regions, a0, tf_bounds, span)
         if result.ok and result.checks.quality.get("loop"):
@@ -281,6 +288,14 @@ class Planner:
         looped.reason += f"; the plan loops and no loop-free plan was found ({why})"
         looped.solve_time = time.perf_counter() - span[0]
         return looped
+
+    def horizon(self, guess_tf: float, factor: float) -> tuple[float, float]:
+        """Bounds [s] on tf for a plan whose initial guess lasts ``guess_tf`` [s]: up to
+        ``max_rk4_step`` N M, or ``factor`` times the guess where that is longer; never
+        beyond ``tf_max`` (docs/nlp.md, "Variables and scaling")."""
+        o = self.options
+        hi = max(o.max_rk4_step * o.n_segments * o.rk4_substeps, factor * guess_tf)
+        return o.tf_min, min(o.tf_max, hi)
 
     def _guess(self, req, route, a0, tf_bounds, warm_start: WarmStart | None) -> Guess:
         o = self.options
@@ -381,6 +396,28 @@ class Stage:
     heading: tuple[float, float] | None = None
     max_iter: int | None = None
     band: bool = True
+
+
+#: Horizons beyond the default max_rk4_step N M (docs/nlp.md, "Variables and scaling"):
+#: a replan may last this many times the rest of the plan it continues ...
+HORIZON_WARM = 1.2
+#: ... and a cold solve that ended with tf at its bound (HORIZON_PRESSED of it) is solved
+#: once more with tf up to this many times its linear guess's duration (harbour plans
+#: took up to 1.5 times theirs).
+HORIZON_LONGER = 2.0
+HORIZON_PRESSED = 0.97
+
+
+def _pressed(result: PlanResult, bounds, longer, deadline: float) -> bool:
+    """A failed solve whose tf ended at its upper bound, when a ``longer`` horizon than
+    ``bounds`` exists and time is left before ``deadline``."""
+    return (
+        not result.ok
+        and result.tf is not None
+        and result.tf >= HORIZON_PRESSED * bounds[1]
+        and longer[1] > bounds[1]
+        and time.perf_counter() < deadline
+    )
 
 
 #: How far [rad] the heading of a loop-free re-plan may leave the heading range of the

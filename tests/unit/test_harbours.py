@@ -1,11 +1,14 @@
 """The built-in harbours (docs/harbours.md): loadable by name, each berth fits the ship
-domain, and each harbour's scenario gives a verified plan without a loop."""
+domain, each harbour's scenario gives a verified plan without a loop, and a route longer
+than the default horizon is planned."""
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
-from berth_planner_py.planner import domain_params
+from berth_planner_py.planner import Planner, domain_params
 from berth_planner_py.port_geojson import builtin_ports, load_port
 from berth_planner_py.problem import check_goal
 from berth_planner_py.ships.model import build_model
@@ -25,3 +28,18 @@ def test_every_harbour_scenario_gives_a_verified_plan_without_a_loop():
     for r in rows:
         assert r["status"] in ("optimal", "feasible"), r
         assert r["loop"] is False and r["path_ratio"] < 1.5, r
+
+
+def test_a_route_longer_than_the_default_horizon_gets_a_longer_one():
+    """From the far end of the inner basin's outer basin the plan takes longer than
+    max_rk4_step x N x M: the horizon grows with the guess (docs/nlp.md, "Variables and
+    scaling")."""
+    pl = Planner("A", port=load_port("inner_basin"))
+    o = pl.options
+    default = o.max_rk4_step * o.n_segments * o.rk4_substeps
+    res = pl.plan(pl.request((75.0, 0.3, 10.0, 0.0, math.pi, 0.0), 0.5, math.radians(45.0)))
+    assert res.ok, res.reason
+    assert res.tf > default and not res.trajectory.checks["loop"]
+    assert "in a horizon of" in res.reason  # and the plan says why it is longer
+    assert pl.horizon(0.25 * default, 2.0) == (o.tf_min, default)  # short: the default
+    assert pl.horizon(1e4, 2.0) == (o.tf_min, o.tf_max)  # never beyond tf_max
