@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from berth_planner_py.planner import Planner, domain_params
@@ -41,5 +42,13 @@ def test_a_route_longer_than_the_default_horizon_gets_a_longer_one():
     assert res.ok, res.reason
     assert res.tf > default and not res.trajectory.checks["loop"]
     assert "in a horizon of" in res.reason  # and the plan says why it is longer
+    # a replan 10 s later continues it: the rest of a long plan fits its horizon too
+    tr = res.trajectory
+    at = [float(np.interp(10.0, tr.t, row)) for row in tr.X]
+    acts = [float(np.interp(10.0, tr.t, row)) for row in tr.A]
+    later = pl.request(at, 0.5, math.radians(45.0), stamp=10.0, start_actuators=acts)
+    again = pl.plan(later, warm_start=res.warm_start)
+    assert again.ok, again.reason
+    assert default < again.tf == pytest.approx(res.tf - 10.0, rel=0.05)
     assert pl.horizon(0.25 * default, 2.0) == (o.tf_min, default)  # short: the default
     assert pl.horizon(1e4, 2.0) == (o.tf_min, o.tf_max)  # never beyond tf_max
