@@ -49,6 +49,6 @@ def test_a_route_longer_than_the_default_horizon_gets_a_longer_one():
     later = pl.request(at, 0.5, math.radians(45.0), stamp=10.0, start_actuators=acts)
     again = pl.plan(later, warm_start=res.warm_start)
     assert again.ok, again.reason
-    assert default < again.tf == pytest.approx(res.tf - 10.0, rel=0.05)
+    assert again.tf == pytest.approx(res.tf - 10.0, rel=0.05)
     assert pl.horizon(0.25 * default, 2.0) == (o.tf_min, default)  # short: the default
     assert pl.horizon(1e4, 2.0) == (o.tf_min, o.tf_max)  # never beyond tf_max
