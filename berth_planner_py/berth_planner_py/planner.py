@@ -180,7 +180,7 @@ class Planner:
         if warm_start is not None and warm_start.X.shape[1] != o.n_segments + 1:
             warm_start = None  # another N: of no use as a start
         guess = self._guess(req, route, a0, (o.tf_min, o.tf_max), warm_start)
-        tf_bounds = self.horizon(guess.tf, HORIZON_WARM if warm_start is not None else 1.0)
+        tf_bounds = self.horizon(guess.tf, HORIZON_WARM if warm_start is not None else 0.0)
         regions = assignment = None
         if "collision" in tr.constraints and o.collision_formulation == "support":
             shifted = guess.init == "previous"
@@ -291,10 +291,12 @@ class Planner:
 
     def horizon(self, guess_tf: float, factor: float) -> tuple[float, float]:
         """Bounds [s] on tf for a plan whose initial guess lasts ``guess_tf`` [s]: up to
-        ``max_rk4_step`` N M, or ``factor`` times the guess where that is longer; never
-        beyond ``tf_max`` (docs/nlp.md, "Variables and scaling")."""
+        ``max_rk4_step`` N M, or ``factor`` times the guess where that is longer, but at
+        most HORIZON_STRETCH times that default and never beyond ``tf_max`` (docs/nlp.md,
+        "Variables and scaling")."""
         o = self.options
-        hi = max(o.max_rk4_step * o.n_segments * o.rk4_substeps, factor * guess_tf)
+        default = o.max_rk4_step * o.n_segments * o.rk4_substeps
+        hi = min(max(default, factor * guess_tf), HORIZON_STRETCH * default)
         return o.tf_min, min(o.tf_max, hi)
 
     def _guess(self, req, route, a0, tf_bounds, warm_start: WarmStart | None) -> Guess:
@@ -406,6 +408,10 @@ HORIZON_WARM = 1.2
 #: took up to 1.5 times theirs).
 HORIZON_LONGER = 2.0
 HORIZON_PRESSED = 0.97
+#: No horizon is longer than this many times the default (RK4 steps up to 5 s by
+#: default): a linear guess near the berth lasts far longer than its plan (the band's
+#: speeds there are slow), and steps of 18 s made the NLP's dynamics overflow.
+HORIZON_STRETCH = 2.0
 
 
 def _pressed(result: PlanResult, bounds, longer, deadline: float) -> bool:

@@ -51,4 +51,4 @@ def test_a_route_longer_than_the_default_horizon_gets_a_longer_one():
     assert again.ok, again.reason
     assert again.tf == pytest.approx(res.tf - 10.0, rel=0.05)
     assert pl.horizon(0.25 * default, 2.0) == (o.tf_min, default)  # short: the default
-    assert pl.horizon(1e4, 2.0) == (o.tf_min, o.tf_max)  # never beyond tf_max
+    assert pl.horizon(1e4, 2.0) == (o.tf_min, 2.0 * default)  # steps at most doubled
