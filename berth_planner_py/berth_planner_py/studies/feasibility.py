@@ -136,11 +136,12 @@ def random_case(index: int, seed: int, cfg: StudyConfig | None = None) -> dict:
     model = build_model(cfg.ship)
     dom = domain_params(model)
     L = model.params["principal"]["L"]
-    band = SpeedBand()  # PlannerOptions are the reference copy's (docs/scaling.md)
-    band = replace(band, u_sN=band.u_sN * math.sqrt(model.params.froude_ratio))
+    k = math.sqrt(model.params.froude_ratio)  # speeds of a scaled ship (docs/scaling.md)
+    band = SpeedBand()  # PlannerOptions are the reference copy's
+    band = replace(band, u_sN=band.u_sN * k)
     if cfg.port is not None:
         port, goal_pose = study_port(cfg)
-        wind = _wind(rng, math.sqrt(model.params.froude_ratio))
+        wind = _wind(rng, k)
         limits = ActuatorLimits.from_specs(model.params.actuators)
         wind_rad = (wind[0], math.radians(wind[1]))
 
