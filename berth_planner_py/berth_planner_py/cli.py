@@ -217,6 +217,8 @@ def cmd_demo(args) -> int:
         raise InputError(
             "noise", f"expected 4 comma-separated numbers, got {args.noise!r}"
         ) from None
+    if args.no_ros and args.kill_planner_after is not None:
+        raise InputError("kill_planner_after", "a planner process to kill exists only over ROS")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     if not args.no_ros:
@@ -243,6 +245,8 @@ def cmd_demo(args) -> int:
                 args.model_mismatch,
                 noise=noise,
                 harbour=args.port,
+                kill_planner_after=args.kill_planner_after,
+                planner_down=args.planner_down,
             )
         except RuntimeError as exc:  # a node process died: its log is named in the message
             print(f"berth-planner demo: {exc}", file=sys.stderr)
@@ -497,6 +501,15 @@ def build_parser() -> argparse.ArgumentParser:
         default="0,0,0,0",
         help="odometry noise 1-sigma 'position,heading,speed,yaw_rate' "
         "[m, rad, m/s, rad/s] (ROS demo)",
+    )
+    p.add_argument(
+        "--kill-planner-after",
+        type=int,
+        help="fault injection (ROS demo): SIGKILL the planner process after this many plans, "
+        "start it again --planner-down s later (docs/ros_interface.md, 'Faults')",
+    )
+    p.add_argument(
+        "--planner-down", type=float, default=8.0, help="[s] wall time the killed planner is down"
     )
     p.add_argument(
         "--no-ros", action="store_true", help="run the loop in this process instead of over ROS 2"

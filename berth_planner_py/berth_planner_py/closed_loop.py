@@ -1,6 +1,7 @@
 """Receding-horizon closed loop without ROS: the planner replans periodically from the
 simulated ship's state (wind frozen at each request) while the simulated ship follows the
-latest plan through its physical (lagged, rate-limited) actuators. The ROS demo runs the
+latest plan through its physical (lagged, rate-limited) actuators, and takes the safe state
+(``following.safe_command``) when a plan ends before the next one. The ROS demo runs the
 same loop across processes; this one is for studies, tests and a quick look.
 """
 
@@ -19,11 +20,11 @@ from .acceptance import (
     terminal_error,
     within,
 )
-from .following import follow_plan
+from .following import follow_then_stop
 from .planner import Planner
 from .problem import PlannerOptions
 from .ships.model import STATE_NAMES, build_model
-from .simulate import limits, simulate
+from .simulate import limits
 from .studies.harbour_cases import scenario
 from .trajectory import Trajectory
 
@@ -91,8 +92,7 @@ def run_closed_loop(
             log("no valid plan: stopping")
             break
         n = max(1, round(replan_period / dt))
-        C = follow_plan(plan, lim.names, lim.lag, t_sim + dt * np.arange(n))
-        sim = simulate(truth, x, a, C, dt, wind)
+        sim = follow_then_stop(truth, lim, x, a, plan, t_sim, n, dt, wind)
         errors = terminal_error(sim.states, goal)
         ok = within(errors, tol)
         j = int(np.argmax(ok)) if ok[1:].any() else len(sim.states) - 1

@@ -1,15 +1,24 @@
-"""Following plans: which plan a ship follows at a time, the commands it applies, and the
-state it reaches along the plans it follows. Used by the mock ship, the ROS-free closed
-loop and the planner node (which predicts where the ship will be when its next plan
-starts). Times are on the plans' clock (their ``stamp``) [s]."""
+"""Following plans: which plan a ship follows at a time, the commands it applies, the safe
+state it takes when its plan has ended, and the state it reaches along the plans it
+follows. Used by the mock ship, the ROS-free closed loop and the planner node (which
+predicts where the ship will be when its next plan starts). Times are on the plans' clock
+(their ``stamp``) [s]."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from .actuators import plan_command
-from .simulate import simulate
+from .ships.model import IU
+from .simulate import SimResult, simulate
+from .surge import surge_actuators
 from .trajectory import Trajectory
+
+#: Braking time constant of the safe state [s]: the surge force asked for is
+#: -(m + m_x) u / SAFE_STOP_TIME, or the strongest braking available when that is weaker.
+SAFE_STOP_TIME = 5.0
+#: Step [s] at which the safe state's commands are recomputed from the state.
+SAFE_STEP = 0.5
 
 
 def follow_plan(plan: Trajectory, names, lag, t_abs: np.ndarray) -> np.ndarray:
@@ -67,3 +76,43 @@ def predict(
         a0 = np.asarray(hold, float)
     sim = simulate(model, np.asarray(x0, float), a0, C, lead / n, wind)
     return sim.states[-1], sim.actuators[-1]
+
+
+def safe_command(model, lim, x, wind) -> np.ndarray:
+    """Commands (n_act,) of the safe state of a ship whose plan has ended
+    (docs/ros_interface.md, "When a plan ends"): brake the surge speed to rest and hold
+    it there against the wind's surge force (ship A: VecTwin blades opened outboard,
+    at rest the hover angle; ship B: propeller astern, then stopped); rudders and bow
+    thruster neutral. Nothing holds sway or yaw: the ship drifts slowly with the wind.
+    ``x``: state (lab order); ``lim``: ActuatorLimits; ``wind``: (speed m/s, rad)."""
+    x = np.asarray(x, float)
+    m = model.masses
+    need = np.array([-(m["m"] + m["mx"]) * x[IU] / SAFE_STOP_TIME])
+    return surge_actuators(model, lim, x[:, None], need, wind)[:, 0]
+
+
+def follow_then_stop(
+    model, lim, x0, a0, plan: Trajectory, t0: float, n: int, dt: float, wind
+) -> SimResult:
+    """Simulate ``n`` steps of ``dt`` [s] from ``t0`` [s] of a ship at ``x0`` (actuator
+    positions ``a0``) that follows ``plan`` and, once it has ended, takes the safe state
+    (``safe_command``, recomputed every SAFE_STEP)."""
+    t = t0 + dt * np.arange(n)
+    k = int(np.searchsorted(t, plan.end, side="left"))  # steps that start before the end
+    parts = []
+    x, a = np.asarray(x0, float), np.asarray(a0, float)
+    if k > 0:
+        parts.append(simulate(model, x, a, follow_plan(plan, lim.names, lim.lag, t[:k]), dt, wind))
+        x, a = parts[-1].states[-1], parts[-1].actuators[-1]
+    per = max(1, round(SAFE_STEP / dt))
+    for j in range(k, n, per):
+        m = min(per, n - j)
+        C = np.tile(safe_command(model, lim, x, wind), (m, 1))
+        parts.append(simulate(model, x, a, C, dt, wind))
+        x, a = parts[-1].states[-1], parts[-1].actuators[-1]
+    return SimResult(
+        dt * np.arange(n + 1),
+        np.vstack([parts[0].states[:1], *(p.states[1:] for p in parts)]),
+        np.vstack([parts[0].actuators[:1], *(p.actuators[1:] for p in parts)]),
+        np.vstack([p.commands for p in parts]),
+    )

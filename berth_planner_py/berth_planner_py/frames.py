@@ -129,6 +129,13 @@ def quaternion_to_yaw(
     return wrap_angle(yaw)
 
 
+def quaternion_to_roll_pitch(qx: float, qy: float, qz: float, qw: float) -> tuple[float, float]:
+    """Unit quaternion (x, y, z, w) -> roll and pitch [rad] (ZYX convention, ENU/FLU)."""
+    roll = math.atan2(2.0 * (qw * qx + qy * qz), 1.0 - 2.0 * (qx * qx + qy * qy))
+    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (qw * qy - qz * qx))))
+    return roll, pitch
+
+
 # --- wind ---------------------------------------------------------------------------
 
 

@@ -10,6 +10,7 @@ import numpy as np
 from .frames import wrap_angle
 from .problem import PlanRequest, SpeedBand
 from .ships.model import IPSI, IR, IU, IX, IY
+from .surge import surge_actuators
 
 
 @dataclass
@@ -118,43 +119,12 @@ def shifted_guess(
 
 
 def surge_balanced_actuators(model, limits, X: np.ndarray, tf: float, wind) -> np.ndarray:
-    """Actuator guess (n_act, N+1) that makes the surge force match the guessed surge
-    acceleration at every knot: ship A opens both VecTwin blades symmetrically outboard
-    (braking/hover), ship B sets the propeller. Other actuators stay neutral."""
-    import casadi as ca
-
+    """Actuator guess (n_act, N+1) whose surge force matches the guessed surge acceleration
+    at every knot (``surge.surge_actuators``); at rest at the end: hover (ship A) or the
+    propeller stopped (ship B)."""
     N = X.shape[1] - 1
-    names = limits.names
-    neutral = limits.neutral()
-    if "delta_stbd" in names:
-        i_s, i_p = names.index("delta_stbd"), names.index("delta_port")
-        hi = min(limits.hi[i_s], -limits.lo[i_p])
-        lo = max(limits.lo[i_s], -limits.hi[i_p])
-        cand = np.linspace(lo, hi, 48)
-
-        def acts(c):
-            a = np.tile(neutral[:, None], (1, c.size))
-            a[i_s], a[i_p] = c, -c
-            return a
-    else:
-        i_n = names.index("n_prop")
-        cand = np.linspace(limits.lo[i_n], limits.hi[i_n], 41)
-
-        def acts(c):
-            a = np.tile(neutral[:, None], (1, c.size))
-            a[i_n] = c
-            return a
-
     m = model.masses
     udot = np.gradient(X[IU], np.linspace(0.0, tf, N + 1))
     need = (m["m"] + m["mx"]) * udot
-    need[-1] = 0.0  # at rest at the end: hover (ship A) / propeller stopped (ship B)
-    K = cand.size
-    Xr = np.repeat(X, K, axis=1)
-    Ar = np.tile(acts(cand), (1, N + 1))
-    f = model.forces.map(Xr.shape[1])
-    out = f(x=Xr, a=Ar, w=ca.DM(np.asarray(wind, float)))
-    Xsum = sum(np.asarray(out[k]).ravel() for k in ("X_H", "X_P", "X_R", "X_A"))
-    err = np.abs(Xsum.reshape(N + 1, K) - need[:, None])
-    best = cand[np.argmin(err, axis=1)]
-    return acts(best)
+    need[-1] = 0.0
+    return surge_actuators(model, limits, X, need, wind)

@@ -44,13 +44,15 @@ def graph(ros_env, venv_bin, tmp_path_factory):
             print(f"----- {name} log (tail) -----\n{text}")
 
 
-def _odom(x_enu: float, y_enu: float, yaw_ok: bool = True) -> Odometry:
+def _odom(x_enu: float, y_enu: float, stamp) -> Odometry:
+    """Test odometry in 'map', stamped ``stamp`` (builtin_interfaces/Time)."""
     msg = Odometry()
     msg.header.frame_id = "map"
+    msg.header.stamp = stamp
     msg.child_frame_id = "base_link"
     msg.pose.pose.position.x = x_enu
     msg.pose.pose.position.y = y_enu
-    msg.pose.pose.orientation.w = 1.0 if yaw_ok else math.nan
+    msg.pose.pose.orientation.w = 1.0
     return msg
 
 
@@ -68,21 +70,25 @@ def test_rejections_without_usable_odometry(graph):
     assert "no odometry" in st.reason
 
     pub = graph.node.create_publisher(Odometry, "odom", 10)
+
+    def now():
+        return graph.node.get_clock().now().to_msg()
+
     sub_ready = wait_for(lambda: pub.get_subscription_count() >= 2, 10.0)  # planner + test
     assert sub_ready, "the planner never subscribed to odom"
     try:
-        pub.publish(_odom(math.nan, 14.0))
+        pub.publish(_odom(math.nan, 14.0, now()))
         time.sleep(0.5)
         st = _status(graph.replan(10.0)[0])
         assert st.status == "rejected" and "finite" in st.reason, st
 
-        pub.publish(_odom(0.0, 1000.0))  # MMG x0 = 1000 m: far outside the port
+        pub.publish(_odom(0.0, 1000.0, now()))  # MMG x0 = 1000 m: far outside the port
         time.sleep(0.5)
         st = _status(graph.replan(10.0)[0])
         assert st.status == "rejected" and "inside the port" in st.reason, st
 
         # a valid pose (the close start, in ENU), then silence: stale after 2 s
-        pub.publish(_odom(-2.0, 14.0))
+        pub.publish(_odom(-2.0, 14.0, now()))
         time.sleep(2.5)
         st = _status(graph.replan(10.0)[0])
         assert st.status == "rejected" and "stale" in st.reason, st

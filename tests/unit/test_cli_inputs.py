@@ -18,6 +18,7 @@ from berth_planner_py.cli import main
     (["plan", "--case", "1", "--wind-speed", "inf"], "wind_speed"),
     (["simulate", "--start", "0,0,0,0,0,0", "--hold", "n_bt=0", "--duration", "1",
       "--wind-dir", "1.0"], "wind_speed"),
+    (["demo", "--no-ros", "--kill-planner-after", "3"], "kill_planner_after"),  # not ignored
 ])  # fmt: skip
 def test_bad_option_exits_2_naming_the_field(tmp_path, capsys, args, field):
     code = main([*args, "--out", str(tmp_path / "out.json")])

@@ -6,7 +6,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from berth_planner_py.following import active_plan, follow_plans, predict, schedule
+from berth_planner_py.following import (
+    active_plan,
+    follow_plans,
+    follow_then_stop,
+    predict,
+    safe_command,
+    schedule,
+)
 from berth_planner_py.ships.model import build_model
 from berth_planner_py.simulate import limits, simulate
 from berth_planner_py.trajectory import SolverReport, Trajectory
@@ -54,3 +61,41 @@ def test_prediction_follows_each_plan_from_its_stamp():
     assert np.allclose(x, ref)
     only_second, _ = predict(model, lim, x0, 0.0, 20.0, plans[1:], lim.neutral(), wind)
     assert abs(only_second[4] - x[4]) > 0.02  # heading: the thruster pushed 5 s longer
+
+
+def test_a_ship_whose_plan_ends_brakes_to_rest_instead_of_driving_on():
+    """Ship A at 0.5 m/s with neutral blades (full ahead): holding that last command it
+    drives on; after the plan's end the safe state brings it to rest within about a minute
+    and keeps it there, for ship B too."""
+    for ship in ("A", "B"):
+        model = build_model(ship)
+        lim = limits(model)
+        plan = const_plan(lim, 0.0, {}, tf=10.0)  # neutral actuators: ship A runs ahead
+        x0 = np.array([0.0, 0.5, 0.0, 0.0, 0.0, 0.0])
+        a0 = lim.neutral()
+        wind = (0.5, 1.0)
+        sim = follow_then_stop(model, lim, x0, a0, plan, 0.0, 1800, 0.1, wind)  # 180 s
+        u = sim.states[:, 1]
+        assert u[-1] < 0.02 and abs(u[-600:]).max() < 0.05, (ship, u[-1])
+        held = simulate(model, x0, a0, np.tile(a0, (1800, 1)), 0.1, wind).states
+        travelled = np.hypot(*(sim.states[-1, [0, 2]] - x0[[0, 2]]))
+        assert travelled < 0.5 * np.hypot(*(held[-1, [0, 2]] - x0[[0, 2]])), ship
+        # until the plan ends the ship follows it exactly as a plain follower does
+        C = follow_plans([plan], lim.names, lim.lag, 0.1 * np.arange(100))
+        ref = simulate(model, x0, a0, C, 0.1, wind).states
+        assert np.allclose(sim.states[:101], ref)
+
+
+def test_the_safe_state_hovers_at_rest_and_brakes_when_moving():
+    model = build_model("A")
+    lim = limits(model)
+    s, p = lim.names.index("delta_stbd"), lim.names.index("delta_port")
+    moving = safe_command(model, lim, [0.0, 0.4, 0.0, 0.0, 0.0, 0.0], (0.0, 0.0))
+    at_rest = safe_command(model, lim, [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], (0.0, 0.0))
+    assert moving[s] == -moving[p] and at_rest[s] == -at_rest[p]  # symmetric: no yaw
+    assert moving[s] > at_rest[s] > np.radians(60.0)  # braking opens wider than hover
+    out = model.forces(x=[0.0] * 6, a=at_rest, w=[0.0, 0.0])
+    surge = sum(float(out[k]) for k in ("X_H", "X_P", "X_R", "X_A"))
+    full = model.forces(x=[0.0] * 6, a=lim.neutral(), w=[0.0, 0.0])
+    thrust = sum(float(full[k]) for k in ("X_H", "X_P", "X_R", "X_A"))
+    assert abs(surge) < 0.05 * thrust  # hover: almost no surge force at rest

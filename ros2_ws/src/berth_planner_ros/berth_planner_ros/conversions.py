@@ -9,8 +9,9 @@ from collections.abc import Sequence
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from nav_msgs.msg import Odometry, Path
+from sensor_msgs.msg import JointState
 
-from berth_planner_py import frames
+from berth_planner_py import frames, sensing
 from berth_planner_py.trajectory import Trajectory
 
 # lab order of the planner's state vector
@@ -37,11 +38,15 @@ def _diag6(values: Sequence[float]) -> list[float]:
     return cov
 
 
-def odom_to_state(msg: Odometry) -> tuple[float, ...]:
-    """Odometry (pose ENU, twist FLU) -> MMG state (x0, u, y0, v, psi, r), lab order."""
+def odom_to_state(msg: Odometry, frame_id: str | None = None) -> tuple[float, ...]:
+    """Odometry (pose ENU, twist FLU) -> MMG state (x0, u, y0, v, psi, r), lab order.
+    InputError (``sensing``) for an orientation that is not a ship's, or, when
+    ``frame_id`` is given, a pose in another frame."""
+    if frame_id is not None:
+        sensing.check_frame(msg.header.frame_id, frame_id)
     p = msg.pose.pose.position
     q = msg.pose.pose.orientation
-    yaw = frames.quaternion_to_yaw(q.x, q.y, q.z, q.w)
+    yaw = sensing.planar_yaw(q.x, q.y, q.z, q.w)
     x0, y0, psi = frames.enu_pose_to_mmg(p.x, p.y, yaw)
     tw = msg.twist.twist
     u, v, r = frames.flu_twist_to_mmg(tw.linear.x, tw.linear.y, tw.angular.z)
@@ -115,10 +120,13 @@ def plan_to_path(plan: Trajectory, frame_id: str) -> Path:
     return path
 
 
-def pose_msg_to_goal(msg: PoseStamped) -> tuple[float, float, float]:
-    """berth_goal (PoseStamped, ENU) -> docking pose (x0, y0, psi) in the MMG earth frame."""
+def pose_msg_to_goal(msg: PoseStamped, frame_id: str | None = None) -> tuple[float, float, float]:
+    """berth_goal (PoseStamped, ENU) -> docking pose (x0, y0, psi) in the MMG earth frame;
+    InputError as ``odom_to_state``."""
+    if frame_id is not None:
+        sensing.check_frame(msg.header.frame_id, frame_id)
     p, q = msg.pose.position, msg.pose.orientation
-    yaw = frames.quaternion_to_yaw(q.x, q.y, q.z, q.w)
+    yaw = sensing.planar_yaw(q.x, q.y, q.z, q.w)
     x0, y0, psi = frames.enu_pose_to_mmg(p.x, p.y, yaw)
     return float(x0), float(y0), float(psi)
 
@@ -177,3 +185,18 @@ def port_markers(water, goal, domain_polygon, frame_id: str, berths=()):
     for k, pose in enumerate(berths):
         arr.markers.append(_pose_arrow("berth", k, pose, frame_id, (0.5, 0.5, 0.1, 1.0), 1.0))
     return arr
+
+
+def actuators_to_msg(names: Sequence[str], positions, stamp: float) -> JointState:
+    """A ship's actuator positions (model units: rad for rudders and blades, rps for
+    propellers and thrusters) as sensor_msgs/JointState on ``actuators``."""
+    msg = JointState()
+    msg.header.stamp = sec_to_stamp(stamp)
+    msg.name = list(names)
+    msg.position = [float(v) for v in positions]
+    return msg
+
+
+def msg_to_actuators(msg: JointState, wanted: Sequence[str], lo, hi) -> list[float]:
+    """The positions of ``wanted`` from a JointState (``sensing.actuator_positions``)."""
+    return sensing.actuator_positions(list(msg.name), list(msg.position), wanted, lo, hi)

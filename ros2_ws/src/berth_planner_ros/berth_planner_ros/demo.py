@@ -170,6 +170,37 @@ class _Monitor:
         rclpy.shutdown(context=self.ctx)
 
 
+class _Outage:
+    """A planner fault injected into the demo: SIGKILL after ``after`` plans, a new planner
+    process ``down`` wall seconds later. ``record`` says when (simulated time)."""
+
+    def __init__(self, after: int, down: float) -> None:
+        self.after, self.duration = after, down
+        self.killed_at: float | None = None  # monotonic s
+        self.down = False
+        self.record: dict = {"after_plans": after, "down_wall_s": down}
+
+    def step(self, procs, cmd, logs: Path, n_plans: int, monitor, log) -> None:
+        sim = monitor.t[-1] if monitor.t else 0.0
+        if self.killed_at is None and n_plans >= self.after:
+            procs["planner"].kill()  # SIGKILL: no shutdown, no last words
+            procs["planner"].wait(timeout=10)
+            self.killed_at, self.down = time.monotonic(), True
+            self.record["killed_at_sim"] = sim - monitor.t[0] if monitor.t else 0.0
+            log(f"fault: planner killed (SIGKILL) after {n_plans} plans")
+        elif self.down and time.monotonic() - self.killed_at >= self.duration:
+            procs["planner"] = subprocess.Popen(
+                cmd,
+                stdout=open(logs / "planner_restarted.log", "w"),
+                stderr=subprocess.STDOUT,
+                env=dict(os.environ),
+            )
+            self.down = False
+            self.record["restarted_at_sim"] = sim - monitor.t[0] if monitor.t else 0.0
+            self.record["plans_before_restart"] = n_plans
+            log(f"fault: planner started again after {self.duration:g} s")
+
+
 def _stop(procs: dict[str, subprocess.Popen]) -> None:
     for p in procs.values():
         if p.poll() is None:
@@ -194,11 +225,15 @@ def run_demo(
     log=print,
     noise=(0.0, 0.0, 0.0, 0.0),
     harbour: str | None = None,
+    kill_planner_after: int | None = None,
+    planner_down: float = 8.0,
 ) -> dict:
     """Berth from a paper case, or from the scenario of a built-in ``harbour``
     (docs/harbours.md), over ROS; returns the summary (also in summary.json).
     ``noise``: the mock ship's odometry 1-sigma (position m, heading rad, speed m/s, yaw
-    rate rad/s); ``time_scale`` != 1 runs the graph on the mock ship's /clock."""
+    rate rad/s); ``time_scale`` != 1 runs the graph on the mock ship's /clock.
+    ``kill_planner_after``: a fault injected after that many plans: the planner process
+    is killed (SIGKILL) and started again ``planner_down`` wall seconds later."""
     from .bag import BagWriter
     from .mock_ship_node import noise_sigmas
 
@@ -207,6 +242,12 @@ def run_demo(
         raise InputError("case", f"expected 1..{len(PAPER_CASES)}")
     if not (time_scale > 0 and replan_period > 0 and max_time > 0):
         raise InputError("time_scale", "time_scale, replan_period and max_time must be > 0")
+    if kill_planner_after is not None and kill_planner_after < 1:
+        raise InputError(
+            "kill_planner_after", f"expected a number of plans >= 1, got {kill_planner_after}"
+        )
+    if not (math.isfinite(planner_down) and planner_down >= 0.0):
+        raise InputError("planner_down", f"expected seconds >= 0, got {planner_down}")
     try:
         noise = noise_sigmas(noise)
     except (TypeError, ValueError) as exc:
@@ -269,10 +310,13 @@ def run_demo(
             )
         t_first, last_report, n_plans = None, 0.0, 0
         reason = "timeout"
+        outage = _Outage(kill_planner_after, planner_down) if kill_planner_after else None
         while True:
             monitor.spin(0.5)
+            if outage is not None:
+                outage.step(procs, cmds["planner"], logs, len(monitor.plans), monitor, log)
             for name, p in procs.items():
-                if p.poll() is not None:
+                if p.poll() is not None and not (outage and outage.down and name == "planner"):
                     raise RuntimeError(
                         f"{name} exited with {p.returncode}; see {logs / (name + '.log')}"
                     )
@@ -311,6 +355,12 @@ def run_demo(
         harbour,
     )
     summary["setup_time"] = round(setup, 2)  # NLP build (a compile on a fresh machine)
+    if outage is not None:
+        before = outage.record.get("plans_before_restart", summary["replans"])
+        summary["planner_outage"] = {
+            **outage.record,
+            "plans_after_restart": summary["replans"] - before,
+        }
     summary["odometry_noise"] = noise
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     _plot(monitor, planner, summary, out)

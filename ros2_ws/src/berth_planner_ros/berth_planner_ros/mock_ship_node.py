@@ -4,10 +4,13 @@ Integrates the planner's ship model (optionally with scaled hull coefficients) w
 physical actuator lag; the commands come from the plans on ``plan`` by time: each plan is
 followed from its ``stamp`` (this node's simulation time, which is what it stamps ``odom``
 with) until the next one starts (``following.schedule``: a plan that has not started yet
-is kept until then), and the last command is held after a plan ends. Publishes ``odom``
-(pose ENU, twist FLU) and ``wind`` (true wind velocity in ENU) at ``rate`` Hz; ``noise``
-adds Gaussian measurement noise to the published odometry (the ship itself is not
-disturbed). With
+is kept until then); when a plan ends with no newer one the ship takes the safe state
+(``following.safe_command``: it brakes to rest), never the last command. Publishes
+``odom`` (pose ENU, twist FLU), ``wind`` (true wind velocity in ENU) and ``actuators``
+(sensor_msgs/JointState: the actual actuator positions in model units) at ``rate`` Hz, and
+``plan_followed`` (the plan it follows, latched) whenever it switches plans;
+``noise`` adds Gaussian measurement noise to the published odometry (the ship itself is
+not disturbed). With
 ``publish_clock`` it is the clock source (``/clock``, simulation time) for nodes running
 with ``use_sim_time``: then ``time_scale`` != 1 runs the whole graph faster than real time.
 """
@@ -22,11 +25,12 @@ from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
-from berth_msgs_json import MessageError, Plan, decode
-from berth_planner_py.following import follow_plan, schedule
-from berth_planner_py.plan_message import from_message
+from berth_msgs_json import MessageError, Plan, decode, encode
+from berth_planner_py.following import follow_then_stop, schedule
+from berth_planner_py.plan_message import from_message, to_message
 from berth_planner_py.ships import build_model
 from berth_planner_py.simulate import limits, simulate
 from berth_planner_py.trajectory import Trajectory
@@ -109,6 +113,7 @@ class MockShipNode(Node):
         self.x = np.array(start, dtype=float)
         self.a = self.lim.neutral()
         self.hold = self.a.copy()
+        self.stopping = False  # in the safe state: the plan it followed has ended
         self.plan: Trajectory | None = None
         # plans that start later (ascending stamps), each followed from its stamp on
         self.pending: list[Trajectory] = []
@@ -120,6 +125,8 @@ class MockShipNode(Node):
         self.clock_pub = self.create_publisher(Clock, "/clock", 10) if self.publish_clock else None
         self.odom_pub = self.create_publisher(Odometry, "odom", 10)
         self.wind_pub = self.create_publisher(Vector3Stamped, "wind", 10)
+        self.actuators_pub = self.create_publisher(JointState, "actuators", 10)
+        self.followed_pub = self.create_publisher(String, "plan_followed", latched_qos())
         self.create_subscription(String, "plan", self._on_plan, latched_qos())
         self.create_timer(1.0 / self.rate, self._step)
         self._publish()
@@ -154,8 +161,14 @@ class MockShipNode(Node):
                 f"{plan.stamp - self.t_sim:.1f} s (tf={plan.tf:.1f} s)"
             )
         else:
-            self.plan, self.pending = plan, []
-            self.get_logger().info(f"following plan {plan.plan_id} (tf={plan.tf:.1f} s)")
+            self.pending = []
+            self._follow(plan)
+
+    def _follow(self, plan: Trajectory) -> None:
+        """Follow ``plan`` from now on, and say so on ``plan_followed``."""
+        self.plan = plan
+        self.followed_pub.publish(String(data=encode(to_message(plan))))
+        self.get_logger().info(f"following plan {plan.plan_id} (tf={plan.tf:.1f} s)")
 
     def _step(self) -> None:
         if self.wait_for_plan and self.plan is None and not self.pending:
@@ -171,17 +184,30 @@ class MockShipNode(Node):
 
     def _advance(self) -> None:
         while self.pending and self.t_sim >= self.pending[0].stamp:
-            self.plan = self.pending.pop(0)
-            self.get_logger().info(f"following plan {self.plan.plan_id} (tf={self.plan.tf:.1f} s)")
-        t = self.t_sim + self.h * np.arange(self.n_sub)
+            self._follow(self.pending.pop(0))
+        wind = (self.wind_speed, self.wind_direction)
         if self.plan is not None:
-            C = follow_plan(self.plan, self.lim.names, self.lim.lag, t)
-            self.hold = C[-1].copy()
-        else:
+            ended = self.t_sim >= self.plan.end
+            if ended and not self.stopping:
+                self.get_logger().warning(
+                    f"plan {self.plan.plan_id} ended at {self.plan.end:.1f} s with no newer "
+                    "plan: braking to rest (the safe state)"
+                )
+            self.stopping = ended
+            sim = follow_then_stop(
+                self.model,
+                self.lim,
+                self.x,
+                self.a,
+                self.plan,
+                self.t_sim,
+                self.n_sub,
+                self.h,
+                wind,
+            )
+        else:  # no plan yet (wait_for_plan false): the initial actuators
             C = np.tile(self.hold, (self.n_sub, 1))
-        sim = simulate(
-            self.model, self.x, self.a, C, self.h, (self.wind_speed, self.wind_direction)
-        )
+            sim = simulate(self.model, self.x, self.a, C, self.h, wind)
         x, a = sim.states[-1], sim.actuators[-1]
         if np.all(np.isfinite(x)) and np.all(np.isfinite(a)):
             self.x, self.a = x.copy(), a.copy()
@@ -201,6 +227,7 @@ class MockShipNode(Node):
         self.wind_pub.publish(
             conv.mmg_wind_to_msg(self.wind_speed, self.wind_direction, self.t_sim, self.map_frame)
         )
+        self.actuators_pub.publish(conv.actuators_to_msg(self.lim.names, self.a, self.t_sim))
 
 
 def main(args=None) -> int:

@@ -1,9 +1,13 @@
 """ROS 2 node ``berth_planner``: plans berthing trajectories on request.
 
-Subscribes ``odom`` (nav_msgs/Odometry, ENU/FLU) and ``wind`` (geometry_msgs/Vector3Stamped,
-true wind velocity in ENU); serves ``replan`` (std_srvs/Trigger, answer: JSON PlanStatus in
-``response.message``); publishes ``plan`` (std_msgs/String JSON Plan, reliable +
-transient-local, depth 1), ``plan_path`` (nav_msgs/Path, ENU) and ``diagnostics``.
+Subscribes ``odom`` (nav_msgs/Odometry, ENU/FLU, in ``map_frame``; implausible messages are
+refused, ``sensing``), ``wind`` (geometry_msgs/Vector3Stamped, true wind velocity in ENU),
+``actuators`` (sensor_msgs/JointState, the ship's actuator positions) and ``plan_followed``
+(the plan the ship follows: a node restarted mid-approach plans on from both) and
+``berth_goal``; serves ``replan`` (std_srvs/Trigger,
+answer: JSON PlanStatus in ``response.message``); publishes ``plan`` (std_msgs/String JSON
+Plan, reliable + transient-local, depth 1), ``plan_path`` (nav_msgs/Path, ENU) and
+``diagnostics``.
 
 A managed (lifecycle) node like Nav2's servers: ``configure`` builds the NLP, ``activate``
 opens ``replan`` and the publishers, ``deactivate``/``cleanup`` release them; ``autostart``
@@ -31,19 +35,21 @@ from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.clock import Clock, ClockType
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
-from berth_msgs_json import MessageError, PlanStatus, encode
+from berth_msgs_json import MessageError, Plan, PlanStatus, decode, encode
 from berth_planner_py.domain import domain_vertices
 from berth_planner_py.errors import InputError
 from berth_planner_py.following import active_plan, predict, schedule
-from berth_planner_py.plan_message import to_message
+from berth_planner_py.plan_message import from_message, to_message
 from berth_planner_py.planner import Planner
 from berth_planner_py.port import DockingPose, default_port
 from berth_planner_py.port_geojson import load_port
 from berth_planner_py.problem import PlannerOptions
+from berth_planner_py.sensing import ShipClock
 from berth_planner_py.trajectory import PlanResult, Trajectory, WarmStart
 
 from . import conversions as conv
@@ -55,6 +61,9 @@ RETRY_PERIOD = 2.0
 #: A replan whose plan would start more than this many wall seconds (x the clock rate) in
 #: the past is discarded: the ship followed its old plan meanwhile, away from that start.
 MAX_LATE = 3.0
+#: Wall seconds ahead of the odometry the node's first plan starts when the ship is
+#: already under way (about a cold solve in the pond; x the clock rate).
+FIRST_LEAD_UNDER_WAY = 2.0
 STATUS_LEVELS = {"optimal": 0, "feasible": 1, "infeasible": 2, "failed": 2, "rejected": 1}
 
 
@@ -120,7 +129,9 @@ class PlannerNode(LifecycleNode):
             "after one that failed); 0 = only on request",
             (0.0, 3600.0),
         )
-        self.map_frame = p("map_frame", "map", "ENU frame of plan_path")
+        self.map_frame = p(
+            "map_frame", "map", "ENU frame of plan_path, and of the odom and berth_goal it takes"
+        )
         self.stale_timeout = p(
             "stale_odom_timeout",
             2.0,
@@ -138,9 +149,11 @@ class PlannerNode(LifecycleNode):
         )
         self.first_lead_time = p(
             "first_lead_time",
-            0.0,
-            "lead time of the first plan when lead_time < 0, s",
-            (0.0, 3600.0),
+            -1.0,
+            "lead time of the node's first plan when lead_time < 0, s; < 0: 0 while the "
+            "ship's clock stands still (waiting for a plan), FIRST_LEAD_UNDER_WAY = 2 s "
+            "wall x the clock rate while it runs (e.g. a planner restarted mid-approach)",
+            (-1.0, 3600.0),
         )
         self.planner: Planner | None = None
         # the plans published, as a follower switches between them (following.schedule)
@@ -157,6 +170,12 @@ class PlannerNode(LifecycleNode):
         self._first_solve: float | None = None  # wall s, the first (cold) plan
         # (wall s, stamp s) of recent odometry: the rate of the ship's clock (use_sim_time)
         self._odom_times: deque[tuple[float, float]] = deque(maxlen=50)
+        self._ship_clock = ShipClock()  # refuses implausible odometry stamps
+        # the ship's reported actuator positions (model units, limits order) and their
+        # receipt time (node clock): the start of a plan made without a plan of our own
+        self._actuators: tuple[np.ndarray, float] | None = None
+        self._refusals: dict[str, int] = {}  # refused measurements per topic
+        self._refusal_diag = -math.inf  # wall s of the last refusal diagnostic
         self._io = MutuallyExclusiveCallbackGroup()
         self._solve_group = MutuallyExclusiveCallbackGroup()
         self._subs: list = []
@@ -200,6 +219,12 @@ class PlannerNode(LifecycleNode):
             self.create_subscription(Vector3Stamped, "wind", self._on_wind, 10, callback_group=io),
             self.create_subscription(
                 PoseStamped, "berth_goal", self._on_goal, 10, callback_group=io
+            ),
+            self.create_subscription(
+                JointState, "actuators", self._on_actuators, 10, callback_group=io
+            ),
+            self.create_subscription(
+                String, "plan_followed", self._on_followed, latched_qos(), callback_group=io
             ),
         ]
         pub = self.create_lifecycle_publisher
@@ -261,7 +286,8 @@ class PlannerNode(LifecycleNode):
             self.destroy_lifecycle_publisher(p)
         self._subs, self._pubs = [], []
         with self._lock:
-            self._odom = None
+            self._odom, self._actuators = None, None
+            self._ship_clock = ShipClock()
         self.planner = None  # the NLP and its solvers go with it, and its plans
         self._published, self._last_valid, self._warm = [], None, None
 
@@ -270,12 +296,94 @@ class PlannerNode(LifecycleNode):
         return self.get_clock().now().nanoseconds * 1e-9
 
     def _on_odom(self, msg) -> None:
-        now = self._now()
+        """Odometry in ``map_frame``, stamped on a plausible ship clock (``sensing``); a
+        refused message changes nothing and is reported on ``diagnostics``."""
+        now, wall = self._now(), time.monotonic()
         stamp = conv.stamp_to_sec(msg.header.stamp)
-        sample = OdomSample(conv.odom_to_state(msg), stamp if stamp > 0.0 else now, now)
+        try:
+            if stamp <= 0.0:
+                raise InputError("header.stamp", "empty: the ship's clock is unknown")
+            state = conv.odom_to_state(msg, self.map_frame)
+            with self._lock:
+                new_clock = self._ship_clock.check(stamp, wall)
+        except InputError as exc:
+            self._refuse("odom", str(exc))
+            return
         with self._lock:
-            self._odom = sample
-            self._odom_times.append((time.monotonic(), sample.stamp))
+            restarted = new_clock and self._odom is not None
+            if new_clock:
+                self._odom_times.clear()  # the old clock's rate says nothing of this one
+            if restarted:  # plans made on the old clock cannot be placed on this one
+                old = self._odom.stamp
+                self._published, self._warm = [], None
+            self._odom = OdomSample(state, stamp, now)
+            self._odom_times.append((wall, stamp))
+        if restarted:
+            self.get_logger().warning(
+                f"the ship's clock restarted at {stamp:.3f} s (it was at {old:.3f} s): "
+                "plans made on the old clock are dropped"
+            )
+
+    def _on_actuators(self, msg) -> None:
+        """The ship's actuator positions (sensor_msgs/JointState, model units): the start
+        of a plan made while the node has no plan of its own (after a restart)."""
+        pl = self.planner
+        if pl is None:
+            return
+        lim = pl.limits
+        try:
+            a = conv.msg_to_actuators(msg, lim.names, lim.phys_lo, lim.phys_hi)
+        except InputError as exc:
+            self._refuse("actuators", str(exc))
+            return
+        with self._lock:
+            self._actuators = (np.array(a), self._now())
+
+    def _on_followed(self, msg) -> None:
+        """The plan the ship reports it follows. A node without plans of its own (started
+        again while the ship is under way) predicts the ship along it and starts its first
+        solve from it; otherwise its own plans say as much."""
+        pl = self.planner
+        if pl is None:
+            return
+        try:
+            plan = from_message(decode(msg.data, Plan))
+            if set(plan.actuator_names) != set(pl.limits.names):
+                raise InputError(
+                    "actuator_names", f"{sorted(plan.actuator_names)} are not {pl.limits.names}"
+                )
+        except (MessageError, InputError) as exc:
+            self._refuse("plan_followed", str(exc))
+            return
+        with self._lock:
+            if self._published:
+                return
+            self._published = [plan]
+            self._warm = WarmStart.from_trajectory(plan, pl.limits.names)
+        self.get_logger().info(
+            f"the ship follows plan {plan.plan_id} (not made by this node): planning on from it"
+        )
+
+    def _refuse(self, topic: str, reason: str) -> None:
+        """Count a refused message on ``topic``; log and diagnose at most once a second."""
+        self._refusals[topic] = self._refusals.get(topic, 0) + 1
+        wall = time.monotonic()
+        if wall - self._refusal_diag < 1.0:
+            return
+        self._refusal_diag = wall
+        self.get_logger().warning(f"refusing a message on '{topic}': {reason}")
+        if self.planner is None or not self.diag_pub.is_activated:
+            return
+        arr = DiagnosticArray()
+        arr.header.stamp = self.get_clock().now().to_msg()
+        d = DiagnosticStatus()
+        d.level = DiagnosticStatus.WARN
+        d.name = f"berth_planner: {topic}"
+        d.hardware_id = f"ship {self.ship}"
+        d.message = f"refused: {reason}"
+        d.values = [KeyValue(key="refused", value=str(self._refusals[topic]))]
+        arr.status = [d]
+        self.diag_pub.publish(arr)
 
     def _on_wind(self, msg) -> None:
         wind = conv.wind_msg_to_mmg(msg)
@@ -288,9 +396,12 @@ class PlannerNode(LifecycleNode):
     def _on_goal(self, msg) -> None:
         """A new docking pose (ENU): used by the next replan; the markers follow it. A pose
         whose ship domain would not fit in the water is refused (the old goal stays)."""
-        x0, y0, psi = conv.pose_msg_to_goal(msg)
-        if not all(math.isfinite(v) for v in (x0, y0, psi)):
-            self.get_logger().warning("ignoring berth_goal with non-finite values")
+        try:
+            x0, y0, psi = conv.pose_msg_to_goal(msg, self.map_frame)
+            if not all(math.isfinite(v) for v in (x0, y0, psi)):
+                raise InputError("pose.position", "non-finite values")
+        except InputError as exc:
+            self._refuse("berth_goal", str(exc))
             return
         try:
             with self._lock:
@@ -337,6 +448,8 @@ class PlannerNode(LifecycleNode):
         period = min(self.replan_period, RETRY_PERIOD) if self._last_failed else self.replan_period
         if not has_odom or (not never and self._now() - self._last_request < period):
             return
+        if never and self.ship_under_way() and self._running_clock()[0] < 1.0:
+            return  # under way: measure the clock rate first, the first lead needs it
         try:
             st = self.replan()
         except Exception as exc:
@@ -418,13 +531,25 @@ class PlannerNode(LifecycleNode):
         that clock runs (1 in real time; the time scale of a simulated clock; 1 until 1 s of
         running odometry exists). Messages with a repeated stamp (a mock ship holding its
         clock until the first plan) do not count."""
+        wall, ship = self._running_clock()
+        if wall < 1.0:
+            return 1.0
+        return float(np.clip(ship / wall, 0.01, 100.0))
+
+    def _running_clock(self) -> tuple[float, float]:
+        """Wall and ship-clock seconds over the recent odometry while its stamps advanced."""
         with self._lock:
             T = np.array(self._odom_times, float).reshape(-1, 2)
         dw, ds = np.diff(T[:, 0]), np.diff(T[:, 1])
         running = ds > 0.0
-        if dw[running].sum() < 1.0:
-            return 1.0
-        return float(np.clip(ds[running].sum() / dw[running].sum(), 0.01, 100.0))
+        return float(dw[running].sum()), float(ds[running].sum())
+
+    def ship_under_way(self) -> bool:
+        """The ship's clock runs (its last two odometry stamps differ): it moves on, plan or
+        not (a mock ship waiting for its first plan holds its clock)."""
+        with self._lock:
+            T = list(self._odom_times)
+        return len(T) >= 2 and T[-1][1] > T[-2][1]
 
     def lead(self) -> float:
         """Node-clock seconds ahead of the odometry stamp the next plan starts. Solve
@@ -437,23 +562,35 @@ class PlannerNode(LifecycleNode):
             recent = max(self._solves) if self._solves else self._first_solve
             wall = min(max(1.3 * recent, 1.0), float(self.replan_solve_time))
             return wall * self.clock_rate()
-        return float(self.first_lead_time)
+        if self.first_lead_time >= 0.0:
+            return float(self.first_lead_time)
+        # the node's first plan: a ship under way (a planner restarted mid-approach) moves
+        # on while it is solved; a ship waiting for its first plan does not
+        return FIRST_LEAD_UNDER_WAY * self.clock_rate() if self.ship_under_way() else 0.0
 
     def _request(self, odom: OdomSample, wind):
         """The request for ``lead`` seconds after the odometry stamp (and that lead): the
         state predicted along the plans the ship follows meanwhile (or with neutral
-        actuators before the first plan)."""
-        lead = self.lead()
-        if lead <= 0.0 or not all(math.isfinite(v) for v in odom.state):
-            return self.planner.request(odom.state, wind[0], wind[1], stamp=odom.stamp), 0.0
+        actuators before the node has a plan of its own: the ship's reported ones, held)."""
         pl = self.planner
+        if not all(math.isfinite(v) for v in odom.state):  # the request says which field
+            return pl.request(odom.state, wind[0], wind[1], stamp=odom.stamp), 0.0
+        lead = max(self.lead(), 0.0)
         plans = self._published
         if plans:  # from the one followed at the odometry stamp on
             plans = plans[active_plan(plans, odom.stamp) :]
-        x, a = predict(
-            pl.model, pl.limits, odom.state, odom.stamp, lead, plans, pl.limits.neutral(), wind
-        )
+        hold = self.ship_actuators()
+        x, a = predict(pl.model, pl.limits, odom.state, odom.stamp, lead, plans, hold, wind)
         return pl.request(x, wind[0], wind[1], stamp=odom.stamp + lead, start_actuators=a), lead
+
+    def ship_actuators(self) -> np.ndarray:
+        """The actuator positions the ship last reported on ``actuators`` (model units),
+        if within ``stale_odom_timeout``; else neutral (as a mock ship starts)."""
+        with self._lock:
+            reported = self._actuators
+        if reported is not None and self._now() - reported[1] <= self.stale_timeout:
+            return reported[0].copy()
+        return self.planner.limits.neutral()
 
     def _publish_result(self, res: PlanResult) -> PlanStatus:
         plan_id, tf, status, reason = "", None, res.status, res.reason

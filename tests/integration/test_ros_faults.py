@@ -1,0 +1,46 @@
+"""Faults injected into the closed loop over real DDS (docs/ros_interface.md, "Faults"):
+the expected safe behaviour of each, asserted. Loopback only; where raw capture is
+possible here, no RTPS packet leaves the machine during the fault either."""
+
+from __future__ import annotations
+
+import contextlib
+
+from berth_planner_ros.demo import run_demo
+
+
+def _why(s: dict, out) -> str:
+    logs = out / "logs"
+    tails = []
+    for name in ("planner.log", "planner_restarted.log", "mock_ship.log"):
+        if (logs / name).exists():
+            tails += [f"--- {name}", *(logs / name).read_text().splitlines()[-12:]]
+    return "\n".join([repr(s), *tails])
+
+
+def test_a_planner_killed_mid_approach_is_restarted_and_the_ship_berths(tmp_path, ros_env):
+    """SIGKILL of the planner after 3 plans, 8 s (wall) dead, started again, ship at time
+    scale 5: the ship follows its last plan meanwhile; the new planner takes the plan the
+    ship follows and its actuators, plans on at once, and the ship berths without its
+    hull leaving the water."""
+    from netcapture import RtpsCapture, can_capture
+
+    capture = RtpsCapture() if can_capture() else contextlib.nullcontext()
+    with capture as cap:
+        s = run_demo(
+            tmp_path,
+            case=6,
+            time_scale=5.0,
+            max_time=400.0,
+            kill_planner_after=3,
+            planner_down=8.0,
+            log=lambda *_: None,
+        )
+    outage = s["planner_outage"]
+    assert outage["plans_before_restart"] == 3 and "restarted_at_sim" in outage, _why(s, tmp_path)
+    assert s["berthed"] and outage["plans_after_restart"] >= 1, _why(s, tmp_path)
+    assert s["min_clearance"] > 0.0, _why(s, tmp_path)  # the hull never touched land
+    restarted = (tmp_path / "logs" / "planner_restarted.log").read_text()
+    assert "planning on from it" in restarted  # it took the ship's plan, not a cold guess
+    if cap is not None:
+        assert cap.interfaces and cap.rtps == 0, (cap.interfaces, cap.rtps, cap.frames)
