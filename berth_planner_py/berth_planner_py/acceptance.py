@@ -27,6 +27,12 @@ from .ships.model import IPSI, IR, IU, IV, IX, IY
 #: contains the end box of every plan (``GoalTolerance()``: 0.2 m, 0.04 rad, |u|, |v| <=
 #: 0.015 m/s, so |(u, v)| <= 0.0212 m/s, 0.005 rad/s), so a plan's end is a berthing.
 DOCKING_ACCEPTANCE = GoalTolerance(position=0.3, heading=0.05, speed=0.025, yaw_rate=0.01)
+#: A ship within HOLD_RADIUS ship lengths of its docking point and slower than HOLD_SPEED
+#: [m/s, at the 3 m model scale the planner plans in] is *at its berth*: it is held there
+#: (``Planner`` plans a station-keeping plan) rather than planned toward it, where the
+#: speed band's positive lower limit makes a ship at rest, or past the point, infeasible.
+HOLD_RADIUS = 0.5
+HOLD_SPEED = 0.05
 
 
 def terminal_error(states, goal: DockingPose) -> dict:
@@ -67,6 +73,13 @@ def docking_acceptance(froude_ratio: float = 1.0) -> GoalTolerance:
 def is_berthed(state, goal: DockingPose, tol: GoalTolerance = DOCKING_ACCEPTANCE) -> bool:
     """Whether a ship in ``state`` (6,) rests at ``goal`` (``DOCKING_ACCEPTANCE``)."""
     return bool(within(terminal_error(state, goal), tol))
+
+
+def at_berth(state, goal: DockingPose, L: float) -> bool:
+    """Whether a ship of length ``L`` [m] in ``state`` (6,) is at its berth ``goal``
+    (HOLD_RADIUS, HOLD_SPEED): held there, not approaching it."""
+    err = terminal_error(state, goal)
+    return bool(err["position"] <= HOLD_RADIUS * L and err["speed"] <= HOLD_SPEED)
 
 
 def plan_end_tolerance(tol: GoalTolerance) -> GoalTolerance:

@@ -219,6 +219,8 @@ def cmd_demo(args) -> int:
         ) from None
     if args.no_ros and args.kill_planner_after is not None:
         raise InputError("kill_planner_after", "a planner process to kill exists only over ROS")
+    if args.no_ros and args.hold_after:
+        raise InputError("hold_after", "holding after berthing is a ROS demo option")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     if not args.no_ros:
@@ -247,6 +249,7 @@ def cmd_demo(args) -> int:
                 harbour=args.port,
                 kill_planner_after=args.kill_planner_after,
                 planner_down=args.planner_down,
+                hold_after=args.hold_after,
             )
         except RuntimeError as exc:  # a node process died: its log is named in the message
             print(f"berth-planner demo: {exc}", file=sys.stderr)
@@ -510,6 +513,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--planner-down", type=float, default=8.0, help="[s] wall time the killed planner is down"
+    )
+    p.add_argument(
+        "--hold-after",
+        type=float,
+        default=0.0,
+        help="[s] of simulated time the ROS demo goes on after berthing, replanning "
+        "(station keeping at the berth; summary.json 'hold')",
     )
     p.add_argument(
         "--no-ros", action="store_true", help="run the loop in this process instead of over ROS 2"

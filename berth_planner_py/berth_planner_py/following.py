@@ -8,8 +8,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from .acceptance import at_berth
 from .actuators import plan_command
-from .ships.model import IU
+from .port import DockingPose
+from .ships.model import IPSI, IU, IX, IY
 from .simulate import SimResult, simulate
 from .surge import surge_actuators
 from .trajectory import Trajectory
@@ -78,14 +80,21 @@ def predict(
     return sim.states[-1], sim.actuators[-1]
 
 
-def safe_command(model, lim, x, wind) -> np.ndarray:
-    """Commands (n_act,) of the safe state of a ship whose plan has ended
-    (docs/ros_interface.md, "When a plan ends"): brake the surge speed to rest and hold
-    it there against the wind's surge force (ship A: VecTwin blades opened outboard,
-    at rest the hover angle; ship B: propeller astern, then stopped); rudders and bow
-    thruster neutral. Nothing holds sway or yaw: the ship drifts slowly with the wind.
+def safe_command(model, lim, x, wind, ended: Trajectory | None = None) -> np.ndarray:
+    """Commands (n_act,) of the safe state of a ship whose plan ``ended`` has ended
+    (docs/ros_interface.md, "When a plan ends"). A ship at rest where that plan ended
+    (``acceptance.at_berth`` of its end pose) keeps the plan's final actuators, which hold
+    it against the plan's wind (the terminal condition: zero accelerations). Any other
+    brakes its surge speed to rest and hovers (ship A: VecTwin blades opened outboard, at
+    rest the hover angle; ship B: propeller astern, then stopped), rudders and bow
+    thruster neutral; nothing then holds sway or yaw, so the ship drifts with the wind.
     ``x``: state (lab order); ``lim``: ActuatorLimits; ``wind``: (speed m/s, rad)."""
     x = np.asarray(x, float)
+    if ended is not None:
+        end = ended.X[:, -1]
+        L = float(model.params["principal"]["L"])
+        if at_berth(x, DockingPose(end[IX], end[IY], end[IPSI]), L):
+            return ended.actuators_for(lim.names)[:, -1].copy()
     m = model.masses
     need = np.array([-(m["m"] + m["mx"]) * x[IU] / SAFE_STOP_TIME])
     return surge_actuators(model, lim, x[:, None], need, wind)[:, 0]
@@ -107,7 +116,7 @@ def follow_then_stop(
     per = max(1, round(SAFE_STEP / dt))
     for j in range(k, n, per):
         m = min(per, n - j)
-        C = np.tile(safe_command(model, lim, x, wind), (m, 1))
+        C = np.tile(safe_command(model, lim, x, wind, plan), (m, 1))
         parts.append(simulate(model, x, a, C, dt, wind))
         x, a = parts[-1].states[-1], parts[-1].actuators[-1]
     return SimResult(

@@ -112,6 +112,16 @@ def flu_twist_to_mmg(vx: ArrayLike, vy: ArrayLike, wz: ArrayLike) -> tuple[float
 # --- quaternions (yaw only; ROS order x, y, z, w) ----------------------------------------
 
 
+def mmg_earth_velocity_to_ship(
+    dx0: ArrayLike, dy0: ArrayLike, psi: ArrayLike
+) -> tuple[float | np.ndarray, ...]:
+    """Velocity in the MMG earth frame (dx0/dt, dy0/dt) [m/s] at heading psi [rad] -> the
+    ship-frame surge and sway (u forward, v to starboard) [m/s]."""
+    dx0, dy0, psi = (np.asarray(a, dtype=float) for a in (dx0, dy0, psi))
+    c, s = np.cos(psi), np.sin(psi)
+    return _out(c * dx0 + s * dy0), _out(-s * dx0 + c * dy0)
+
+
 def yaw_to_quaternion(yaw: ArrayLike) -> tuple[float | np.ndarray, ...]:
     """ENU yaw [rad] -> unit quaternion (qx, qy, qz, qw) for a rotation about +z."""
     h = 0.5 * np.asarray(yaw, dtype=float)

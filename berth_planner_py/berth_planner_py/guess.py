@@ -7,9 +7,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .frames import wrap_angle
+from .frames import mmg_earth_velocity_to_ship, wrap_angle
 from .problem import PlanRequest, SpeedBand
-from .ships.model import IPSI, IR, IU, IX, IY
+from .ships.model import IPSI, IR, IU, IV, IX, IY
 from .surge import surge_actuators
 
 
@@ -92,6 +92,28 @@ def linear_guess(
     A = np.tile(neutral[:, None], (1, N + 1))
     init = "linear" if len(route) == 2 else "route"  # straight line, or a polyline around
     return Guess(X, A, tf, init)
+
+
+def hold_guess(req: PlanRequest, N: int, tf: float, neutral: np.ndarray) -> Guess:
+    """Station keeping over ``tf`` [s]: from the start to the docking pose along a
+    smoothstep in time (at rest at both ends of the blend), heading on the start's branch;
+    body velocities from the blend's rates; actuators neutral."""
+    g = req.goal
+    x0 = np.asarray(req.start, float)
+    psi_g = g.psi + np.round((x0[IPSI] - g.psi) / (2 * np.pi)) * 2 * np.pi
+    t = np.linspace(0.0, tf, N + 1)
+    tau = t / tf
+    w, dw = 3 * tau**2 - 2 * tau**3, (6 * tau - 6 * tau**2) / tf
+    X = np.zeros((6, N + 1))
+    X[IX] = x0[IX] + w * (g.x - x0[IX])
+    X[IY] = x0[IY] + w * (g.y - x0[IY])
+    X[IPSI] = x0[IPSI] + w * (psi_g - x0[IPSI])
+    dx, dy = dw * (g.x - x0[IX]), dw * (g.y - x0[IY])
+    X[IU], X[IV] = mmg_earth_velocity_to_ship(dx, dy, X[IPSI])
+    X[IR] = dw * (psi_g - x0[IPSI])
+    X[:, 0] = x0
+    A = np.tile(neutral[:, None], (1, N + 1))
+    return Guess(X, A, tf, "hold")
 
 
 def shifted_guess(

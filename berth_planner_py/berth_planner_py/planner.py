@@ -16,11 +16,12 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .acceptance import at_berth
 from .actuators import ActuatorLimits
 from .corridor import plan_corridor, sample_assignment, sample_halfplanes
 from .domain import DomainParams
 from .errors import InputError
-from .guess import Guess, linear_guess, shifted_guess, surge_balanced_actuators
+from .guess import Guess, hold_guess, linear_guess, shifted_guess, surge_balanced_actuators
 from .port import DockingPose, Port, default_port
 from .problem import (
     PlannerOptions,
@@ -179,8 +180,13 @@ class Planner:
         a0 = self.start_actuators(req)
         if warm_start is not None and warm_start.X.shape[1] != o.n_segments + 1:
             warm_start = None  # another N: of no use as a start
-        guess = self._guess(req, route, a0, (o.tf_min, o.tf_max), warm_start)
-        tf_bounds = self.horizon(guess.tf, HORIZON_WARM if warm_start is not None else 0.0)
+        hold = at_berth(req.start, req.goal, self.L)
+        if hold:  # station keeping: tf fixed, no speed band (docs/nlp.md, "At the berth")
+            tf_bounds = self.hold_horizon()
+            guess = self._hold_guess(req, a0, tf_bounds)
+        else:
+            guess = self._guess(req, route, a0, (o.tf_min, o.tf_max), warm_start)
+            tf_bounds = self.horizon(guess.tf, HORIZON_WARM if warm_start is not None else 0.0)
         regions = assignment = None
         if "collision" in tr.constraints and o.collision_formulation == "support":
             shifted = guess.init == "previous"
@@ -194,6 +200,12 @@ class Planner:
             budget = min(o.max_solve_time, max(time_budget, 0.0))
         deadline = t_start + budget
         span = (t_start, deadline)
+        if hold:
+            result = self._solve_in_corridor(
+                req, guess, regions, assignment, a0, tf_bounds, span, Stage(band=False, hold=True)
+            )
+            result.reason += f"; holding at the berth (tf fixed at {tf_bounds[0]:.0f} s, no band)"
+            return result
         staged = (
             warm_start is None
             and 0 < o.cold_stage_iter < o.max_iter
@@ -236,7 +248,7 @@ class Planner:
             tf0 = float(np.clip(guess.tf, *tf_bounds))
             excess = start_domain_excess(tr.domain_f, tr.params, req.start, P, tf0)
             outcome = self._solve(req, guess, P, a0, tf_bounds, deadline, excess, stage)
-            result = self._finish(req, outcome, P, guess, t_start, excess, regions)
+            result = self._finish(req, outcome, P, guess, t_start, excess, regions, stage)
             out_of_time = time.perf_counter() > deadline - 0.1 * (deadline - t_start)
             if result.ok or regions is None or attempt == 1 or out_of_time:
                 break
@@ -289,6 +301,14 @@ class Planner:
         looped.solve_time = time.perf_counter() - span[0]
         return looped
 
+    def hold_horizon(self) -> tuple[float, float]:
+        """The fixed duration [s] of a station-keeping plan: HOLD_TIME, within the default
+        horizon and at least ``tf_min``."""
+        o = self.options
+        default = o.max_rk4_step * o.n_segments * o.rk4_substeps
+        tf = float(np.clip(HOLD_TIME, o.tf_min, default))
+        return tf, tf
+
     def horizon(self, guess_tf: float, factor: float) -> tuple[float, float]:
         """Bounds [s] on tf for a plan whose initial guess lasts ``guess_tf`` [s]: up to
         ``max_rk4_step`` N M, or ``factor`` times the guess where that is longer, but at
@@ -315,6 +335,17 @@ class Planner:
         guess.A[:, 0] = a0
         return guess
 
+    def _hold_guess(self, req, a0, tf_bounds) -> Guess:
+        """A station-keeping plan's guess: the smoothstep to the docking pose
+        (``guess.hold_guess``), actuators balancing the guessed surge (hover at rest). A
+        previous plan shifted to now was measured worse as a start here (more solves that
+        ran out of iterations or ended infeasible)."""
+        guess = hold_guess(req, self.options.n_segments, tf_bounds[0], self.limits.neutral())
+        wind = (req.wind_speed, req.wind_direction)
+        guess.A = surge_balanced_actuators(self.model, self.limits, guess.X, guess.tf, wind)
+        guess.A[:, 0] = a0
+        return guess
+
     def _upper_bounds(self, req, tf: float, X: np.ndarray, excess: float) -> np.ndarray:
         tr = self.transcription
         band = self.options.speed_band
@@ -335,34 +366,46 @@ class Planner:
         def accept(x: np.ndarray) -> Checks:
             X, A, tf = tr.variables.unpack(x)
             t = np.linspace(0.0, tf, o.n_segments + 1)
-            return self._verify(req, t, X, A, excess, drifts=False)
+            return self._verify(req, t, X, A, excess, drifts=False, band=not stage.hold)
 
         rule = None
-        if o.early_stop and stage.band:  # a band-free iterate does not pass verification
+        # a band-free iterate does not pass verification (a station-keeping one needs none)
+        if o.early_stop and (stage.band or stage.hold):
             tf_ref = guess.tf if guess.init.startswith("previous") else math.inf
-            rule = early_stop_rule(accept, tr.variables.tf, guess.warm, tf_bounds[1], tf_ref)
+            tf_cap = math.inf if stage.hold else tf_bounds[1]  # a held plan's tf is fixed
+            rule = early_stop_rule(accept, tr.variables.tf, guess.warm, tf_cap, tf_ref)
         return self._backend.solve(instance, deadline, rule)
 
-    def _verify(self, req, t, X, A, excess: float = 0.0, drifts: bool = True) -> Checks:
+    def _verify(
+        self, req, t, X, A, excess: float = 0.0, drifts: bool = True, band: bool = True
+    ) -> Checks:
+        """``verify.verify`` of a plan; ``band`` False: without the speed band (a
+        station-keeping plan at the berth)."""
         o = self.options
+        speed_band = o.speed_band if band else replace(o.speed_band, enabled=False)
         return verify(
-            self.model, self.limits, self.port, self.dom, o.speed_band, o.goal_tolerance,
+            self.model, self.limits, self.port, self.dom, speed_band, o.goal_tolerance,
             req, t, X, A, o.collision_avoidance, excess, drifts,
         )  # fmt: skip
 
-    def _finish(self, req, outcome: SolveOutcome, P, guess, t_start, excess, regions) -> PlanResult:
+    def _finish(
+        self, req, outcome: SolveOutcome, P, guess, t_start, excess, regions, stage: Stage
+    ) -> PlanResult:
         tr, o = self.transcription, self.options
         X, A, tf = tr.variables.unpack(outcome.x)
         t = np.linspace(0.0, tf, o.n_segments + 1)
         checks = outcome.verified
         if checks is None:
-            checks = self._verify(req, t, X, A, excess)
+            checks = self._verify(req, t, X, A, excess, band=not stage.hold)
         else:  # verified during the solve, without the (reported-only) drifts
             checks.open_loop_drift, checks.open_loop_drift_lagged = open_loop_drifts(
                 self.model, self.limits, req, t, X, A
             )
         g = np.asarray(tr.g_fn(outcome.x, P)).ravel()
-        viol = tr.constraints.violations(g, tr.lbg, self._upper_bounds(req, tf, X, excess))
+        ubg = self._upper_bounds(req, tf, X, excess)
+        if not stage.band:
+            ubg[tr.constraints["speed_band"].rows] = np.inf
+        viol = tr.constraints.violations(g, tr.lbg, ubg)
         worst = max(viol, key=viol.get)
         status, reason = plan_status(outcome, checks, f"{worst} ({viol[worst]:.3g})")
         solve_time = time.perf_counter() - t_start
@@ -393,11 +436,13 @@ class Planner:
 class Stage:
     """How one solve of a plan call differs from the plain problem: bounds [rad] of every
     heading after the start (None: the default box), an iteration limit (None: the
-    backend's), and whether the speed band holds (False: its rows unbounded)."""
+    backend's), whether the speed band holds (False: its rows unbounded), and whether it
+    is a station-keeping plan at the berth (``at_berth``)."""
 
     heading: tuple[float, float] | None = None
     max_iter: int | None = None
     band: bool = True
+    hold: bool = False  # station keeping at the berth: verified without the band too
 
 
 #: Horizons beyond the default max_rk4_step N M (docs/nlp.md, "Variables and scaling"):
@@ -412,6 +457,10 @@ HORIZON_PRESSED = 0.97
 #: default): a linear guess near the berth lasts far longer than its plan (the band's
 #: speeds there are slow), and steps of 18 s made the NLP's dynamics overflow.
 HORIZON_STRETCH = 2.0
+#: Duration [s] of a station-keeping plan at the berth (``acceptance.at_berth``): long
+#: enough to come back 0.5 ship lengths at a walking pace of the model, short enough that
+#: the replans (every 10 s) follow the wind.
+HOLD_TIME = 30.0
 
 
 def _pressed(result: PlanResult, bounds, longer, deadline: float) -> bool:

@@ -99,3 +99,16 @@ def test_the_safe_state_hovers_at_rest_and_brakes_when_moving():
     full = model.forces(x=[0.0] * 6, a=lim.neutral(), w=[0.0, 0.0])
     thrust = sum(float(full[k]) for k in ("X_H", "X_P", "X_R", "X_A"))
     assert abs(surge) < 0.05 * thrust  # hover: almost no surge force at rest
+
+
+def test_a_ship_at_rest_where_its_plan_ended_keeps_the_plans_last_actuators():
+    """The plan's end holds the ship against the wind (zero accelerations there): a ship
+    at rest at that pose keeps those actuators instead of going to hover."""
+    model = build_model("A")
+    lim = limits(model)
+    n = lim.names.index("n_bt")
+    plan = const_plan(lim, 0.0, {"n_bt": 5.0}, tf=10.0)  # ends at (0, 0, 0), at rest
+    at_end = safe_command(model, lim, [0.1, 0.0, 0.0, 0.0, 0.0, 0.0], (0.5, 1.0), plan)
+    assert at_end[n] == 5.0
+    away = safe_command(model, lim, [5.0, 0.0, 0.0, 0.0, 0.0, 0.0], (0.5, 1.0), plan)
+    assert away[n] == 0.0  # elsewhere: hover, thruster neutral

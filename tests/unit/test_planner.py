@@ -252,3 +252,26 @@ def test_a_looping_plan_is_replaced_by_a_loop_free_one():
     c = out.trajectory.checks
     assert not c["loop"] and c.get("loop_free_replan") and "looped" in out.reason
     assert abs(c["net_heading_change"] - res.trajectory.checks["net_heading_change"]) < 0.5
+
+
+def test_a_ship_at_its_berth_is_held_there(planner):
+    """At rest 0.2 m off the docking pose with the blades at hover (as after berthing): a
+    station-keeping plan of fixed duration that ends at the berth. Planned toward the
+    berth instead, the speed band's positive lower limit made every such replan fail."""
+    from berth_planner_py.acceptance import terminal_error
+    from berth_planner_py.following import safe_command
+    from berth_planner_py.planner import HOLD_TIME
+
+    g = planner.goal
+    x = (g.x + 0.2, 0.0, g.y + 0.1, 0.0, g.psi + 0.02, 0.0)
+    wind = (0.5, 1.0)
+    a = safe_command(planner.model, planner.limits, x, wind)
+    res = planner.plan(planner.request(x, *wind, start_actuators=tuple(a)))
+    assert res.ok and "holding at the berth" in res.reason, res.reason
+    assert res.tf == pytest.approx(HOLD_TIME)
+    err = terminal_error(res.trajectory.X[:, -1], g)
+    tol = planner.options.goal_tolerance
+    assert err["position"] <= tol.position and err["heading"] <= tol.heading
+    # a ship still approaching at speed near its berth is planned toward it as before
+    moving = planner.plan(planner.request((g.x + 1.0, 0.08, g.y, 0.0, g.psi, 0.0), *wind))
+    assert "holding" not in moving.reason

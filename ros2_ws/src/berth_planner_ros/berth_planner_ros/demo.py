@@ -170,6 +170,21 @@ class _Monitor:
         rclpy.shutdown(context=self.ctx)
 
 
+def _hold_summary(monitor: _Monitor, berthed_at: tuple[float, int, int]) -> dict:
+    """How the ship held at the berth after berthing: the simulated time, the largest
+    errors over it, whether its last state is still berthed, and the plans meanwhile."""
+    sim, k, n_plans = berthed_at
+    err = terminal_error(np.array(monitor.states[k:]), monitor.goal)
+    return {
+        "from_sim": sim,
+        "duration": float(monitor.t[-1] - monitor.t[k]) if len(monitor.t) > k else 0.0,
+        "max_position_error": float(np.max(err["position"])),
+        "max_heading_error": float(np.max(err["heading"])),
+        "still_berthed": monitor.berthed(),
+        "plans": len(monitor.plans) - n_plans,
+    }
+
+
 class _Outage:
     """A planner fault injected into the demo: SIGKILL after ``after`` plans, a new planner
     process ``down`` wall seconds later. ``record`` says when (simulated time)."""
@@ -227,13 +242,16 @@ def run_demo(
     harbour: str | None = None,
     kill_planner_after: int | None = None,
     planner_down: float = 8.0,
+    hold_after: float = 0.0,
 ) -> dict:
     """Berth from a paper case, or from the scenario of a built-in ``harbour``
     (docs/harbours.md), over ROS; returns the summary (also in summary.json).
     ``noise``: the mock ship's odometry 1-sigma (position m, heading rad, speed m/s, yaw
     rate rad/s); ``time_scale`` != 1 runs the graph on the mock ship's /clock.
     ``kill_planner_after``: a fault injected after that many plans: the planner process
-    is killed (SIGKILL) and started again ``planner_down`` wall seconds later."""
+    is killed (SIGKILL) and started again ``planner_down`` wall seconds later.
+    ``hold_after``: simulated seconds the run goes on after berthing, replanning as
+    before (station keeping at the berth); ``summary["hold"]`` says how it held."""
     from .bag import BagWriter
     from .mock_ship_node import noise_sigmas
 
@@ -246,6 +264,8 @@ def run_demo(
         raise InputError(
             "kill_planner_after", f"expected a number of plans >= 1, got {kill_planner_after}"
         )
+    if not (math.isfinite(hold_after) and hold_after >= 0.0):
+        raise InputError("hold_after", f"expected seconds >= 0, got {hold_after}")
     if not (math.isfinite(planner_down) and planner_down >= 0.0):
         raise InputError("planner_down", f"expected seconds >= 0, got {planner_down}")
     try:
@@ -310,6 +330,7 @@ def run_demo(
             )
         t_first, last_report, n_plans = None, 0.0, 0
         reason = "timeout"
+        berthed_at: tuple[float, int, int] | None = None  # sim s, states, plans then
         outage = _Outage(kill_planner_after, planner_down) if kill_planner_after else None
         while True:
             monitor.spin(0.5)
@@ -332,10 +353,14 @@ def run_demo(
                     else "no odometry yet"
                 )
                 log(f"t={sim:6.1f} s  plans={n_plans:3d}  {where}")
-            if monitor.plans and monitor.berthed():
+            if berthed_at is None and monitor.plans and monitor.berthed():
+                berthed_at = (sim, len(monitor.states), len(monitor.plans))
+                if hold_after > 0.0:
+                    log(f"t={sim:6.1f} s  berthed; holding for {hold_after:g} s")
+            if berthed_at is not None and sim >= berthed_at[0] + hold_after:
                 reason = "berthed"
                 break
-            if sim > max_time:
+            if berthed_at is None and sim > max_time:
                 break
     finally:
         _stop(procs)
@@ -355,6 +380,8 @@ def run_demo(
         harbour,
     )
     summary["setup_time"] = round(setup, 2)  # NLP build (a compile on a fresh machine)
+    if hold_after > 0.0 and berthed_at is not None:
+        summary["hold"] = _hold_summary(monitor, berthed_at)
     if outage is not None:
         before = outage.record.get("plans_before_restart", summary["replans"])
         summary["planner_outage"] = {
