@@ -10,17 +10,74 @@ import numpy as np
 
 from .acceptance import at_berth
 from .actuators import plan_command
+from .errors import InputError
 from .port import DockingPose
-from .ships.model import IPSI, IU, IX, IY
+from .ships.model import IPSI, IU, IV, IX, IY
 from .simulate import SimResult, simulate
 from .surge import surge_actuators
-from .trajectory import Trajectory
+from .trajectory import VALID_STATUSES, Trajectory
 
 #: Braking time constant of the safe state [s]: the surge force asked for is
 #: -(m + m_x) u / SAFE_STOP_TIME, or the strongest braking available when that is weaker.
 SAFE_STOP_TIME = 5.0
 #: Step [s] at which the safe state's commands are recomputed from the state.
 SAFE_STEP = 0.5
+
+
+def check_plan(
+    plan: Trajectory,
+    ship: str,
+    lim,
+    x,
+    t_now: float,
+    current: Trajectory | None,
+    L: float,
+) -> None:
+    """Whether a follower of ship ``ship`` (ActuatorLimits ``lim``, length ``L`` [m]) in
+    state ``x`` (lab order) at ``t_now`` [s, the plans' clock] may take ``plan`` while it
+    follows ``current`` (None: none). InputError naming the field when the plan is for
+    another ship, not valid or not verified, has actuators that are not the ship's or lie
+    outside their physical ranges, is older than the plan followed or over, or starts
+    further from the ship than it can have moved (docs/ros_interface.md, "Plans a
+    follower refuses")."""
+    if plan.ship != ship:
+        raise InputError("ship", f"a plan for ship {plan.ship!r}; this ship is {ship!r}")
+    if plan.status not in VALID_STATUSES:
+        raise InputError("status", f"{plan.status!r}, not one a ship may follow")
+    if plan.checks.get("passed") is False:
+        raise InputError("checks", "its verification did not pass")
+    if set(plan.actuator_names) != set(lim.names):
+        raise InputError(
+            "actuator_names", f"{sorted(plan.actuator_names)} are not {list(lim.names)}"
+        )
+    A = plan.actuators_for(lim.names)
+    for i, name in enumerate(lim.names):
+        lo, hi = lim.phys_lo[i], lim.phys_hi[i]
+        slack = 0.01 * (hi - lo)
+        if not np.all(np.isfinite(A[i])) or A[i].min() < lo - slack or A[i].max() > hi + slack:
+            raise InputError(
+                f"actuators.{name}", f"outside its physical range [{lo:.4g}, {hi:.4g}]"
+            )
+    if not np.all(np.isfinite(plan.X)):
+        raise InputError("states", "not finite")
+    if current is not None and plan.stamp < current.stamp:
+        raise InputError(
+            "stamp", f"{plan.stamp:.3f} s is older than the plan followed ({current.stamp:.3f} s)"
+        )
+    if current is not None and plan.plan_id == current.plan_id:
+        raise InputError("plan_id", f"{plan.plan_id} is the plan followed already")
+    if plan.end <= t_now:
+        raise InputError("stamp", f"the plan ended {t_now - plan.end:.1f} s ago")
+    t = max(t_now, plan.stamp)
+    tk = plan.knot_times()
+    px, py = np.interp(t, tk, plan.X[IX]), np.interp(t, tk, plan.X[IY])
+    x = np.asarray(x, float)
+    reach = L + np.hypot(x[IU], x[IV]) * max(0.0, plan.stamp - t_now)
+    off = float(np.hypot(px - x[IX], py - x[IY]))
+    if off > reach:
+        raise InputError(
+            "states", f"the plan is {off:.2f} m from the ship at {t:.1f} s (at most {reach:.2f} m)"
+        )
 
 
 def follow_plan(plan: Trajectory, names, lag, t_abs: np.ndarray) -> np.ndarray:

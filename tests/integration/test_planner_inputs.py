@@ -113,3 +113,29 @@ def test_a_restarted_planner_starts_from_the_ships_reported_actuators(node):
     node._on_odom(odom(node._now()))
     req, lead = node._request(node._odom, (0.0, 0.0))
     assert lead == 0.0 and np.allclose(req.start_actuators, reported)
+
+
+def test_a_node_destroyed_during_a_solve_ends_it_quietly(node):
+    """Ctrl-C while a replan solves: the solve finishes into a node without publishers and
+    returns a status saying so, instead of raising on a destroyed handle."""
+    import threading
+    import time
+
+    assert node.trigger_configure() == TransitionCallbackReturn.SUCCESS
+    node.trigger_activate()
+    node._on_odom(odom(node._now()))
+    out: dict = {}
+
+    def solve():
+        try:
+            out["status"] = node.replan()
+        except Exception as exc:  # what used to happen: InvalidHandle on publishing
+            out["error"] = exc
+
+    worker = threading.Thread(target=solve)
+    worker.start()
+    time.sleep(0.3)  # the cold solve takes about a second
+    node.destroy_node()
+    worker.join(timeout=120)
+    assert "error" not in out, out
+    assert "not published: the node shut down" in out["status"].reason

@@ -183,3 +183,67 @@ def test_mock_ship_survives_malformed_plan(graph):
     assert mock.alive(), mock.output()
     out = mock.output()
     assert "following plan" in out or "starts in" in out, out  # the valid plan is kept
+
+
+def test_a_replan_storm_gets_every_call_answered_at_once(graph):
+    """20 'replan' calls within a second while the ship moves: one solve runs at a time and
+    every call that arrives meanwhile is answered at once ('rejected', busy) instead of
+    queueing behind the solves (calls went unanswered for over 60 s)."""
+    from std_srvs.srv import Trigger
+
+    mock = graph.procs.get("mock_ship")
+    if mock is None or not mock.alive():
+        pytest.skip("mock ship not running (previous test failed)")
+    sent, answered = [], {}
+
+    def done(k):
+        return lambda _fut: answered.setdefault(k, time.monotonic())
+
+    futures = []
+    for k in range(20):
+        sent.append(time.monotonic())
+        fut = graph.client.call_async(Trigger.Request())
+        fut.add_done_callback(done(k))
+        futures.append(fut)
+        time.sleep(0.05)
+    assert wait_for(lambda: len(answered) == 20, SOLVE_TIMEOUT), f"{len(answered)}/20 answered"
+    statuses = [_status(f.result()) for f in futures]
+    solves = [s.solve_time for s in statuses if "busy" not in s.reason]
+    busy = [k for k, s in enumerate(statuses) if "busy" in s.reason]
+    assert solves and busy, [s.reason for s in statuses]
+    assert all(statuses[k].status == "rejected" for k in busy)
+    # a busy call waits for nothing but the one solve that was running when it arrived
+    assert max(answered[k] - sent[k] for k in busy) < max(solves) + 1.0
+    assert graph.procs["planner"].alive()
+
+
+def test_the_mock_ship_refuses_plans_it_must_not_follow(graph):
+    """Copies of the planner's latest plan, each spoiled one way, published on 'plan' by a
+    third participant: the mock ship refuses each naming the field (docs/ros_interface.md,
+    "Plans a follower refuses") and keeps following the plan it had."""
+    mock = graph.procs.get("mock_ship")
+    if mock is None or not mock.alive():
+        pytest.skip("mock ship not running (previous test failed)")
+    with graph.lock:
+        base = json.loads(graph.plans[-1])
+    followed = [ln for ln in mock.output().splitlines() if "following plan" in ln]
+    spoiled = {
+        "ship": {"ship": "B"},  # a plan for another ship
+        "checks": {"checks": {**base["checks"], "passed": False}},  # its checks failed
+        "actuators.n_bt": {"actuators": {**base["actuators"], "n_bt": [1e6] * len(base["t"])}},
+        "stamp": {"stamp": base["stamp"] - 100.0},  # a copy stamped in the past
+        "states": {"states": {**base["states"], "x": [v + 100.0 for v in base["states"]["x"]]}},
+    }
+    pub = graph.node.create_publisher(String, "plan", LATCHED)
+    try:
+        assert wait_for(lambda: pub.get_subscription_count() >= 2, 10.0)
+        for k, (field, change) in enumerate(spoiled.items()):
+            pub.publish(String(data=json.dumps({**base, **change, "plan_id": f"forged{k}"})))
+            words = f"ignoring plan forged{k}: {field}:"
+            assert wait_for(lambda w=words: w in mock.output(), 10.0), (field, mock.output())
+    finally:
+        graph.node.destroy_publisher(pub)
+    assert "following plan forged" not in mock.output()
+    after = [ln for ln in mock.output().splitlines() if "following plan" in ln]
+    assert after[-1] == followed[-1] if followed else not after  # the plan it had
+    assert mock.alive(), mock.output()

@@ -5,6 +5,7 @@ one starts: dropping it made the ship leave the predicted start by metres)."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from berth_planner_py.following import (
     active_plan,
@@ -112,3 +113,50 @@ def test_a_ship_at_rest_where_its_plan_ended_keeps_the_plans_last_actuators():
     assert at_end[n] == 5.0
     away = safe_command(model, lim, [5.0, 0.0, 0.0, 0.0, 0.0, 0.0], (0.5, 1.0), plan)
     assert away[n] == 0.0  # elsewhere: hover, thruster neutral
+
+
+def _plan_with(lim, **changes) -> Trajectory:
+    """A verified 60 s plan from (0, 0) at rest, stamped 10 s, with ``changes``."""
+    p = const_plan(lim, 10.0, {})
+    fields = {
+        "plan_id": p.plan_id, "stamp": p.stamp, "ship": "A", "status": "feasible",
+        "message": "", "wind": p.wind, "t": p.t, "X": p.X, "A": p.A,
+        "actuator_names": p.actuator_names, "solver": p.solver, "checks": {"passed": True},
+    }  # fmt: skip
+    return Trajectory(**(fields | changes))
+
+
+def _bad_actuator(lim, value: float) -> np.ndarray:
+    A = const_plan(lim, 10.0, {}).A.copy()
+    A[lim.names.index("n_bt")] = value
+    return A
+
+
+@pytest.mark.parametrize(
+    "change, field",
+    [
+        ({"ship": "B"}, "ship"),  # a plan for another ship
+        ({"status": "infeasible"}, "status"),
+        ({"checks": {"passed": False}}, "checks"),  # its verification failed
+        ({"actuator_names": ("a", "b", "c", "d")}, "actuator_names"),
+        ({"A": "1e6"}, "actuators.n_bt"),  # an actuator value of 1e6
+        ({"A": "nan"}, "actuators.n_bt"),
+        ({"stamp": 5.0}, "stamp"),  # older than the plan followed (a replay)
+        ({"plan_id": "current"}, "plan_id"),  # the plan followed, again
+        ({"stamp": -100.0}, "stamp"),  # over already
+        ({"X": np.tile([[40.0], [0.0], [0.0], [0.0], [0.0], [0.0]], (1, 2))}, "states"),  # far
+    ],
+)
+def test_a_follower_refuses_plans_it_must_not_follow(change, field):
+    from berth_planner_py.errors import InputError
+    from berth_planner_py.following import check_plan
+
+    lim = limits(build_model("A"))
+    if isinstance(change.get("A"), str):
+        change = {"A": _bad_actuator(lim, float(change["A"]))}
+    current = _plan_with(lim, plan_id="current", stamp=8.0)
+    x = np.zeros(6)
+    check_plan(_plan_with(lim), "A", lim, x, 12.0, current, 3.0)  # the plan as it is: fine
+    with pytest.raises(InputError) as e:
+        check_plan(_plan_with(lim, **change), "A", lim, x, 12.0, current, 3.0)
+    assert e.value.field == field

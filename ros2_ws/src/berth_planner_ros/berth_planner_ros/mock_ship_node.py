@@ -21,6 +21,7 @@ import math
 import sys
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
@@ -29,7 +30,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from berth_msgs_json import MessageError, Plan, decode, encode
-from berth_planner_py.following import follow_then_stop, schedule
+from berth_planner_py.errors import InputError
+from berth_planner_py.following import check_plan, follow_then_stop, schedule
 from berth_planner_py.plan_message import from_message, to_message
 from berth_planner_py.ships import build_model
 from berth_planner_py.simulate import limits, simulate
@@ -110,6 +112,7 @@ class MockShipNode(Node):
             self.ship, None, {"hull": float(mismatch)} if mismatch != 1.0 else None
         )
         self.lim = limits(self.model)
+        self.L = float(self.model.params["principal"]["L"])
         self.x = np.array(start, dtype=float)
         self.a = self.lim.neutral()
         self.hold = self.a.copy()
@@ -127,6 +130,8 @@ class MockShipNode(Node):
         self.wind_pub = self.create_publisher(Vector3Stamped, "wind", 10)
         self.actuators_pub = self.create_publisher(JointState, "actuators", 10)
         self.followed_pub = self.create_publisher(String, "plan_followed", latched_qos())
+        self.diag_pub = self.create_publisher(DiagnosticArray, "diagnostics", 10)
+        self.refused = 0  # plans refused so far
         self.create_subscription(String, "plan", self._on_plan, latched_qos())
         self.create_timer(1.0 / self.rate, self._step)
         self._publish()
@@ -139,18 +144,12 @@ class MockShipNode(Node):
         try:
             plan = from_message(decode(msg.data, Plan))
         except MessageError as exc:
-            self.get_logger().warning(
-                f"ignoring a malformed plan ({exc}); keeping the previous one"
-            )
+            self._refuse(f"ignoring a malformed plan ({exc}); keeping the previous one")
             return
-        if plan.status not in ("optimal", "feasible"):
-            self.get_logger().warning(f"ignoring plan {plan.plan_id} with status {plan.status}")
-            return
-        if set(plan.actuator_names) != set(self.lim.names):
-            self.get_logger().warning(
-                f"ignoring plan {plan.plan_id}: actuators "
-                f"{sorted(plan.actuator_names)} are not {self.lim.names}"
-            )
+        try:
+            check_plan(plan, self.model.name, self.lim, self.x, self.t_sim, self.plan, self.L)
+        except InputError as exc:
+            self._refuse(f"ignoring plan {plan.plan_id}: {exc}; keeping the previous one")
             return
         if plan.stamp > self.t_sim:  # planned for a future instant: switch then
             # a pending plan that starts earlier is still followed until this one starts:
@@ -163,6 +162,18 @@ class MockShipNode(Node):
         else:
             self.pending = []
             self._follow(plan)
+
+    def _refuse(self, text: str) -> None:
+        """Log a refused plan and report it on ``diagnostics`` (WARN, ``mock_ship: plan``)."""
+        self.refused += 1
+        self.get_logger().warning(text)
+        arr = DiagnosticArray()
+        arr.header.stamp = conv.sec_to_stamp(self.t_sim)
+        d = DiagnosticStatus(level=DiagnosticStatus.WARN, name="mock_ship: plan", message=text)
+        d.hardware_id = f"ship {self.ship}"
+        d.values = [KeyValue(key="refused", value=str(self.refused))]
+        arr.status = [d]
+        self.diag_pub.publish(arr)
 
     def _follow(self, plan: Trajectory) -> None:
         """Follow ``plan`` from now on, and say so on ``plan_followed``."""

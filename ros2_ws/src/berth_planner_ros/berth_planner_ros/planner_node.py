@@ -31,7 +31,7 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from nav_msgs.msg import Odometry, Path
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.clock import Clock, ClockType
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -178,6 +178,12 @@ class PlannerNode(LifecycleNode):
         self._refusal_diag = -math.inf  # wall s of the last refusal diagnostic
         self._io = MutuallyExclusiveCallbackGroup()
         self._solve_group = MutuallyExclusiveCallbackGroup()
+        # 'replan' calls run beside a solve, so that one arriving while busy is answered
+        # at once; ``_solving`` lets one solve run at a time
+        self._service_group = ReentrantCallbackGroup()
+        self._solving = threading.Lock()
+        self._solve_started = 0.0  # wall s (monotonic) of the running solve
+        self._closing = False  # destroy_node was called: a running solve publishes nothing
         self._subs: list = []
         self._pubs: list = []
         self._service = None
@@ -189,6 +195,11 @@ class PlannerNode(LifecycleNode):
             self._boot = self.create_timer(
                 0.0, self._autostart, callback_group=self._solve_group, clock=self._steady
             )
+
+    def destroy_node(self) -> None:
+        """Destroy the node; a solve still running (e.g. at Ctrl-C) then ends quietly."""
+        self._closing = True
+        super().destroy_node()
 
     # -- lifecycle ------------------------------------------------------------------
     def _autostart(self) -> None:
@@ -238,7 +249,7 @@ class PlannerNode(LifecycleNode):
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
         ret = super().on_activate(state)  # enables the lifecycle publishers
         self._service = self.create_service(
-            Trigger, "replan", self._on_replan, callback_group=self._solve_group
+            Trigger, "replan", self._on_replan, callback_group=self._service_group
         )
         if self.replan_period > 0.0:
             # poll often: plan as soon as odometry first arrives, then every period
@@ -426,7 +437,8 @@ class PlannerNode(LifecycleNode):
         try:
             status = self.replan()
         except Exception as exc:  # an exception here would stop the executor: answer instead
-            self.get_logger().error(f"replan failed: {exc!r}")
+            if not self._closing:
+                self.get_logger().error(f"replan failed: {exc!r}")
             status = PlanStatus(
                 plan_id="",
                 status="failed",
@@ -448,17 +460,34 @@ class PlannerNode(LifecycleNode):
         period = min(self.replan_period, RETRY_PERIOD) if self._last_failed else self.replan_period
         if not has_odom or (not never and self._now() - self._last_request < period):
             return
+        if self._solving.locked():
+            return  # a 'replan' call is solving: the next poll tries again
         if never and self.ship_under_way() and self._running_clock()[0] < 1.0:
             return  # under way: measure the clock rate first, the first lead needs it
         try:
             st = self.replan()
         except Exception as exc:
-            self.get_logger().error(f"periodic replan failed: {exc!r}")
+            if not self._closing:  # a solve that outlived the node (Ctrl-C) just ends
+                self.get_logger().error(f"periodic replan failed: {exc!r}")
         else:
             self._last_failed = st.status not in ("optimal", "feasible")
 
     def replan(self) -> PlanStatus:
-        """Plan from the latest odometry with the wind frozen now; never raises."""
+        """Plan from the latest odometry with the wind frozen now; never raises, never
+        waits: while another replan runs it answers ``rejected`` (busy) at once."""
+        if not self._solving.acquire(blocking=False):
+            busy = time.monotonic() - self._solve_started
+            return self._reject(
+                f"busy: a replan started {busy:.1f} s ago is running (its plan goes to "
+                "'plan', its status to 'diagnostics')"
+            )
+        try:
+            self._solve_started = time.monotonic()
+            return self._replan()
+        finally:
+            self._solving.release()
+
+    def _replan(self) -> PlanStatus:
         with self._lock:
             odom, wind = self._odom, self._wind
         now = self._now()
@@ -594,6 +623,15 @@ class PlannerNode(LifecycleNode):
 
     def _publish_result(self, res: PlanResult) -> PlanStatus:
         plan_id, tf, status, reason = "", None, res.status, res.reason
+        if self._closing:  # the node is gone: nothing to publish with
+            why = f"{reason}; not published: the node shut down"
+            return PlanStatus(
+                plan_id="",
+                status=status,
+                solve_time=max(res.solve_time, 0.0),
+                tf=res.tf if res.ok else None,
+                reason=why,
+            )
         traj = res.trajectory
         if res.ok and traj is not None:
             try:
@@ -631,7 +669,7 @@ class PlannerNode(LifecycleNode):
         return st
 
     def _diagnose(self, st: PlanStatus) -> None:
-        if self.planner is None:  # cleaned up meanwhile: no publisher left
+        if self.planner is None or self._closing:  # cleaned up or gone: no publisher left
             return
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
