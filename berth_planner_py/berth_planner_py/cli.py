@@ -286,6 +286,28 @@ def cmd_demo(args) -> int:
     return 0 if s["berthed"] else 1
 
 
+def cmd_deadlines(args) -> int:
+    from .studies.deadlines import run_deadlines
+
+    try:
+        budgets = tuple(float(v) for v in args.budgets.split(",") if v)
+    except ValueError:
+        raise InputError("budgets", f"expected seconds like 0.1,2, got {args.budgets!r}") from None
+    if not budgets or not all(math.isfinite(b) and b > 0 for b in budgets):
+        raise InputError("budgets", "expected positive, finite seconds")
+    doc = run_deadlines(args.ship, budgets)
+    _write_json(args.out, doc)
+    print(f"{'':5} {'budget':>7} {'median':>8} {'max':>8} {'overshoot':>10} {'<=10 %':>7}")
+    for kind in ("cold", "warm"):
+        for r in doc[kind]:
+            print(
+                f"{kind:5} {r['budget']:7.2f} {r['wall_median']:8.3f} {r['wall_max']:8.3f} "
+                f"{r['overshoot_max']:10.3f} {r['within_10_percent']:7.2f}"
+            )
+    print(f"-> {args.out}")
+    return 0
+
+
 def cmd_bench(args) -> int:
     from .problem import PlannerOptions
     from .studies.bench import run_bench
@@ -567,6 +589,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--wind-dir-deg", type=float, default=0.0, help="[deg] the wind comes from")
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_validate)
+
+    p = sub.add_parser(
+        "deadlines", help="benchmark: plan-call wall time against short solve budgets"
+    )
+    p.add_argument("--ship", default="A")
+    p.add_argument("--budgets", default="0.1,0.3,2,15", help="[s] comma-separated budgets")
+    p.add_argument("--out", required=True)
+    p.set_defaults(func=cmd_deadlines)
 
     p = sub.add_parser("bench", help="planner timings (cold, warm, against N)")
     p.add_argument("--ship", default="A")

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import time
 import uuid
+from collections import deque
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -86,6 +87,10 @@ class Planner:
         self._tr: Transcription | None = None
         self._backend = None
         self.build_time = 0.0
+        #: Wall time [s] of the last few verifications and result assembly after a solve;
+        #: a solve stops their maximum before the call's deadline (docs/nlp.md, "Solve-time
+        #: bound"), so that the call as a whole keeps its bound.
+        self._finish_costs: deque[float] = deque(maxlen=FINISH_COSTS_KEPT)
         #: A ship of another length than the reference is planned as its reference copy
         #: (docs/scaling.md): ``_similar`` converts, ``_reference`` plans.
         self._similar: Similarity | None = None
@@ -248,7 +253,9 @@ class Planner:
             tf0 = float(np.clip(guess.tf, *tf_bounds))
             excess = start_domain_excess(tr.domain_f, tr.params, req.start, P, tf0)
             outcome = self._solve(req, guess, P, a0, tf_bounds, deadline, excess, stage)
+            t_finish = time.perf_counter()
             result = self._finish(req, outcome, P, guess, t_start, excess, regions, stage)
+            self._finish_costs.append(time.perf_counter() - t_finish)
             out_of_time = time.perf_counter() > deadline - 0.1 * (deadline - t_start)
             if result.ok or regions is None or attempt == 1 or out_of_time:
                 break
@@ -374,7 +381,9 @@ class Planner:
             tf_ref = guess.tf if guess.init.startswith("previous") else math.inf
             tf_cap = math.inf if stage.hold else tf_bounds[1]  # a held plan's tf is fixed
             rule = early_stop_rule(accept, tr.variables.tf, guess.warm, tf_cap, tf_ref)
-        return self._backend.solve(instance, deadline, rule)
+        # leave the time the verification after it takes (measured on earlier calls)
+        reserve = max(self._finish_costs, default=0.0)
+        return self._backend.solve(instance, deadline - reserve, rule)
 
     def _verify(
         self, req, t, X, A, excess: float = 0.0, drifts: bool = True, band: bool = True
@@ -461,6 +470,8 @@ HORIZON_STRETCH = 2.0
 #: enough to come back 0.5 ship lengths at a walking pace of the model, short enough that
 #: the replans (every 10 s) follow the wind.
 HOLD_TIME = 30.0
+#: How many recent finishing costs set the reserve before a deadline.
+FINISH_COSTS_KEPT = 5
 
 
 def _pressed(result: PlanResult, bounds, longer, deadline: float) -> bool:

@@ -19,6 +19,9 @@ from berth_planner_py.cli import main
     (["simulate", "--start", "0,0,0,0,0,0", "--hold", "n_bt=0", "--duration", "1",
       "--wind-dir", "1.0"], "wind_speed"),
     (["demo", "--no-ros", "--kill-planner-after", "3"], "kill_planner_after"),  # not ignored
+    (["demo", "--no-ros", "--hold-after", "60"], "hold_after"),
+    (["deadlines", "--budgets", "0.1,0"], "budgets"),
+    (["deadlines", "--budgets", "fast"], "budgets"),
 ])  # fmt: skip
 def test_bad_option_exits_2_naming_the_field(tmp_path, capsys, args, field):
     code = main([*args, "--out", str(tmp_path / "out.json")])
