@@ -562,7 +562,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--strategies",
         help="recomputation strategies in order, comma-separated, from "
-        "relaxed_then_full, stretched_corridor, other_n, margin_homotopy "
+        "relaxed_then_full, stretched_corridor, other_n, margin_homotopy, finer_n "
         "(default: the first three)",
     )
     p.add_argument("--seed", type=int, default=0)

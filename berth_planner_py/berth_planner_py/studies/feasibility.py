@@ -59,7 +59,16 @@ V_RANGES = {
 }
 #: Feasible share after each attempt in the paper (first try, then up to 3 recomputations).
 PAPER_SHARES = (50.0, 62.5, 71.0, 75.0)
-STRATEGIES = ("relaxed_then_full", "stretched_corridor", "other_n", "margin_homotopy")
+STRATEGIES = (
+    "relaxed_then_full",
+    "stretched_corridor",
+    "other_n",
+    "margin_homotopy",
+    "finer_n",
+)
+#: N of the ``finer_n`` recomputation: twice the default's segments, for long harbour routes
+#: whose 10-15 s segments are too coarse to turn through a channel (docs/decisions.md).
+FINER_N = 60
 DEFAULT_STRATEGIES = STRATEGIES[:3]
 STRETCHED_ASPECT = 3.0  # about the ship domain's length/width (docs/decisions.md, "Studies")
 MAX_DRAWS = 10_000  # rejection-sampling bound per case (Algorithm 2)
@@ -296,6 +305,8 @@ def _attempt(cfg: StudyConfig, strategy: str | None, case: dict):
         return _cold(cfg, case, corridor_aspect=STRETCHED_ASPECT)
     if strategy == "other_n":
         return _cold(cfg, case, n_segments=20)
+    if strategy == "finer_n":
+        return _cold(cfg, case, n_segments=FINER_N)
     if strategy == "margin_homotopy":
         return _homotopy(cfg, {"collision_margin": -0.3}, case)
     raise ValueError(f"unknown recomputation strategy {strategy!r}")
