@@ -18,6 +18,8 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
+from berth_planner_ros.planner_node import service_qos
+
 LATCHED = QoSProfile(
     depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
 )
@@ -74,7 +76,8 @@ class Graph:
         self.node.create_subscription(Odometry, "odom", self._on_odom, 50)
         self.node.create_subscription(String, "plan", self._on_plan, LATCHED)
         self.node.create_subscription(PathMsg, "plan_path", self._on_path, LATCHED)
-        self.client = self.node.create_client(Trigger, "replan")
+        # a deep queue: a storm of calls gets its answers in bursts (planner_node.service_qos)
+        self.client = self.node.create_client(Trigger, "replan", qos_profile=service_qos())
         self.executor = SingleThreadedExecutor(context=self.ctx)
         self.executor.add_node(self.node)
         self.thread = threading.Thread(target=self.executor.spin, daemon=True)

@@ -16,7 +16,7 @@ from nav_msgs.msg import Odometry
 from rosgraph import LATCHED, Graph, wait_for
 from std_msgs.msg import String
 
-from berth_msgs_json import Plan, PlanStatus, decode
+from berth_msgs_json import MessageError, Plan, PlanStatus, decode
 from berth_planner_py.planner import Planner
 from berth_planner_py.problem import PlannerOptions
 
@@ -243,7 +243,18 @@ def test_the_mock_ship_refuses_plans_it_must_not_follow(graph):
             assert wait_for(lambda w=words: w in mock.output(), 10.0), (field, mock.output())
     finally:
         graph.node.destroy_publisher(pub)
-    assert "following plan forged" not in mock.output()
-    after = [ln for ln in mock.output().splitlines() if "following plan" in ln]
-    assert after[-1] == followed[-1] if followed else not after  # the plan it had
+    # it keeps following the planner's own plans (pending ones from the replans before
+    # may still start meanwhile), never a spoiled copy
+    with graph.lock:
+        texts = list(graph.plans)  # the planner's plans, and what the tests published
+    own = set()
+    for text in texts:
+        try:
+            own.add(decode(text, Plan).plan_id)
+        except MessageError:
+            continue
+    own = {pid for pid in own if not pid.startswith("forged")}
+    after = [ln.split("following plan ")[1].split()[0] for ln in mock.output().splitlines()
+             if "following plan" in ln]  # fmt: skip
+    assert after and set(after[len(followed) :]) <= own, (after, own)
     assert mock.alive(), mock.output()

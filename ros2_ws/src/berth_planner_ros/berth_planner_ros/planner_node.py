@@ -64,6 +64,8 @@ MAX_LATE = 3.0
 #: Wall seconds ahead of the odometry the node's first plan starts when the ship is
 #: already under way (about a cold solve in the pond; x the clock rate).
 FIRST_LEAD_UNDER_WAY = 2.0
+#: Requests of 'replan' queued while the executor is busy (a solve holds the interpreter).
+SERVICE_QUEUE = 100
 STATUS_LEVELS = {"optimal": 0, "feasible": 1, "infeasible": 2, "failed": 2, "rejected": 1}
 
 
@@ -72,6 +74,17 @@ class OdomSample:
     state: tuple[float, ...]  # MMG, lab order
     stamp: float  # s, header stamp (receipt time when the header is empty)
     received: float  # s, node clock at receipt
+
+
+def service_qos() -> QoSProfile:
+    """'replan': reliable, volatile, a queue of SERVICE_QUEUE requests. The default depth
+    of 10 dropped requests of a storm while a solve held the interpreter."""
+    return QoSProfile(
+        depth=SERVICE_QUEUE,
+        history=HistoryPolicy.KEEP_LAST,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.VOLATILE,
+    )
 
 
 def latched_qos() -> QoSProfile:
@@ -249,7 +262,11 @@ class PlannerNode(LifecycleNode):
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
         ret = super().on_activate(state)  # enables the lifecycle publishers
         self._service = self.create_service(
-            Trigger, "replan", self._on_replan, callback_group=self._service_group
+            Trigger,
+            "replan",
+            self._on_replan,
+            qos_profile=service_qos(),
+            callback_group=self._service_group,
         )
         if self.replan_period > 0.0:
             # poll often: plan as soon as odometry first arrives, then every period
