@@ -366,7 +366,7 @@ class Planner:
         tf0 = float(np.clip(guess.tf, *tf_bounds))
         x0 = np.clip(tr.variables.pack(guess.X, guess.A, tf0), lbx, ubx)
         ubg = self._upper_bounds(req, tf0, guess.X, excess)
-        if not stage.band:
+        if not stage.band and "speed_band" in tr.constraints:
             ubg[tr.constraints["speed_band"].rows] = np.inf
         instance = NlpInstance(x0, P, lbx, ubx, tr.lbg, ubg, guess.warm, stage.max_iter)
 
@@ -412,7 +412,7 @@ class Planner:
             )
         g = np.asarray(tr.g_fn(outcome.x, P)).ravel()
         ubg = self._upper_bounds(req, tf, X, excess)
-        if not stage.band:
+        if not stage.band and "speed_band" in tr.constraints:
             ubg[tr.constraints["speed_band"].rows] = np.inf
         viol = tr.constraints.violations(g, tr.lbg, ubg)
         worst = max(viol, key=viol.get)

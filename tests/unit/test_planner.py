@@ -275,3 +275,17 @@ def test_a_ship_at_its_berth_is_held_there(planner):
     # a ship still approaching at speed near its berth is planned toward it as before
     moving = planner.plan(planner.request((g.x + 1.0, 0.08, g.y, 0.0, g.psi, 0.0), *wind))
     assert "holding" not in moving.reason
+
+
+def test_a_planner_without_the_band_holds_at_the_berth_too():
+    """The station-keeping plan turns the band off; a planner built without one has no
+    band rows to turn off (it raised KeyError)."""
+    from berth_planner_py.problem import SpeedBand
+
+    opts = PlannerOptions(
+        n_segments=6, codegen="off", speed_band=SpeedBand(enabled=False), max_solve_time=5.0
+    )
+    pl = Planner("A", options=opts)
+    g = pl.goal
+    res = pl.plan(pl.request((g.x + 0.1, 0.0, g.y, 0.0, g.psi, 0.0), 0.0, 0.0))
+    assert "holding at the berth" in res.reason, res.reason

@@ -5,7 +5,9 @@ physical actuator lag; the commands come from the plans on ``plan`` by time: eac
 followed from its ``stamp`` (this node's simulation time, which is what it stamps ``odom``
 with) until the next one starts (``following.schedule``: a plan that has not started yet
 is kept until then); when a plan ends with no newer one the ship takes the safe state
-(``following.safe_command``: it brakes to rest), never the last command. Publishes
+(``following.safe_command``: at rest at the plan's end its final actuators, else braking
+to rest), never simply the last command. It refuses plans ``following.check_plan``
+refuses, with a diagnostic. Publishes
 ``odom`` (pose ENU, twist FLU), ``wind`` (true wind velocity in ENU) and ``actuators``
 (sensor_msgs/JointState: the actual actuator positions in model units) at ``rate`` Hz, and
 ``plan_followed`` (the plan it follows, latched) whenever it switches plans;
@@ -202,7 +204,7 @@ class MockShipNode(Node):
             if ended and not self.stopping:
                 self.get_logger().warning(
                     f"plan {self.plan.plan_id} ended at {self.plan.end:.1f} s with no newer "
-                    "plan: braking to rest (the safe state)"
+                    "plan: taking the safe state"
                 )
             self.stopping = ended
             sim = follow_then_stop(
