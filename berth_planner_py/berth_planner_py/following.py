@@ -160,9 +160,11 @@ def safe_command(model, lim, x, wind, ended: Trajectory | None = None) -> np.nda
 def follow_then_stop(
     model, lim, x0, a0, plan: Trajectory, t0: float, n: int, dt: float, wind
 ) -> SimResult:
-    """Simulate ``n`` steps of ``dt`` [s] from ``t0`` [s] of a ship at ``x0`` (actuator
-    positions ``a0``) that follows ``plan`` and, once it has ended, takes the safe state
-    (``safe_command``, recomputed every SAFE_STEP)."""
+    """Simulate ``n`` (>= 1) steps of ``dt`` [s] from ``t0`` [s] of a ship at ``x0``
+    (actuator positions ``a0``) that follows ``plan`` and, once it has ended, takes the
+    safe state (``safe_command``, recomputed every SAFE_STEP)."""
+    if n < 1:
+        raise ValueError(f"n: at least one step, got {n}")
     t = t0 + dt * np.arange(n)
     k = int(np.searchsorted(t, plan.end, side="left"))  # steps that start before the end
     parts = []
