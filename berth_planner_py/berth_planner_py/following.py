@@ -12,6 +12,7 @@ from .acceptance import at_berth
 from .actuators import plan_command
 from .errors import InputError
 from .port import DockingPose
+from .sensing import check_actuator_range
 from .ships.model import IPSI, IU, IV, IX, IY
 from .simulate import SimResult, simulate
 from .surge import surge_actuators
@@ -52,12 +53,7 @@ def check_plan(
         )
     A = plan.actuators_for(lim.names)
     for i, name in enumerate(lim.names):
-        lo, hi = lim.phys_lo[i], lim.phys_hi[i]
-        slack = 0.01 * (hi - lo)
-        if not np.all(np.isfinite(A[i])) or A[i].min() < lo - slack or A[i].max() > hi + slack:
-            raise InputError(
-                f"actuators.{name}", f"outside its physical range [{lo:.4g}, {hi:.4g}]"
-            )
+        check_actuator_range(name, A[i], lim.phys_lo[i], lim.phys_hi[i])
     if not np.all(np.isfinite(plan.X)):
         raise InputError("states", "not finite")
     if current is not None and plan.stamp < current.stamp:

@@ -353,10 +353,17 @@ class Planner:
         guess.A[:, 0] = a0
         return guess
 
-    def _upper_bounds(self, req, tf: float, X: np.ndarray, excess: float) -> np.ndarray:
+    def _upper_bounds(
+        self, req, tf: float, X: np.ndarray, excess: float, stage: Stage
+    ) -> np.ndarray:
+        """Upper bounds of the constraint rows; the band's rows unbounded in a ``stage``
+        without the speed band."""
         tr = self.transcription
         band = self.options.speed_band
-        return constraint_upper_bounds(tr.constraints, tr.S, tr.m, req, band, self.L, tf, X, excess)
+        ubg = constraint_upper_bounds(tr.constraints, tr.S, tr.m, req, band, self.L, tf, X, excess)
+        if not stage.band and "speed_band" in tr.constraints:
+            ubg[tr.constraints["speed_band"].rows] = np.inf
+        return ubg
 
     def _solve(self, req, guess: Guess, P, a0, tf_bounds, deadline, excess, stage: Stage):
         tr, o = self.transcription, self.options
@@ -365,9 +372,7 @@ class Planner:
         )
         tf0 = float(np.clip(guess.tf, *tf_bounds))
         x0 = np.clip(tr.variables.pack(guess.X, guess.A, tf0), lbx, ubx)
-        ubg = self._upper_bounds(req, tf0, guess.X, excess)
-        if not stage.band and "speed_band" in tr.constraints:
-            ubg[tr.constraints["speed_band"].rows] = np.inf
+        ubg = self._upper_bounds(req, tf0, guess.X, excess, stage)
         instance = NlpInstance(x0, P, lbx, ubx, tr.lbg, ubg, guess.warm, stage.max_iter)
 
         def accept(x: np.ndarray) -> Checks:
@@ -411,10 +416,7 @@ class Planner:
                 self.model, self.limits, req, t, X, A
             )
         g = np.asarray(tr.g_fn(outcome.x, P)).ravel()
-        ubg = self._upper_bounds(req, tf, X, excess)
-        if not stage.band and "speed_band" in tr.constraints:
-            ubg[tr.constraints["speed_band"].rows] = np.inf
-        viol = tr.constraints.violations(g, tr.lbg, ubg)
+        viol = tr.constraints.violations(g, tr.lbg, self._upper_bounds(req, tf, X, excess, stage))
         worst = max(viol, key=viol.get)
         status, reason = plan_status(outcome, checks, f"{worst} ({viol[worst]:.3g})")
         solve_time = time.perf_counter() - t_start

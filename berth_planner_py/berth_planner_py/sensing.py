@@ -11,6 +11,8 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+import numpy as np
+
 from . import frames
 from .errors import InputError
 
@@ -120,10 +122,18 @@ def actuator_positions(
         if name not in given:
             raise InputError("actuators", f"no position for {name!r} (got {sorted(given)})")
         v = float(given[name])
-        slack = 0.01 * (hi[i] - lo[i])
-        if not math.isfinite(v) or not lo[i] - slack <= v <= hi[i] + slack:
-            raise InputError(
-                f"actuators.{name}", f"{v} is outside its range [{lo[i]:.4g}, {hi[i]:.4g}]"
-            )
+        check_actuator_range(name, [v], lo[i], hi[i])
         out.append(v)
     return out
+
+
+def check_actuator_range(name: str, values, lo: float, hi: float) -> None:
+    """InputError naming ``actuators.<name>`` unless every value is finite and inside the
+    actuator's physical range [lo, hi] (model units) within 1 % of its span."""
+    v = np.asarray(values, float)
+    slack = 0.01 * (hi - lo)
+    bad = ~np.isfinite(v) | (v < lo - slack) | (v > hi + slack)
+    if bad.any():
+        raise InputError(
+            f"actuators.{name}", f"{v[bad][0]:.6g} is outside its range [{lo:.4g}, {hi:.4g}]"
+        )

@@ -3,6 +3,8 @@ safe state of a ship without a plan (``following.safe_command``)."""
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import casadi as ca
 import numpy as np
 
@@ -42,7 +44,14 @@ def surge_actuators(model, limits, X: np.ndarray, need: np.ndarray, wind) -> np.
     K = cand.size
     Xr = np.repeat(X, K, axis=1)
     Ar = np.tile(acts(cand), (1, k))
-    out = model.forces.map(Xr.shape[1])(x=Xr, a=Ar, w=ca.DM(np.asarray(wind, float)))
+    out = _mapped_forces(model, Xr.shape[1])(x=Xr, a=Ar, w=ca.DM(np.asarray(wind, float)))
     total = sum(np.asarray(out[f]).ravel() for f in ("X_H", "X_P", "X_R", "X_A"))
     err = np.abs(total.reshape(k, K) - np.asarray(need, float)[:, None])
     return acts(cand[np.argmin(err, axis=1)])
+
+
+@lru_cache(maxsize=16)
+def _mapped_forces(model, n: int) -> ca.Function:
+    """The model's force function mapped over ``n`` states, built once per (model, n):
+    the safe state asks for it at every step of a follower."""
+    return model.forces.map(n)

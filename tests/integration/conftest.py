@@ -8,6 +8,7 @@ written outside tmp. ``ros_env`` hands the same environment to subprocesses.
 
 from __future__ import annotations
 
+import atexit
 import os
 import random
 import shutil
@@ -41,11 +42,11 @@ os.environ.update(
 )
 
 
-def pytest_sessionfinish(session, exitstatus):
-    shutil.rmtree(_ROS_TMP, ignore_errors=True)
+# the temporary ROS home goes when the test process ends
+atexit.register(shutil.rmtree, _ROS_TMP, ignore_errors=True)
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def ros_env() -> dict[str, str]:
     """Environment for subprocesses that use ROS: the loopback settings of this run."""
     env = dict(os.environ)
@@ -55,11 +56,11 @@ def ros_env() -> dict[str, str]:
     return env
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def venv_bin() -> Path:
     return VENV_BIN
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def repo_root() -> Path:
     return REPO

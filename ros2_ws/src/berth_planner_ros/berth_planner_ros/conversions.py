@@ -7,6 +7,7 @@ import math
 from collections.abc import Sequence
 
 from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from nav_msgs.msg import Odometry, Path
 from sensor_msgs.msg import JointState
@@ -200,3 +201,17 @@ def actuators_to_msg(names: Sequence[str], positions, stamp: float) -> JointStat
 def msg_to_actuators(msg: JointState, wanted: Sequence[str], lo, hi) -> list[float]:
     """The positions of ``wanted`` from a JointState (``sensing.actuator_positions``)."""
     return sensing.actuator_positions(list(msg.name), list(msg.position), wanted, lo, hi)
+
+
+def diagnostic(
+    name: str, hardware_id: str, level: int, message: str, values: dict, stamp: Time
+) -> DiagnosticArray:
+    """One DiagnosticStatus (``level`` 0 OK, 1 WARN, 2 ERROR; ``values`` str -> str) in a
+    DiagnosticArray stamped ``stamp``."""
+    arr = DiagnosticArray()
+    arr.header.stamp = stamp
+    d = DiagnosticStatus(level=bytes([level]), name=name, message=message)
+    d.hardware_id = hardware_id
+    d.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+    arr.status = [d]
+    return arr

@@ -23,7 +23,7 @@ import math
 import sys
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
@@ -169,13 +169,11 @@ class MockShipNode(Node):
         """Log a refused plan and report it on ``diagnostics`` (WARN, ``mock_ship: plan``)."""
         self.refused += 1
         self.get_logger().warning(text)
-        arr = DiagnosticArray()
-        arr.header.stamp = conv.sec_to_stamp(self.t_sim)
-        d = DiagnosticStatus(level=DiagnosticStatus.WARN, name="mock_ship: plan", message=text)
-        d.hardware_id = f"ship {self.ship}"
-        d.values = [KeyValue(key="refused", value=str(self.refused))]
-        arr.status = [d]
-        self.diag_pub.publish(arr)
+        values = {"refused": self.refused}
+        stamp = conv.sec_to_stamp(self.t_sim)
+        self.diag_pub.publish(
+            conv.diagnostic("mock_ship: plan", f"ship {self.ship}", 1, text, values, stamp)
+        )
 
     def _follow(self, plan: Trajectory) -> None:
         """Follow ``plan`` from now on, and say so on ``plan_followed``."""

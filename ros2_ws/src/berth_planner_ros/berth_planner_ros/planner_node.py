@@ -28,7 +28,7 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from nav_msgs.msg import Odometry, Path
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
@@ -402,16 +402,18 @@ class PlannerNode(LifecycleNode):
         self.get_logger().warning(f"refusing a message on '{topic}': {reason}")
         if self.planner is None or not self.diag_pub.is_activated:
             return
-        arr = DiagnosticArray()
-        arr.header.stamp = self.get_clock().now().to_msg()
-        d = DiagnosticStatus()
-        d.level = DiagnosticStatus.WARN
-        d.name = f"berth_planner: {topic}"
-        d.hardware_id = f"ship {self.ship}"
-        d.message = f"refused: {reason}"
-        d.values = [KeyValue(key="refused", value=str(self._refusals[topic]))]
-        arr.status = [d]
-        self.diag_pub.publish(arr)
+        values = {"refused": self._refusals[topic]}
+        stamp = self.get_clock().now().to_msg()
+        self.diag_pub.publish(
+            conv.diagnostic(
+                f"berth_planner: {topic}",
+                f"ship {self.ship}",
+                1,
+                f"refused: {reason}",
+                values,
+                stamp,
+            )
+        )
 
     def _on_wind(self, msg) -> None:
         wind = conv.wind_msg_to_mmg(msg)
@@ -688,13 +690,6 @@ class PlannerNode(LifecycleNode):
     def _diagnose(self, st: PlanStatus) -> None:
         if self.planner is None or self._closing:  # cleaned up or gone: no publisher left
             return
-        arr = DiagnosticArray()
-        arr.header.stamp = self.get_clock().now().to_msg()
-        d = DiagnosticStatus()
-        d.level = bytes([STATUS_LEVELS.get(st.status, 2)])
-        d.name = "berth_planner: plan"
-        d.hardware_id = f"ship {self.ship}"
-        d.message = f"{st.status}: {st.reason}"
         last = self._last_valid
         values = {
             "status": st.status,
@@ -705,9 +700,14 @@ class PlannerNode(LifecycleNode):
             "replans": str(self.replans),
             "last_valid_plan": "" if last is None else last.plan_id,
         }
-        d.values = [KeyValue(key=k, value=v) for k, v in values.items()]
-        arr.status = [d]
-        self.diag_pub.publish(arr)
+        level = STATUS_LEVELS.get(st.status, 2)
+        message = f"{st.status}: {st.reason}"
+        stamp = self.get_clock().now().to_msg()
+        self.diag_pub.publish(
+            conv.diagnostic(
+                "berth_planner: plan", f"ship {self.ship}", level, message, values, stamp
+            )
+        )
 
 
 def main(args=None) -> int:
