@@ -7,7 +7,7 @@ FROM ros:jazzy
 SHELL ["/bin/bash", "-o", "pipefail", "-c"]
 
 RUN apt-get update \
-    && apt-get install -y --no-install-recommends python3-venv python3-pip \
+    && apt-get install -y --no-install-recommends python3-venv python3-pip ros-jazzy-sros2 \
     && rm -rf /var/lib/apt/lists/*
 
 WORKDIR /opt/berth_planner
@@ -34,4 +34,8 @@ RUN source /opt/ros/jazzy/setup.bash \
 ENV ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST \
     FASTRTPS_DEFAULT_PROFILES_FILE=/opt/berth_planner/ros2_ws/src/berth_planner_ros/config/fastdds_localhost.xml
 
+# SROS2 (docs/ros_interface.md, "SROS2 enclaves"): the policy and the keystore script are
+# installed to ros2_ws/install/berth_planner_ros/share/berth_planner_ros/security/; make the
+# keystore when the container starts (never bake private keys into the image), e.g.
+#   ros2_ws/src/berth_planner_ros/security/make_keystore.sh /keystore
 CMD ["bash", "-c", "source /opt/ros/jazzy/setup.bash && source ros2_ws/install/setup.bash && berth-planner demo --out /tmp/demo"]

@@ -50,6 +50,7 @@ __all__ = [
     "Plan",
     "PlanStatus",
     "Record",
+    "Signature",
     "SolverInfo",
     "States",
     "Wind",
@@ -374,6 +375,21 @@ class Checks(Record):
     )
 
 
+@dataclass(frozen=True, kw_only=True)
+class Signature(Record):
+    """Who made a plan, and proof of it (docs/ros_interface.md, "Signed plans").
+
+    value is the Ed25519 signature of the plan's canonical JSON (keys sorted, compact,
+    ASCII) with this block's ``value`` left out, so key_id and sequence are signed too.
+    """
+
+    key_id: str = _field(_NAME, "id of the signing key: 16 hex digits of SHA-256 of its raw bytes")
+    sequence: int = _field(
+        Integer(minimum=0), "increases with every plan the key signs (replays repeat one)"
+    )
+    value: str = _field(_NAME, "the signature, base64 (RFC 4648)")
+
+
 def _plan_statuses_doc() -> str:
     return " | ".join(PLAN_STATUSES)
 
@@ -423,6 +439,9 @@ class Plan(Message):
     checks: Checks = _field(Struct(Checks), "verification results")
     problem: dict[str, Any] = _field(
         FreeObject(PROBLEM_KEYS), "the problem that was solved (free JSON content)"
+    )
+    signature: Signature | None = _field(
+        Struct(Signature), "the planner's signature; absent on an unsigned plan", optional=True
     )
 
     @property

@@ -308,6 +308,15 @@ def cmd_deadlines(args) -> int:
     return 0
 
 
+def cmd_keygen(args) -> int:
+    from .signing import load_signer, write_key_pair
+
+    private, public = write_key_pair(args.out)
+    print(f"key {load_signer(private).key_id}: {private} (private, 0600), {public}")
+    print("planner: -p signing_key:=PRIVATE   follower: -p trusted_keys:=PUBLIC")
+    return 0
+
+
 def cmd_bench(args) -> int:
     from .problem import PlannerOptions
     from .studies.bench import run_bench
@@ -597,6 +606,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--budgets", default="0.1,0.3,2,15", help="[s] comma-separated budgets")
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_deadlines)
+
+    p = sub.add_parser("keygen", help="a key pair for signed plans (docs/ros_interface.md)")
+    p.add_argument("--out", required=True, help="directory of the two PEM files")
+    p.set_defaults(func=cmd_keygen)
 
     p = sub.add_parser("bench", help="planner timings (cold, warm, against N)")
     p.add_argument("--ship", default="A")

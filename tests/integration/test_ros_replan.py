@@ -2,7 +2,9 @@
 
 Order matters (the module shares one planner process): first the planner alone, to check the
 rejections that need no solve (no odometry, NaN, outside the port, stale), then the mock ship
-joins and a real replan runs while odometry keeps flowing.
+joins and a real replan runs while odometry keeps flowing. The planner signs its plans and
+the mock ship trusts only its key (docs/ros_interface.md, "Signed plans"); the test node is
+the third participant that publishes spoiled and forged plans.
 """
 
 from __future__ import annotations
@@ -16,9 +18,10 @@ from nav_msgs.msg import Odometry
 from rosgraph import LATCHED, Graph, wait_for
 from std_msgs.msg import String
 
-from berth_msgs_json import MessageError, Plan, PlanStatus, decode
+from berth_msgs_json import MessageError, Plan, PlanStatus, decode, encode
 from berth_planner_py.planner import Planner
 from berth_planner_py.problem import PlannerOptions
+from berth_planner_py.signing import load_signer, write_key_pair
 
 CLOSE_START = [14.0, 0.2, -2.0, 0.0, 3.14159, 0.0]  # ~17 m from the default goal
 N_SEGMENTS = 20
@@ -34,8 +37,14 @@ def graph(ros_env, venv_bin, tmp_path_factory):
     # machine), so that the node's own build is a cache hit and the timeouts below hold
     Planner("A", options=PlannerOptions(n_segments=N_SEGMENTS)).prepare()
     g = Graph(ros_env, venv_bin, tmp_path_factory.mktemp("ros_logs"))
+    g.keys = write_key_pair(tmp_path_factory.mktemp("planner_keys"))
     try:
-        g.start("planner", "berth-planner-node", f"n_segments:={N_SEGMENTS}")
+        g.start(
+            "planner",
+            "berth-planner-node",
+            f"n_segments:={N_SEGMENTS}",
+            f"signing_key:={g.keys[0]}",
+        )
         yield g
     finally:
         logs = {name: p.output()[-3000:] for name, p in g.procs.items()}
@@ -108,6 +117,7 @@ def test_replan_plans_while_odometry_flows(graph):
         "rate:=10.0",
         "wind_speed:=0.3",
         "wind_direction:=0.5",
+        f"trusted_keys:={graph.keys[1]}",
     )
     assert wait_for(lambda: graph.odom_count() >= 5, 30.0), mock.output()
 
@@ -145,6 +155,7 @@ def test_replan_plans_while_odometry_flows(graph):
     assert len(plan.t) == N_SEGMENTS + 1
     assert plan.wind.speed == pytest.approx(0.3) and plan.wind.direction == pytest.approx(0.5)
     assert plan.states.x[0] < CLOSE_START[0] + 1.0  # planned from the ship's odometry
+    assert plan.signature is not None  # signed with the planner's key
 
     assert wait_for(lambda: bool(graph.paths), 10.0), "no Path arrived on 'plan_path'"
     with graph.lock:
@@ -217,10 +228,32 @@ def test_a_replan_storm_gets_every_call_answered_at_once(graph):
     assert graph.procs["planner"].alive()
 
 
+def _planner_plans(graph) -> list[Plan]:
+    """The plans the planner published (the test node's own publications left out)."""
+    out = []
+    with graph.lock:
+        texts = list(graph.plans)
+    for text in texts:
+        try:
+            plan = decode(text, Plan)
+        except MessageError:
+            continue
+        if not plan.plan_id.startswith("forged"):
+            out.append(plan)
+    return out
+
+
+def _followed(mock) -> list[str]:
+    """Ids of the plans the mock ship followed, in order."""
+    lines = mock.output().splitlines()
+    return [ln.split("following plan ")[1].split()[0] for ln in lines if "following plan" in ln]
+
+
 def test_the_mock_ship_refuses_plans_it_must_not_follow(graph):
-    """Copies of the planner's latest plan, each spoiled one way, published on 'plan' by a
-    third participant: the mock ship refuses each naming the field (docs/ros_interface.md,
-    "Plans a follower refuses") and keeps following the plan it had."""
+    """Copies of the planner's latest plan, each spoiled one way and signed again with the
+    planner's own key, published on 'plan' by a third participant: the mock ship refuses
+    each naming the field (docs/ros_interface.md, "Plans a follower refuses") and keeps
+    following the plan it had. A valid signature does not make a bad plan good."""
     mock = graph.procs.get("mock_ship")
     if mock is None or not mock.alive():
         pytest.skip("mock ship not running (previous test failed)")
@@ -234,27 +267,76 @@ def test_the_mock_ship_refuses_plans_it_must_not_follow(graph):
         "stamp": {"stamp": base["stamp"] - 100.0},  # a copy stamped in the past
         "states": {"states": {**base["states"], "x": [v + 100.0 for v in base["states"]["x"]]}},
     }
+    signer = load_signer(graph.keys[0])
     pub = graph.node.create_publisher(String, "plan", LATCHED)
     try:
         assert wait_for(lambda: pub.get_subscription_count() >= 2, 10.0)
         for k, (field, change) in enumerate(spoiled.items()):
-            pub.publish(String(data=json.dumps({**base, **change, "plan_id": f"forged{k}"})))
+            plan = Plan.from_dict({**base, **change, "plan_id": f"forged{k}"})
+            pub.publish(String(data=encode(signer.sign(plan))))
             words = f"ignoring plan forged{k}: {field}:"
             assert wait_for(lambda w=words: w in mock.output(), 10.0), (field, mock.output())
     finally:
         graph.node.destroy_publisher(pub)
     # it keeps following the planner's own plans (pending ones from the replans before
     # may still start meanwhile), never a spoiled copy
-    with graph.lock:
-        texts = list(graph.plans)  # the planner's plans, and what the tests published
-    own = set()
-    for text in texts:
-        try:
-            own.add(decode(text, Plan).plan_id)
-        except MessageError:
-            continue
-    own = {pid for pid in own if not pid.startswith("forged")}
-    after = [ln.split("following plan ")[1].split()[0] for ln in mock.output().splitlines()
-             if "following plan" in ln]  # fmt: skip
+    own = {plan.plan_id for plan in _planner_plans(graph)}
+    after = _followed(mock)
     assert after and set(after[len(followed) :]) <= own, (after, own)
     assert mock.alive(), mock.output()
+
+
+def test_only_plans_signed_by_the_planner_steer_the_ship(graph, tmp_path):
+    """A third participant publishes on 'plan' an unsigned plan, one signed by a key the
+    ship does not trust, a signed plan altered after signing, and a replay of the planner's
+    own latest plan: the mock ship refuses each for its signature and keeps its plan; the
+    planner's next plan is still taken. No RTPS packet leaves loopback meanwhile (where
+    this machine lets the test capture)."""
+    import contextlib
+
+    from netcapture import RtpsCapture, can_capture
+
+    mock = graph.procs.get("mock_ship")
+    if mock is None or not mock.alive():
+        pytest.skip("mock ship not running (previous test failed)")
+    genuine = _planner_plans(graph)[-1]
+    base = genuine.to_dict()
+    unsigned = {k: v for k, v in base.items() if k != "signature"}
+    forger = load_signer(write_key_pair(tmp_path / "forger")[0])
+    tampered = {**base, "commands": {**base["commands"], "n_bt": [20.0] * genuine.n_segments}}
+    forged = {
+        "forged_unsigned": (json.dumps({**unsigned, "plan_id": "forged_unsigned"}), "not signed"),
+        "forged_key": (
+            encode(forger.sign(Plan.from_dict({**unsigned, "plan_id": "forged_key"}))),
+            "not a trusted key",
+        ),
+        "forged_altered": (
+            json.dumps({**tampered, "plan_id": "forged_altered"}),
+            "does not match the plan's content",
+        ),
+        genuine.plan_id: (encode(genuine), "a replay"),
+    }
+    followed = _followed(mock)
+    capture = RtpsCapture() if can_capture() else contextlib.nullcontext()
+    pub = graph.node.create_publisher(String, "plan", LATCHED)
+    with capture as cap:
+        try:
+            assert wait_for(lambda: pub.get_subscription_count() >= 2, 10.0)
+            for plan_id, (text, why) in forged.items():
+                pub.publish(String(data=text))
+                words = f"ignoring plan {plan_id}: signature: "
+                found = wait_for(lambda w=words: w in mock.output(), 10.0)
+                line = [ln for ln in mock.output().splitlines() if words in ln]
+                assert found and why in line[-1], (plan_id, mock.output()[-2000:])
+        finally:
+            graph.node.destroy_publisher(pub)
+        resp, _ = graph.replan(SOLVE_TIMEOUT)  # the planner's next plan still steers
+        st = _status(resp)
+    assert resp.success, st
+    taken = (f"following plan {st.plan_id}", f"plan {st.plan_id} starts in")
+    assert wait_for(lambda: any(w in mock.output() for w in taken), 10.0), mock.output()
+    own = {plan.plan_id for plan in _planner_plans(graph)}
+    assert set(_followed(mock)[len(followed) :]) <= own
+    assert mock.alive(), mock.output()
+    if cap is not None:
+        assert cap.interfaces and cap.rtps == 0, (cap.interfaces, cap.rtps, cap.frames)

@@ -35,6 +35,7 @@ from berth_planner_py.errors import InputError
 from berth_planner_py.plan_message import from_message
 from berth_planner_py.planner import Planner
 from berth_planner_py.problem import PlannerOptions
+from berth_planner_py.signing import PRIVATE_KEY_FILE, PUBLIC_KEY_FILE, write_key_pair
 from berth_planner_py.studies.cases import PAPER_CASES
 from berth_planner_py.studies.harbour_cases import scenario
 from berth_planner_py.trajectory import Trajectory
@@ -216,6 +217,15 @@ class _Outage:
             log(f"fault: planner started again after {self.duration:g} s")
 
 
+def demo_keys(directory: Path) -> tuple[Path, Path]:
+    """The demo's key pair (private, public) in ``directory``, made on first use: the
+    planner signs its plans, the mock ship takes only plans signed with it."""
+    private, public = directory / PRIVATE_KEY_FILE, directory / PUBLIC_KEY_FILE
+    if private.is_file() and public.is_file():
+        return private, public
+    return write_key_pair(directory)
+
+
 def _stop(procs: dict[str, subprocess.Popen]) -> None:
     for p in procs.values():
         if p.poll() is None:
@@ -278,6 +288,7 @@ def run_demo(
         os.environ.setdefault("FASTDDS_DEFAULT_PROFILES_FILE", str(profile))
         os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(profile))
     out.mkdir(parents=True, exist_ok=True)
+    signing_key, trusted_keys = demo_keys(out / "keys")
     # build (or load from the compiled cache) the node's NLP here first: the planner node's
     # own build is then a cache hit, and the port/domain are at hand for the summary
     options = PlannerOptions(n_segments=n_segments)
@@ -306,6 +317,7 @@ def run_demo(
             *_param("publish_clock", sim_clock),
             *_param("noise", noise),
             *_param("model_mismatch", float(model_mismatch)),
+            *_param("trusted_keys", str(trusted_keys)),
         ],
         "planner": [
             _executable("berth-planner-node"),
@@ -315,6 +327,7 @@ def run_demo(
             *_param("n_segments", int(n_segments)),
             *_param("use_sim_time", sim_clock),
             *_param("replan_period", float(replan_period)),
+            *_param("signing_key", str(signing_key)),
         ],
     }
     bag = BagWriter(out / "run.mcap")

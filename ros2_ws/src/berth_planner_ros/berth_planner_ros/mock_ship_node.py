@@ -7,10 +7,12 @@ with) until the next one starts (``following.schedule``: a plan that has not sta
 is kept until then); when a plan ends with no newer one the ship takes the safe state
 (``following.safe_command``: at rest at the plan's end its final actuators, else braking
 to rest), never simply the last command. It refuses plans ``following.check_plan``
-refuses, with a diagnostic. Publishes
+refuses, with a diagnostic; with ``trusted_keys`` it takes only plans signed by one of
+those keys, each key's sequence numbers increasing (``signing.PlanVerifier``). Publishes
 ``odom`` (pose ENU, twist FLU), ``wind`` (true wind velocity in ENU) and ``actuators``
 (sensor_msgs/JointState: the actual actuator positions in model units) at ``rate`` Hz, and
-``plan_followed`` (the plan it follows, latched) whenever it switches plans;
+``plan_followed`` (the plan it follows as it was received, latched) whenever it switches
+plans;
 ``noise`` adds Gaussian measurement noise to the published odometry (the ship itself is
 not disturbed). With
 ``publish_clock`` it is the clock source (``/clock``, simulation time) for nodes running
@@ -31,11 +33,12 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
-from berth_msgs_json import MessageError, Plan, decode, encode
+from berth_msgs_json import MessageError, Plan, decode
 from berth_planner_py.errors import InputError
 from berth_planner_py.following import check_plan, follow_then_stop, schedule
-from berth_planner_py.plan_message import from_message, to_message
+from berth_planner_py.plan_message import from_message
 from berth_planner_py.ships import build_model
+from berth_planner_py.signing import PlanVerifier, load_verifier
 from berth_planner_py.simulate import limits, simulate
 from berth_planner_py.trajectory import Trajectory
 
@@ -104,9 +107,16 @@ class MockShipNode(Node):
         self.noise_rng = np.random.default_rng(p("noise_seed", 0, "seed of the noise"))
         self.map_frame = p("map_frame", "map", "ENU frame of odom and wind")
         self.base_frame = p("base_frame", "base_link", "FLU body frame of odom")
+        trusted = p(
+            "trusted_keys",
+            "",
+            "PEM file of the Ed25519 public keys whose signed plans are taken "
+            "(docs/ros_interface.md, 'Signed plans'); '' = any plan, signed or not",
+        )
         if len(start) != 6 or not all(math.isfinite(s) for s in start):
             raise ValueError(f"initial_state must be 6 finite numbers, got {list(start)}")
         self.noise = noise_sigmas(noise)
+        self.verifier: PlanVerifier | None = load_verifier(trusted) if trusted else None
         if self.rate <= 0.0 or self.time_scale <= 0.0:
             raise ValueError("rate and time_scale must be > 0")
 
@@ -120,6 +130,7 @@ class MockShipNode(Node):
         self.hold = self.a.copy()
         self.stopping = False  # in the safe state: the plan it followed has ended
         self.plan: Trajectory | None = None
+        self.texts: dict[str, str] = {}  # the JSON received, of the plan and pending ones
         # plans that start later (ascending stamps), each followed from its stamp on
         self.pending: list[Trajectory] = []
         dt_sim = self.time_scale / self.rate
@@ -141,18 +152,25 @@ class MockShipNode(Node):
             f"ship {self.ship} at {list(start)}, wind "
             f"{self.wind_speed} m/s from {self.wind_direction} rad"
         )
+        if self.verifier is None:
+            self.get_logger().warning("trusted_keys is '': any plan on 'plan' steers this ship")
 
     def _on_plan(self, msg: String) -> None:
         try:
-            plan = from_message(decode(msg.data, Plan))
+            message = decode(msg.data, Plan)
         except MessageError as exc:
             self._refuse(f"ignoring a malformed plan ({exc}); keeping the previous one")
             return
         try:
+            signed = self.verifier.check(message) if self.verifier is not None else None
+            plan = from_message(message)
             check_plan(plan, self.model.name, self.lim, self.x, self.t_sim, self.plan, self.L)
         except InputError as exc:
-            self._refuse(f"ignoring plan {plan.plan_id}: {exc}; keeping the previous one")
+            self._refuse(f"ignoring plan {message.plan_id}: {exc}; keeping the previous one")
             return
+        if signed is not None:
+            self.verifier.accept(*signed)
+        self.texts[plan.plan_id] = msg.data
         if plan.stamp > self.t_sim:  # planned for a future instant: switch then
             # a pending plan that starts earlier is still followed until this one starts:
             # the planner predicted this plan's start state along it
@@ -178,7 +196,9 @@ class MockShipNode(Node):
     def _follow(self, plan: Trajectory) -> None:
         """Follow ``plan`` from now on, and say so on ``plan_followed``."""
         self.plan = plan
-        self.followed_pub.publish(String(data=encode(to_message(plan))))
+        self.followed_pub.publish(String(data=self.texts[plan.plan_id]))
+        keep = {p.plan_id for p in self.pending} | {plan.plan_id}
+        self.texts = {k: v for k, v in self.texts.items() if k in keep}
         self.get_logger().info(f"following plan {plan.plan_id} (tf={plan.tf:.1f} s)")
 
     def _step(self) -> None:

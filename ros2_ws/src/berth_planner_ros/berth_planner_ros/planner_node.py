@@ -4,7 +4,8 @@ Subscribes ``odom`` (nav_msgs/Odometry, ENU/FLU, in ``map_frame``; implausible m
 refused, ``sensing``), ``wind`` (geometry_msgs/Vector3Stamped, true wind velocity in ENU),
 ``actuators`` (sensor_msgs/JointState, the ship's actuator positions) and ``plan_followed``
 (the plan the ship follows: a node restarted mid-approach plans on from both) and
-``berth_goal``; serves ``replan`` (std_srvs/Trigger,
+``berth_goal``; with ``signing_key`` every plan is signed (``signing``) and a followed plan
+is taken only with this key's signature; serves ``replan`` (std_srvs/Trigger,
 answer: JSON PlanStatus in ``response.message``); publishes ``plan`` (std_msgs/String JSON
 Plan, reliable + transient-local, depth 1), ``plan_path`` (nav_msgs/Path, ENU) and
 ``diagnostics``.
@@ -50,6 +51,7 @@ from berth_planner_py.port import DockingPose, default_port
 from berth_planner_py.port_geojson import load_port
 from berth_planner_py.problem import PlannerOptions
 from berth_planner_py.sensing import ShipClock
+from berth_planner_py.signing import PlanSigner, load_signer, verifier_of
 from berth_planner_py.trajectory import PlanResult, Trajectory, WarmStart
 
 from . import conversions as conv
@@ -168,7 +170,14 @@ class PlannerNode(LifecycleNode):
             "wall x the clock rate while it runs (e.g. a planner restarted mid-approach)",
             (-1.0, 3600.0),
         )
+        self.signing_key = p(
+            "signing_key",
+            "",
+            "Ed25519 private key PEM file: plans are signed with it (docs/ros_interface.md, "
+            "'Signed plans'); '' = unsigned plans",
+        )
         self.planner: Planner | None = None
+        self._signer: PlanSigner | None = None
         # the plans published, as a follower switches between them (following.schedule)
         self._published: list[Trajectory] = []
         self._last_valid: Trajectory | None = None  # the plan the ship follows
@@ -227,12 +236,16 @@ class PlannerNode(LifecycleNode):
             )
             port = load_port(self.port_file) if self.port_file else default_port()
             goal = port.berth(self.berth or None).pose
+            signer = load_signer(self.signing_key) if self.signing_key else None
             planner = Planner(ship=self.ship, port=port, options=options, goal=goal)
             t = planner.prepare()
         except Exception as exc:  # a bad ship name or options: stay unconfigured, say why
             self.get_logger().error(f"configure failed: {exc}")
             return TransitionCallbackReturn.FAILURE
         self.planner = planner
+        self._signer = signer
+        if signer is None:
+            self.get_logger().warning("plans are not signed: any participant could steer")
         self.get_logger().info(
             f"NLP for ship {self.ship} in port {planner.port.name!r} with N={self.n_segments} "
             f"built in {t:.1f} s"
@@ -278,7 +291,7 @@ class PlannerNode(LifecycleNode):
             )
         self._publish_markers()
         if self._last_valid is not None:  # re-activated: the last valid plan is still the plan
-            self.plan_pub.publish(String(data=encode(to_message(self._last_valid))))
+            self.plan_pub.publish(String(data=self._plan_text(self._last_valid)))
         self.get_logger().info(
             "active: serving 'replan'"
             + (f", replanning every {self.replan_period:g} s" if self._timer is not None else "")
@@ -375,7 +388,10 @@ class PlannerNode(LifecycleNode):
         if pl is None:
             return
         try:
-            plan = from_message(decode(msg.data, Plan))
+            message = decode(msg.data, Plan)
+            if self._signer is not None:  # only a plan of our key (e.g. before a restart)
+                verifier_of(self._signer).check(message)
+            plan = from_message(message)
             if set(plan.actuator_names) != set(pl.limits.names):
                 raise InputError(
                     "actuator_names", f"{sorted(plan.actuator_names)} are not {pl.limits.names}"
@@ -631,6 +647,11 @@ class PlannerNode(LifecycleNode):
         x, a = predict(pl.model, pl.limits, odom.state, odom.stamp, lead, plans, hold, wind)
         return pl.request(x, wind[0], wind[1], stamp=odom.stamp + lead, start_actuators=a), lead
 
+    def _plan_text(self, traj: Trajectory) -> str:
+        """The JSON of ``traj``'s Plan message, signed with ``signing_key`` if given."""
+        msg = to_message(traj)
+        return encode(msg if self._signer is None else self._signer.sign(msg))
+
     def ship_actuators(self) -> np.ndarray:
         """The actuator positions the ship last reported on ``actuators`` (model units),
         if within ``stale_odom_timeout``; else neutral (as a mock ship starts)."""
@@ -654,7 +675,7 @@ class PlannerNode(LifecycleNode):
         traj = res.trajectory
         if res.ok and traj is not None:
             try:
-                text = encode(to_message(traj))
+                text = self._plan_text(traj)
             except MessageError as exc:
                 status, reason = "failed", f"plan did not validate: {exc}"
             else:

@@ -13,7 +13,8 @@ berth_planner:
     map_frame: "map"
     stale_odom_timeout: 2.0   # s (node clock) after which odometry counts as stale
     lead_time: -1.0           # s a plan starts after its odometry; < 0: 1.3 x recent solves
-    first_lead_time: 0.0      # s, lead of the first plan when lead_time < 0
+    first_lead_time: -1.0     # s, lead of the first plan when lead_time < 0; < 0: automatic
+    signing_key: ""           # Ed25519 private key PEM; "" = plans go out unsigned
 
 mock_ship:
   ros__parameters:
@@ -29,3 +30,4 @@ mock_ship:
     noise_seed: 0
     map_frame: "map"
     base_frame: "base_link"
+    trusted_keys: ""          # PEM file of the public keys whose signed plans steer; "" = any plan
