@@ -134,9 +134,13 @@ def _read_warm_start(path: str, planner):
     from .trajectory import WarmStart
 
     try:
-        traj = from_plan_dict(json.loads(Path(path).read_text()))
-    except (OSError, json.JSONDecodeError, MessageError) as exc:
-        raise InputError("warm_start", f"cannot read {path}: {exc}") from None
+        text = Path(path).read_text()
+    except OSError as exc:
+        raise InputError("warm_start", f"cannot read {path}: {exc.strerror or exc}") from None
+    try:
+        traj = from_plan_dict(json.loads(text))
+    except (json.JSONDecodeError, MessageError) as exc:
+        raise InputError("warm_start", f"{path} is not a Plan: {exc}") from None
     n = planner.options.n_segments
     if set(traj.actuator_names) != set(planner.limits.names) or traj.X.shape[1] != n + 1:
         raise InputError("warm_start", "not a Plan of this ship with the same n_segments")
@@ -305,6 +309,26 @@ def cmd_deadlines(args) -> int:
                 f"{r['overshoot_max']:10.3f} {r['within_10_percent']:7.2f}"
             )
     print(f"-> {args.out}")
+    return 0
+
+
+def cmd_soak(args) -> int:
+    try:
+        from berth_planner_ros.soak import run_soak
+    except ImportError as exc:
+        raise InputError("ros", f"the soak needs rclpy and berth_planner_ros ({exc})") from None
+    print(
+        f"soak: {args.replans} consecutive replans through the planner node, ship "
+        f"{args.ship}, paper case {args.case}, mock ship at time scale {args.time_scale:g}"
+    )
+    doc = run_soak(Path(args.out), args.replans, args.every, args.time_scale, args.case, args.ship)
+    s = doc["summary"]
+    print(
+        f"after {s['warmup_replans']} replans of warm-up: RSS {s['rss_growth_percent']:+.1f} % "
+        f"({s['rss_growth_kib_per_replan']:+.1f} KiB/replan), fds {s['fd_growth']:+d}, "
+        f"threads {s['thread_growth']:+d}, solve-time slope "
+        f"{s['solve_slope_ms_per_100']} ms/100 replans; {s['statuses']} -> {args.out}/soak.json"
+    )
     return 0
 
 
@@ -606,6 +630,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--budgets", default="0.1,0.3,2,15", help="[s] comma-separated budgets")
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_deadlines)
+
+    p = sub.add_parser("soak", help="benchmark: consecutive replans through the planner node (ROS)")
+    p.add_argument("--ship", default="A")
+    p.add_argument("--case", type=int, default=6, help="paper case the ship starts from")
+    p.add_argument("--replans", type=int, default=1000)
+    p.add_argument("--every", type=int, default=50, help="replans between samples")
+    p.add_argument("--time-scale", type=float, default=5.0, help="of the mock ship")
+    p.add_argument("--out", required=True, help="directory: soak.json, logs/, keys/")
+    p.set_defaults(func=cmd_soak)
 
     p = sub.add_parser("keygen", help="a key pair for signed plans (docs/ros_interface.md)")
     p.add_argument("--out", required=True, help="directory of the two PEM files")

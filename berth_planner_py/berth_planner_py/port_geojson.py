@@ -73,9 +73,11 @@ def load_port(path: str | Path, name: str | None = None) -> Port:
     try:
         obj = json.loads(p.read_text(encoding="utf-8"))
     except OSError as e:
-        raise PortError(f"{p}: cannot read ({e.strerror or e})") from e
+        raise InputError("port", f"{p}: cannot read ({e.strerror or e})") from e
     except json.JSONDecodeError as e:
-        raise PortError(f"{p}: not valid JSON (line {e.lineno}, column {e.colno}: {e.msg})") from e
+        raise InputError(
+            "port", f"{p}: not valid JSON (line {e.lineno}, column {e.colno}: {e.msg})"
+        ) from e
     return port_from_geojson(obj, name=name, source=str(p))
 
 

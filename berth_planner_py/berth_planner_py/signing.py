@@ -110,8 +110,9 @@ class PlanSigner:
 def load_signer(path: str | Path) -> PlanSigner:
     """The signer of the Ed25519 private key in PEM file ``path`` (InputError
     ``signing_key`` naming the reason when it is unreadable or not such a key)."""
+    pem = _read(path, "signing_key")
     try:
-        key = serialization.load_pem_private_key(_read(path, "signing_key"), password=None)
+        key = serialization.load_pem_private_key(pem, password=None)
     except (ValueError, TypeError) as exc:
         raise InputError("signing_key", f"{path} is not an unencrypted PEM key: {exc}") from None
     if not isinstance(key, Ed25519PrivateKey):

@@ -1,7 +1,6 @@
-"""The planner node refuses odometry, berth goals and actuator reports it cannot trust
-(docs/ros_interface.md, "Odometry and actuator feedback the planner refuses"): the refused
-message changes nothing (the last good odometry, the ship-clock rate, the goal) and is
-counted; a restarted planner starts its plans from the ship's reported actuators."""
+"""The planner node's feedback beyond single bad messages (those: test_bad_inputs.py): a
+restarted ship clock replaces the old one, a restarted planner starts its plans from the
+ship's reported actuators, and a node destroyed during a solve ends it quietly."""
 
 from __future__ import annotations
 
@@ -10,7 +9,6 @@ import math
 import numpy as np
 import pytest
 import rclpy
-from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 from rclpy.lifecycle import TransitionCallbackReturn
 from sensor_msgs.msg import JointState
@@ -42,32 +40,6 @@ def node():
         rclpy.shutdown()
 
 
-BAD_ODOMETRY = {
-    "zero quaternion": (odom(100.5, q=(0.0, 0.0, 0.0, 0.0)), "pose.orientation"),
-    "non-planar quaternion": (odom(100.5, q=(0.5, 0.5, 0.5, 0.5)), "pose.orientation"),
-    "non-normalised quaternion": (odom(100.5, q=(0.0, 0.0, 0.0, 3.0)), "pose.orientation"),
-    "frame utm": (odom(100.5, frame="utm"), "header.frame_id"),
-    "empty frame": (odom(100.5, frame=""), "header.frame_id"),
-    "no stamp": (odom(0.0), "header.stamp"),
-    "stamp 1e6 s ahead": (odom(100.0 + 1e6), "header.stamp"),
-    "stamp 30 s back": (odom(70.0), "header.stamp"),
-}
-
-
-@pytest.mark.parametrize("kind", list(BAD_ODOMETRY))
-def test_refused_odometry_changes_nothing(node, kind, capfd):
-    node._on_odom(odom(100.0))
-    good = node._odom
-    times = list(node._odom_times)
-    msg, field = BAD_ODOMETRY[kind]
-    node._on_odom(msg)
-    assert node._odom is good and list(node._odom_times) == times  # rate estimate too
-    assert node._refusals == {"odom": 1}
-    assert f"refusing a message on 'odom': {field}" in capfd.readouterr().err
-    node._on_odom(odom(100.2))  # the good stream goes on
-    assert node._odom is not good and node._odom.stamp == pytest.approx(100.2)
-
-
 def test_a_restarted_ship_clock_drops_the_plans_of_the_old_one(node, monkeypatch):
     wall = [0.0]
     monkeypatch.setattr("berth_planner_ros.planner_node.time.monotonic", lambda: wall[0])
@@ -84,17 +56,6 @@ def test_a_restarted_ship_clock_drops_the_plans_of_the_old_one(node, monkeypatch
     assert node._odom.stamp < 99.0, "the restarted clock was never taken"
     assert node._published == [] and node._warm is None
     assert 1.9 < 0.1 * k < 2.3  # after NEW_CLOCK_AFTER of a consistent stream
-
-
-def test_berth_goals_that_are_not_poses_in_the_map_are_refused(node):
-    msg = PoseStamped()
-    msg.header.frame_id = "utm"
-    msg.pose.orientation.w = 1.0
-    node._on_goal(msg)
-    msg.header.frame_id = "map"
-    msg.pose.orientation.w = 0.0
-    node._on_goal(msg)
-    assert node._refusals == {"berth_goal": 2}
 
 
 def test_a_restarted_planner_starts_from_the_ships_reported_actuators(node):

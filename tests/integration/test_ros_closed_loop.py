@@ -17,12 +17,24 @@ def _why(s: dict, out) -> str:
 
 
 @pytest.mark.parametrize(
-    ("case", "mismatch"), [(6, 1.0), (5, 1.0), (6, 1.1)], ids=["case6", "case5", "case6-hull+10%"]
+    ("case", "mismatch", "time_scale"),
+    [(6, 1.0, 1.0), (5, 1.0, 5.0), (6, 1.1, 5.0)],
+    ids=["case6", "case5-x5", "case6-hull+10%-x5"],
 )
-def test_closed_loop_berths_over_ros(case, mismatch, tmp_path, ros_env):
-    s = run_demo(tmp_path, case=case, model_mismatch=mismatch, max_time=400.0, log=lambda *_: None)
+def test_closed_loop_berths_over_ros(case, mismatch, time_scale, tmp_path, ros_env):
+    """Real time (the demo as `make demo` runs it), and on the mock ship's clock five times
+    faster for another case and for a ship whose hull differs from the planner's model."""
+    s = run_demo(
+        tmp_path,
+        case=case,
+        model_mismatch=mismatch,
+        time_scale=time_scale,
+        max_time=400.0,
+        log=lambda *_: None,
+    )
     assert s["berthed"], _why(s, tmp_path)
-    assert s["wall_time"] < 180.0, _why(s, tmp_path)  # the issue's bound, 2-core machine
+    if time_scale == 1.0:
+        assert s["wall_time"] < 180.0, _why(s, tmp_path)  # the issue's bound, 2-core machine
     assert s["replans"] >= 2  # it replanned while the ship moved
     assert s["min_clearance"] > 0.0  # the hull never touched land
     e, tol = s["final_error"], s["acceptance"]

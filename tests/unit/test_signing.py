@@ -86,7 +86,7 @@ def test_key_files_private_key_private_and_bad_files_named(keys, tmp_path):
         write_key_pair(private.parent)
     with pytest.raises(InputError) as err:
         load_signer(tmp_path / "missing.pem")
-    assert err.value.field == "signing_key" and "cannot read" in err.value.reason
+    assert err.value.field == "signing_key" and err.value.reason.startswith("cannot read")
     with pytest.raises(InputError) as err:
         load_signer(public)  # a public key where the private one belongs
     assert err.value.field == "signing_key"

@@ -41,6 +41,11 @@ class PlanRequest:
         return replace(self, start=tuple(float(s) for s in start), stamp=stamp)
 
 
+#: Strongest true wind a plan is made for, m/s (about Beaufort 11): the wind-load
+#: coefficients are fitted for berthing weather, far below that.
+MAX_WIND_SPEED = 30.0
+
+
 def check_request(req: PlanRequest, n_act: int) -> None:
     """Reject malformed requests with an error naming the field."""
     if len(req.start) != 6:
@@ -53,8 +58,10 @@ def check_request(req: PlanRequest, n_act: int) -> None:
             raise InputError(f"goal.{name}", "not a finite number")
     if not _finite(req.wind_speed) or req.wind_speed < 0:
         raise InputError("wind.speed", "must be a finite, non-negative speed [m/s]")
-    if req.wind_speed > 30:
-        raise InputError("wind.speed", "above 30 m/s: outside the model's validity")
+    if req.wind_speed > MAX_WIND_SPEED:
+        raise InputError(
+            "wind.speed", f"above {MAX_WIND_SPEED:g} m/s: outside the model's validity"
+        )
     if not _finite(req.wind_direction):
         raise InputError("wind.direction", "not a finite number")
     if req.start_actuators is not None:
@@ -73,8 +80,14 @@ def check_in_port(req: PlanRequest, port: Port, dom: DomainParams, L: float, B: 
             f"the ship at x={s[IX]:.2f}, y={s[IY]:.2f} m is not inside the port's water",
         )
     check_goal(req.goal, port, dom)
+    check_start_speed(s)
+
+
+def check_start_speed(start) -> None:
+    """Reject a start (lab order) whose speeds lie outside the low-speed model's range
+    (``START_SPEED_RANGE``), naming ``start``."""
     u_max, v_max, r_max = START_SPEED_RANGE
-    if abs(s[IU]) > u_max or abs(s[IV]) > v_max or abs(s[IR]) > r_max:
+    if abs(start[IU]) > u_max or abs(start[IV]) > v_max or abs(start[IR]) > r_max:
         raise InputError(
             "start",
             "speed outside the low-speed model's range "

@@ -413,13 +413,23 @@ def load_ship(
     try:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
-        raise InputError("ship", f"{path}: not valid YAML ({exc})") from None
+        raise InputError("ship", f"{path}: not valid YAML ({_one_line(exc)})") from None
+    if not isinstance(data, dict):
+        raise InputError("ship", f"{path}: expected a mapping of the ship's sections")
     if isinstance(data, dict) and "froude_scale" in data:
         key = str(path.resolve())
         if key in _chain:
             raise InputError("froude_scale.model", f"{path} scales itself (a cycle of files)")
         return _froude_scaled_ship(data, path, saturation_profile, (*_chain, key))
     return parse_ship(data, source=str(path), saturation_profile=saturation_profile)
+
+
+def _one_line(exc: yaml.YAMLError) -> str:
+    """A YAML error in one line: the problem and where (line and column from 1)."""
+    mark = getattr(exc, "problem_mark", None)
+    problem = getattr(exc, "problem", None) or str(exc)
+    where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+    return where + " ".join(str(problem).split())
 
 
 def _froude_scaled_ship(

@@ -13,6 +13,8 @@ from nav_msgs.msg import Odometry, Path
 from sensor_msgs.msg import JointState
 
 from berth_planner_py import frames, sensing
+from berth_planner_py.errors import InputError
+from berth_planner_py.problem.request import MAX_WIND_SPEED
 from berth_planner_py.trajectory import Trajectory
 
 # lab order of the planner's state vector
@@ -86,9 +88,20 @@ def state_to_odom(
     return msg
 
 
-def wind_msg_to_mmg(msg: Vector3Stamped) -> tuple[float, float]:
-    """True-wind velocity in ENU -> (speed [m/s], direction FROM, cw from x0 [rad])."""
-    speed, direction = frames.wind_enu_vector_to_mmg(msg.vector.x, msg.vector.y)
+def wind_msg_to_mmg(msg: Vector3Stamped, frame_id: str | None = None) -> tuple[float, float]:
+    """True-wind velocity in ENU -> (speed [m/s], direction FROM, cw from x0 [rad]).
+    InputError for a non-finite vector or one above MAX_WIND_SPEED, or, when ``frame_id``
+    is given, a vector in another frame."""
+    if frame_id is not None:
+        sensing.check_frame(msg.header.frame_id, frame_id)
+    v = msg.vector
+    if not all(math.isfinite(c) for c in (v.x, v.y, v.z)):
+        raise InputError("vector", f"not finite: ({v.x}, {v.y}, {v.z})")
+    speed, direction = frames.wind_enu_vector_to_mmg(v.x, v.y)
+    if speed > MAX_WIND_SPEED:
+        raise InputError(
+            "vector", f"{speed:.1f} m/s, above {MAX_WIND_SPEED:g} m/s (the model's validity)"
+        )
     return float(speed), float(direction)
 
 

@@ -17,6 +17,8 @@ plans;
 not disturbed). With
 ``publish_clock`` it is the clock source (``/clock``, simulation time) for nodes running
 with ``use_sim_time``: then ``time_scale`` != 1 runs the whole graph faster than real time.
+The service ``~/reset`` (std_srvs/Trigger) puts the ship back at ``initial_state`` with
+neutral actuators and no plan, as if it had just started (its clock runs on).
 """
 
 from __future__ import annotations
@@ -32,11 +34,13 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
+from std_srvs.srv import Trigger
 
 from berth_msgs_json import MessageError, Plan, decode
 from berth_planner_py.errors import InputError
 from berth_planner_py.following import check_plan, follow_then_stop, schedule
 from berth_planner_py.plan_message import from_message
+from berth_planner_py.sensing import MAX_CLOCK_RATE
 from berth_planner_py.ships import build_model
 from berth_planner_py.signing import PlanVerifier, load_verifier
 from berth_planner_py.simulate import limits, simulate
@@ -72,8 +76,8 @@ class MockShipNode(Node):
     def __init__(self) -> None:
         super().__init__("mock_ship")
 
-        def p(name, default, description):
-            return declare(self, name, default, description)
+        def p(name, default, description, bounds=None):
+            return declare(self, name, default, description, bounds)
 
         self.ship = p(
             "ship", "A", "ship: 'A', 'B', 'A_full', 'B_full' or a ship YAML file (docs/scaling.md)"
@@ -87,15 +91,23 @@ class MockShipNode(Node):
         self.wind_direction = p(
             "wind_direction", 0.0, "rad, where the wind comes FROM, clockwise from x0 (paper)"
         )
-        self.rate = p("rate", 10.0, "Hz of odom and wind")
-        self.time_scale = p("time_scale", 1.0, "simulated seconds per wall-clock second")
+        self.rate = p("rate", 10.0, "Hz of odom and wind", (0.1, 1000.0))
+        self.time_scale = p(
+            "time_scale",
+            1.0,
+            "simulated seconds per wall-clock second (at most the fastest clock a planner "
+            "takes, sensing.MAX_CLOCK_RATE)",
+            (0.01, MAX_CLOCK_RATE),
+        )
         self.publish_clock = p(
             "publish_clock",
             False,
             "publish the simulation time on /clock (for nodes with "
             "use_sim_time; needed when time_scale != 1)",
         )
-        mismatch = p("model_mismatch", 1.0, "factor on the hull coefficients (1 = exact)")
+        mismatch = p(
+            "model_mismatch", 1.0, "factor on the hull coefficients (1 = exact)", (0.1, 10.0)
+        )
         self.wait_for_plan = p(
             "wait_for_plan", True, "hold the initial state (and the clock) until the first plan"
         )
@@ -117,15 +129,14 @@ class MockShipNode(Node):
             raise ValueError(f"initial_state must be 6 finite numbers, got {list(start)}")
         self.noise = noise_sigmas(noise)
         self.verifier: PlanVerifier | None = load_verifier(trusted) if trusted else None
-        if self.rate <= 0.0 or self.time_scale <= 0.0:
-            raise ValueError("rate and time_scale must be > 0")
 
         self.model = build_model(
             self.ship, None, {"hull": float(mismatch)} if mismatch != 1.0 else None
         )
         self.lim = limits(self.model)
         self.L = float(self.model.params["principal"]["L"])
-        self.x = np.array(start, dtype=float)
+        self.start = np.array(start, dtype=float)
+        self.x = self.start.copy()
         self.a = self.lim.neutral()
         self.hold = self.a.copy()
         self.stopping = False  # in the safe state: the plan it followed has ended
@@ -146,6 +157,7 @@ class MockShipNode(Node):
         self.diag_pub = self.create_publisher(DiagnosticArray, "diagnostics", 10)
         self.refused = 0  # plans refused so far
         self.create_subscription(String, "plan", self._on_plan, latched_qos())
+        self.create_service(Trigger, "~/reset", self._on_reset)
         self.create_timer(1.0 / self.rate, self._step)
         self._publish()
         self.get_logger().info(
@@ -182,6 +194,17 @@ class MockShipNode(Node):
         else:
             self.pending = []
             self._follow(plan)
+
+    def _on_reset(self, request, response):
+        """Back to ``initial_state``, neutral actuators, no plan (the clock runs on)."""
+        self.x, self.a = self.start.copy(), self.lim.neutral()
+        self.plan, self.pending, self.texts, self.stopping = None, [], {}, False
+        response.success = True
+        response.message = f"ship back at {self.start.tolist()}, waiting for a plan"
+        if not self.wait_for_plan:
+            response.message = f"ship back at {self.start.tolist()}"
+        self.get_logger().info(f"reset: {response.message}")
+        return response
 
     def _refuse(self, text: str) -> None:
         """Log a refused plan and report it on ``diagnostics`` (WARN, ``mock_ship: plan``)."""

@@ -50,6 +50,7 @@ from berth_planner_py.planner import Planner
 from berth_planner_py.port import DockingPose, default_port
 from berth_planner_py.port_geojson import load_port
 from berth_planner_py.problem import PlannerOptions
+from berth_planner_py.problem.request import check_start_speed
 from berth_planner_py.sensing import ShipClock
 from berth_planner_py.signing import PlanSigner, load_signer, verifier_of
 from berth_planner_py.trajectory import PlanResult, Trajectory, WarmStart
@@ -392,6 +393,8 @@ class PlannerNode(LifecycleNode):
             if self._signer is not None:  # only a plan of our key (e.g. before a restart)
                 verifier_of(self._signer).check(message)
             plan = from_message(message)
+            if plan.ship != pl.model.name:
+                raise InputError("ship", f"a plan of ship {plan.ship!r}, not {pl.model.name!r}")
             if set(plan.actuator_names) != set(pl.limits.names):
                 raise InputError(
                     "actuator_names", f"{sorted(plan.actuator_names)} are not {pl.limits.names}"
@@ -432,9 +435,10 @@ class PlannerNode(LifecycleNode):
         )
 
     def _on_wind(self, msg) -> None:
-        wind = conv.wind_msg_to_mmg(msg)
-        if not all(math.isfinite(w) for w in wind):
-            self.get_logger().warning(f"ignoring wind with non-finite values: {wind}")
+        try:
+            wind = conv.wind_msg_to_mmg(msg, self.map_frame)
+        except InputError as exc:
+            self._refuse("wind", str(exc))
             return
         with self._lock:
             self._wind = wind
@@ -454,7 +458,7 @@ class PlannerNode(LifecycleNode):
                 self.planner.set_goal(DockingPose(x0, y0, psi))
                 self._warm = None  # a new goal: start from the linear guess
         except InputError as exc:
-            self.get_logger().warning(f"ignoring berth_goal x0={x0:.2f}, y0={y0:.2f} m: {exc}")
+            self._refuse("berth_goal", str(exc))  # the reason gives the pose
             return
         self.get_logger().info(f"berth goal set to x0={x0:.2f} y0={y0:.2f} psi={psi:.3f}")
         self._publish_markers()
@@ -637,7 +641,11 @@ class PlannerNode(LifecycleNode):
         state predicted along the plans the ship follows meanwhile (or with neutral
         actuators before the node has a plan of its own: the ship's reported ones, held)."""
         pl = self.planner
-        if not all(math.isfinite(v) for v in odom.state):  # the request says which field
+        try:  # a measured state no prediction can start from: the request says why
+            if not all(math.isfinite(v) for v in odom.state):
+                raise InputError("start", "not finite")
+            check_start_speed(odom.state)
+        except InputError:
             return pl.request(odom.state, wind[0], wind[1], stamp=odom.stamp), 0.0
         lead = max(self.lead(), 0.0)
         plans = self._published
