@@ -9,7 +9,7 @@ SRC := berth_planner_py/pyproject.toml berth_msgs_json/pyproject.toml requiremen
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export MPLBACKEND := Agg
 
-.PHONY: venv demo test lint bench clean
+.PHONY: venv demo test lint bench fuzz soak clean
 
 $(STAMP): $(SRC)
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -30,6 +30,14 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/berth-planner bench --out out/bench.json
+
+# the property and fuzz tests with 2000 inputs per test (docs/studies.md, "Fuzzing")
+fuzz: $(STAMP)
+	BERTH_HYPOTHESIS_PROFILE=fuzz $(BIN)/python -m pytest -q tests/property --hypothesis-show-statistics
+
+# 1000 consecutive replans through the planner node (docs/studies.md, "Soak")
+soak: $(STAMP)
+	$(BIN)/berth-planner soak --replans 1000 --out out/soak
 
 clean:
 	rm -rf $(VENV) out

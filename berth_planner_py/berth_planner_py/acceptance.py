@@ -27,10 +27,11 @@ from .ships.model import IPSI, IR, IU, IV, IX, IY
 #: contains the end box of every plan (``GoalTolerance()``: 0.2 m, 0.04 rad, |u|, |v| <=
 #: 0.015 m/s, so |(u, v)| <= 0.0212 m/s, 0.005 rad/s), so a plan's end is a berthing.
 DOCKING_ACCEPTANCE = GoalTolerance(position=0.3, heading=0.05, speed=0.025, yaw_rate=0.01)
-#: A ship within HOLD_RADIUS ship lengths of its docking point and slower than HOLD_SPEED
-#: [m/s, at the 3 m model scale the planner plans in] is *at its berth*: it is held there
-#: (``Planner`` plans a station-keeping plan) rather than planned toward it, where the
-#: speed band's positive lower limit makes a ship at rest, or past the point, infeasible.
+#: A ship within HOLD_RADIUS ship lengths of its docking point is in its *berth zone*:
+#: the planner holds it there with a station-keeping plan (``in_berth_zone``) rather than
+#: planning toward it, where the speed band's positive lower limit makes a ship at rest,
+#: past the point or above the band infeasible. Slower than HOLD_SPEED as well [m/s, at
+#: the 3 m model scale] it is *at its berth* (``at_berth``: at rest there).
 HOLD_RADIUS = 0.5
 HOLD_SPEED = 0.05
 
@@ -75,11 +76,16 @@ def is_berthed(state, goal: DockingPose, tol: GoalTolerance = DOCKING_ACCEPTANCE
     return bool(within(terminal_error(state, goal), tol))
 
 
+def in_berth_zone(state, goal: DockingPose, L: float) -> bool:
+    """Whether a ship of length ``L`` [m] in ``state`` (6,) is within HOLD_RADIUS ship
+    lengths of its berth ``goal``, at any speed: held there, not planned toward it."""
+    return bool(terminal_error(state, goal)["position"] <= HOLD_RADIUS * L)
+
+
 def at_berth(state, goal: DockingPose, L: float) -> bool:
-    """Whether a ship of length ``L`` [m] in ``state`` (6,) is at its berth ``goal``
-    (HOLD_RADIUS, HOLD_SPEED): held there, not approaching it."""
-    err = terminal_error(state, goal)
-    return bool(err["position"] <= HOLD_RADIUS * L and err["speed"] <= HOLD_SPEED)
+    """Whether a ship of length ``L`` [m] in ``state`` (6,) is at rest at its berth
+    ``goal``: in its berth zone and slower than HOLD_SPEED."""
+    return in_berth_zone(state, goal, L) and terminal_error(state, goal)["speed"] <= HOLD_SPEED
 
 
 def plan_end_tolerance(tol: GoalTolerance) -> GoalTolerance:

@@ -65,15 +65,21 @@ def check_plan(
     if plan.end <= t_now:
         raise InputError("stamp", f"the plan ended {t_now - plan.end:.1f} s ago")
     t = max(t_now, plan.stamp)
-    tk = plan.knot_times()
-    px, py = np.interp(t, tk, plan.X[IX]), np.interp(t, tk, plan.X[IY])
     x = np.asarray(x, float)
     reach = L + np.hypot(x[IU], x[IV]) * max(0.0, plan.stamp - t_now)
-    off = float(np.hypot(px - x[IX], py - x[IY]))
+    off = distance_from_plan(plan, t, x)
     if off > reach:
         raise InputError(
             "states", f"the plan is {off:.2f} m from the ship at {t:.1f} s (at most {reach:.2f} m)"
         )
+
+
+def distance_from_plan(plan: Trajectory, t: float, x) -> float:
+    """Distance [m] between the ship's position in ``x`` (lab order) and where ``plan``
+    has it at absolute time ``t`` [s] (its start before its stamp, its end after it)."""
+    tk = plan.knot_times()
+    px, py = np.interp(t, tk, plan.X[IX]), np.interp(t, tk, plan.X[IY])
+    return float(np.hypot(px - x[IX], py - x[IY]))
 
 
 def follow_plan(plan: Trajectory, names, lag, t_abs: np.ndarray) -> np.ndarray:

@@ -17,7 +17,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .acceptance import at_berth
+from .acceptance import DOCKING_ACCEPTANCE, in_berth_zone
 from .actuators import ActuatorLimits
 from .corridor import plan_corridor, sample_assignment, sample_halfplanes
 from .domain import DomainParams
@@ -25,6 +25,7 @@ from .errors import InputError
 from .guess import Guess, hold_guess, linear_guess, shifted_guess, surge_balanced_actuators
 from .port import DockingPose, Port, default_port
 from .problem import (
+    GoalTolerance,
     PlannerOptions,
     PlanRequest,
     check_goal,
@@ -41,7 +42,14 @@ from .problem.describe import describe_problem
 from .route import guide_route
 from .ships.model import IPSI, build_model
 from .similarity import Similarity
-from .solvers import NlpInstance, SolveKind, SolveOutcome, early_stop_rule, make_backend
+from .solvers import (
+    NlpInstance,
+    SolveKind,
+    SolveOutcome,
+    early_stop_rule,
+    first_verified_rule,
+    make_backend,
+)
 from .trajectory import PlanResult, SolverReport, Trajectory, WarmStart
 from .transcription import Transcription
 from .verify import Checks, open_loop_drifts, verify
@@ -185,7 +193,7 @@ class Planner:
         a0 = self.start_actuators(req)
         if warm_start is not None and warm_start.X.shape[1] != o.n_segments + 1:
             warm_start = None  # another N: of no use as a start
-        hold = at_berth(req.start, req.goal, self.L)
+        hold = in_berth_zone(req.start, req.goal, self.L)
         if hold:  # station keeping: tf fixed, no speed band (docs/nlp.md, "At the berth")
             tf_bounds = self.hold_horizon()
             guess = self._hold_guess(req, a0, tf_bounds)
@@ -206,6 +214,7 @@ class Planner:
         deadline = t_start + budget
         span = (t_start, deadline)
         if hold:
+            span = (t_start, min(deadline, t_start + HOLD_SOLVE_TIME))
             result = self._solve_in_corridor(
                 req, guess, regions, assignment, a0, tf_bounds, span, Stage(band=False, hold=True)
             )
@@ -353,17 +362,37 @@ class Planner:
         guess.A[:, 0] = a0
         return guess
 
-    def _upper_bounds(
+    def _row_bounds(
         self, req, tf: float, X: np.ndarray, excess: float, stage: Stage
-    ) -> np.ndarray:
-        """Upper bounds of the constraint rows; the band's rows unbounded in a ``stage``
-        without the speed band."""
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper bounds of the constraint rows: the band's rows unbounded in a
+        ``stage`` without the speed band; in a station-keeping stage the terminal pose
+        rows widened to ``hold_tolerance``."""
         tr = self.transcription
         band = self.options.speed_band
+        lbg = tr.lbg
         ubg = constraint_upper_bounds(tr.constraints, tr.S, tr.m, req, band, self.L, tf, X, excess)
         if not stage.band and "speed_band" in tr.constraints:
             ubg[tr.constraints["speed_band"].rows] = np.inf
-        return ubg
+        if stage.hold:
+            tol, wide = self.options.goal_tolerance, self.hold_tolerance()
+            lbg = lbg.copy()
+            # the position row is (|error|^2 - tol^2) / (2 tol) <= 0, the heading row the
+            # heading error within +-tol
+            rows = tr.constraints["terminal_position"].rows
+            ubg[rows] = (wide.position**2 - tol.position**2) / (2 * tol.position)
+            rows = tr.constraints["terminal_heading"].rows
+            lbg[rows], ubg[rows] = -wide.heading, wide.heading
+        return lbg, ubg
+
+    def hold_tolerance(self) -> GoalTolerance:
+        """The terminal tolerance of a station-keeping plan: position and heading those of
+        a berthed ship (``acceptance.DOCKING_ACCEPTANCE``), speed and yaw rate the plan's."""
+        return replace(
+            self.options.goal_tolerance,
+            position=DOCKING_ACCEPTANCE.position,
+            heading=DOCKING_ACCEPTANCE.heading,
+        )
 
     def _solve(self, req, guess: Guess, P, a0, tf_bounds, deadline, excess, stage: Stage):
         tr, o = self.transcription, self.options
@@ -372,33 +401,35 @@ class Planner:
         )
         tf0 = float(np.clip(guess.tf, *tf_bounds))
         x0 = np.clip(tr.variables.pack(guess.X, guess.A, tf0), lbx, ubx)
-        ubg = self._upper_bounds(req, tf0, guess.X, excess, stage)
-        instance = NlpInstance(x0, P, lbx, ubx, tr.lbg, ubg, guess.warm, stage.max_iter)
+        lbg, ubg = self._row_bounds(req, tf0, guess.X, excess, stage)
+        instance = NlpInstance(x0, P, lbx, ubx, lbg, ubg, guess.warm, stage.max_iter)
 
         def accept(x: np.ndarray) -> Checks:
             X, A, tf = tr.variables.unpack(x)
             t = np.linspace(0.0, tf, o.n_segments + 1)
-            return self._verify(req, t, X, A, excess, drifts=False, band=not stage.hold)
+            return self._verify(req, t, X, A, excess, drifts=False, hold=stage.hold)
 
         rule = None
         # a band-free iterate does not pass verification (a station-keeping one needs none)
-        if o.early_stop and (stage.band or stage.hold):
+        if o.early_stop and stage.hold:  # tf fixed, the objective only a regulariser
+            rule = first_verified_rule(accept, tr.variables.tf)
+        elif o.early_stop and stage.band:
             tf_ref = guess.tf if guess.init.startswith("previous") else math.inf
-            tf_cap = math.inf if stage.hold else tf_bounds[1]  # a held plan's tf is fixed
-            rule = early_stop_rule(accept, tr.variables.tf, guess.warm, tf_cap, tf_ref)
+            rule = early_stop_rule(accept, tr.variables.tf, guess.warm, tf_bounds[1], tf_ref)
         # leave the time the verification after it takes (measured on earlier calls)
         reserve = max(self._finish_costs, default=0.0)
         return self._backend.solve(instance, deadline - reserve, rule)
 
     def _verify(
-        self, req, t, X, A, excess: float = 0.0, drifts: bool = True, band: bool = True
+        self, req, t, X, A, excess: float = 0.0, drifts: bool = True, hold: bool = False
     ) -> Checks:
-        """``verify.verify`` of a plan; ``band`` False: without the speed band (a
-        station-keeping plan at the berth)."""
+        """``verify.verify`` of a plan; ``hold``: a station-keeping plan at the berth,
+        verified without the speed band and to ``hold_tolerance``."""
         o = self.options
-        speed_band = o.speed_band if band else replace(o.speed_band, enabled=False)
+        speed_band = replace(o.speed_band, enabled=False) if hold else o.speed_band
+        tol = self.hold_tolerance() if hold else o.goal_tolerance
         return verify(
-            self.model, self.limits, self.port, self.dom, speed_band, o.goal_tolerance,
+            self.model, self.limits, self.port, self.dom, speed_band, tol,
             req, t, X, A, o.collision_avoidance, excess, drifts,
         )  # fmt: skip
 
@@ -410,18 +441,19 @@ class Planner:
         t = np.linspace(0.0, tf, o.n_segments + 1)
         checks = outcome.verified
         if checks is None:
-            checks = self._verify(req, t, X, A, excess, band=not stage.hold)
+            checks = self._verify(req, t, X, A, excess, hold=stage.hold)
         else:  # verified during the solve, without the (reported-only) drifts
             checks.open_loop_drift, checks.open_loop_drift_lagged = open_loop_drifts(
                 self.model, self.limits, req, t, X, A
             )
         g = np.asarray(tr.g_fn(outcome.x, P)).ravel()
-        viol = tr.constraints.violations(g, tr.lbg, self._upper_bounds(req, tf, X, excess, stage))
+        viol = tr.constraints.violations(g, *self._row_bounds(req, tf, X, excess, stage))
         worst = max(viol, key=viol.get)
         status, reason = plan_status(outcome, checks, f"{worst} ({viol[worst]:.3g})")
         solve_time = time.perf_counter() - t_start
+        stated = replace(o, goal_tolerance=self.hold_tolerance()) if stage.hold else o
         problem = describe_problem(
-            self.model, self.port, self.dom, self.limits, o, tr.terminal_hold, req, excess
+            self.model, self.port, self.dom, self.limits, stated, tr.terminal_hold, req, excess
         )
         init = guess.init
         solver = SolverReport(o.solver, outcome.iterations, solve_time, max(viol[worst], 0.0), init)
@@ -448,7 +480,7 @@ class Stage:
     """How one solve of a plan call differs from the plain problem: bounds [rad] of every
     heading after the start (None: the default box), an iteration limit (None: the
     backend's), whether the speed band holds (False: its rows unbounded), and whether it
-    is a station-keeping plan at the berth (``at_berth``)."""
+    is a station-keeping plan at the berth (``in_berth_zone``)."""
 
     heading: tuple[float, float] | None = None
     max_iter: int | None = None
@@ -468,10 +500,14 @@ HORIZON_PRESSED = 0.97
 #: default): a linear guess near the berth lasts far longer than its plan (the band's
 #: speeds there are slow), and steps of 18 s made the NLP's dynamics overflow.
 HORIZON_STRETCH = 2.0
-#: Duration [s] of a station-keeping plan at the berth (``acceptance.at_berth``): long
+#: Duration [s] of a station-keeping plan at the berth (``acceptance.in_berth_zone``): long
 #: enough to come back 0.5 ship lengths at a walking pace of the model, short enough that
 #: the replans (every 10 s) follow the wind.
 HOLD_TIME = 30.0
+#: Wall seconds a station-keeping solve may take: such solves end within 0.3 s or creep
+#: for hundreds of iterations (docs/nlp.md, "At the berth"); the next replan, from a
+#: fresher state, does better than waiting for them.
+HOLD_SOLVE_TIME = 2.0
 #: How many recent finishing costs set the reserve before a deadline.
 FINISH_COSTS_KEPT = 5
 

@@ -100,3 +100,19 @@ def test_a_node_destroyed_during_a_solve_ends_it_quietly(node):
     worker.join(timeout=120)
     assert "error" not in out, out
     assert "not published: the node shut down" in out["status"].reason
+
+
+def test_a_ship_moved_off_its_plan_is_planned_for_from_scratch(node, capfd):
+    """Odometry 10 m from where the ship's plan has it (a tug moved it, a simulator was
+    reset): the node forgets that plan and its warm start and plans cold from the ship's
+    new position (with the old plan as warm start such a replan took 8-15 s)."""
+    assert node.trigger_configure() == TransitionCallbackReturn.SUCCESS
+    node.trigger_activate()
+    node._on_odom(odom(node._now()))
+    first = node.replan()
+    assert first.status in ("optimal", "feasible"), first
+    node._on_odom(odom(node._now(), x=24.0))  # MMG x0 24 m instead of about 14 m
+    again = node.replan()
+    assert "planning from scratch" in capfd.readouterr().err
+    assert again.status in ("optimal", "feasible") and again.init != "previous", again
+    assert node._last_valid.X[0, 0] == pytest.approx(24.0, abs=0.5)  # from the new place

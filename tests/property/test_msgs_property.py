@@ -16,7 +16,7 @@ from itertools import accumulate
 from typing import Any
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from berth_msgs_json import (
@@ -40,7 +40,6 @@ from berth_msgs_json import (
 
 jsonschema = pytest.importorskip("jsonschema")
 
-FAST = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 VALIDATORS = {
     cls: jsonschema.Draft202012Validator(load_schema(cls)) for cls in MESSAGE_TYPES.values()
 }
@@ -188,7 +187,6 @@ def _parent(root: Any, path: tuple) -> Any:
 
 
 @pytest.mark.parametrize("cls", list(MESSAGES), ids=lambda c: c.__name__)
-@FAST
 @given(data=st.data())
 def test_roundtrip(cls: type, data: st.DataObject) -> None:
     msg = data.draw(MESSAGES[cls])
@@ -203,25 +201,21 @@ def test_roundtrip(cls: type, data: st.DataObject) -> None:
 # --------------------------------------------------------------------------- garbage
 
 
-@FAST
 @given(json_values)
 def test_random_json_values(value: Any) -> None:
     _accepts_or_rejects(json.dumps(value))
 
 
-@FAST
 @given(st.sampled_from(list(MESSAGE_TYPES)), json_objects)
 def test_random_objects_with_a_valid_schema_id(schema_id: str, value: dict) -> None:
     _accepts_or_rejects(json.dumps({"schema": schema_id, **value}))
 
 
-@FAST
 @given(st.text(max_size=200))
 def test_random_text(text: str) -> None:
     _accepts_or_rejects(text)
 
 
-@FAST
 @given(st.binary(max_size=200))
 def test_random_bytes(raw: bytes) -> None:
     _accepts_or_rejects(raw)
@@ -257,7 +251,6 @@ def _nasty(rnd: random.Random) -> Any:
     return copy.deepcopy(rnd.choice(NASTY))
 
 
-@FAST
 @given(any_message, st.integers(min_value=0, max_value=2**32 - 1))
 def test_mutated_valid_messages(msg: Any, seed: int) -> None:
     # The mutations come from a seeded RNG, not from dynamic draws, so that every example
@@ -313,7 +306,6 @@ python_junk = st.recursive(
 )
 
 
-@FAST
 @given(st.data())
 def test_from_dict_with_python_junk(data: st.DataObject) -> None:
     doc = to_dict(data.draw(any_message))

@@ -272,9 +272,31 @@ def test_a_ship_at_its_berth_is_held_there(planner):
     err = terminal_error(res.trajectory.X[:, -1], g)
     tol = planner.options.goal_tolerance
     assert err["position"] <= tol.position and err["heading"] <= tol.heading
-    # a ship still approaching at speed near its berth is planned toward it as before
-    moving = planner.plan(planner.request((g.x + 1.0, 0.08, g.y, 0.0, g.psi, 0.0), *wind))
+    # a ship still approaching outside the zone (0.5 L) is planned toward the berth
+    moving = planner.plan(
+        planner.request((g.x + 2.0, 0.08, g.y, 0.0, g.psi, 0.0), *wind), time_budget=2.0
+    )
     assert "holding" not in moving.reason
+
+
+def test_replans_every_2_s_hold_the_ship_in_its_berth_zone(planner):
+    """Station keeping as a node does it: a replan every 2 s, each from the state reached
+    along the last plan (the actuator lag simulated). Every replan is a valid hold plan,
+    also from a ship that drifts at 0.05 m/s or more inside the zone (planned toward the
+    berth with the band, those failed after 15 s), and the ship stays in its zone."""
+    from berth_planner_py.acceptance import HOLD_RADIUS, terminal_error
+    from berth_planner_py.following import follow_then_stop, safe_command
+
+    g, lim, wind = planner.goal, planner.limits, (0.5, 1.0)
+    x = np.array([g.x + 0.1, 0.07, g.y + 0.05, 0.0, g.psi + 0.01, 0.0])  # drifting past
+    a = safe_command(planner.model, lim, x, wind)
+    for k in range(15):
+        req = planner.request(x, *wind, stamp=2.0 * k, start_actuators=tuple(a))
+        res = planner.plan(req, time_budget=5.0)
+        assert res.ok and "holding at the berth" in res.reason, (k, res.reason)
+        sim = follow_then_stop(planner.model, lim, x, a, res.trajectory, 2.0 * k, 40, 0.05, wind)
+        x, a = sim.states[-1].copy(), sim.actuators[-1].copy()
+        assert terminal_error(x, g)["position"] <= HOLD_RADIUS * planner.L
 
 
 def test_a_planner_without_the_band_holds_at_the_berth_too():

@@ -4,7 +4,7 @@ chosen by ``PlannerOptions.solver``."""
 from ..transcription import Transcription
 from .base import Backend, NlpInstance, SolveKind, SolveOutcome
 from .ipopt import IpoptBackend
-from .monitor import EarlyStop, early_stop_rule
+from .monitor import EarlyStop, early_stop_rule, first_verified_rule
 from .slsqp import SlsqpBackend
 
 BACKENDS = {"ipopt": IpoptBackend, "slsqp": SlsqpBackend}
@@ -25,5 +25,6 @@ __all__ = [
     "SolveKind",
     "SolveOutcome",
     "early_stop_rule",
+    "first_verified_rule",
     "make_backend",
 ]

@@ -51,6 +51,15 @@ def early_stop_rule(accept, tf_of, warm: bool, tf_max: float, tf_ref: float) -> 
     return EarlyStop(accept, tf_of, window, tol, min_iter, cap)
 
 
+def first_verified_rule(accept, tf_of) -> EarlyStop:
+    """Stop at the first iterate that passes ``accept`` (tried every EARLY_STOP_SPACING
+    iterations once the constraints hold), whatever the objective does: for a
+    station-keeping plan, whose objective (the rate regulariser) says nothing about the
+    plan's use and whose solves crept for hundreds of iterations against a wind that
+    holds the actuators near their limits."""
+    return EarlyStop(accept, tf_of, window=1, tol=math.inf, min_iter=1, tf_cap=math.inf)
+
+
 class StopMonitor:
     """Decides, at each iteration, whether a solve stops: ``reason`` becomes "deadline",
     "iterations" (after ``max_iter`` iterations; None: the backend's own limit only) or

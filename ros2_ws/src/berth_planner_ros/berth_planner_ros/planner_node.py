@@ -44,7 +44,7 @@ from visualization_msgs.msg import MarkerArray
 from berth_msgs_json import MessageError, Plan, PlanStatus, decode, encode
 from berth_planner_py.domain import domain_vertices
 from berth_planner_py.errors import InputError
-from berth_planner_py.following import active_plan, predict, schedule
+from berth_planner_py.following import active_plan, distance_from_plan, predict, schedule
 from berth_planner_py.plan_message import from_message, to_message
 from berth_planner_py.planner import Planner
 from berth_planner_py.port import DockingPose, default_port
@@ -542,6 +542,7 @@ class PlannerNode(LifecycleNode):
                 f"(limit {self.stale_timeout:.1f} s)"
             )
         self._last_request = now
+        self._drop_plans_left_behind(odom)
         t0 = time.perf_counter()
         lead = 0.0
         warm = self._warm
@@ -654,6 +655,24 @@ class PlannerNode(LifecycleNode):
         hold = self.ship_actuators()
         x, a = predict(pl.model, pl.limits, odom.state, odom.stamp, lead, plans, hold, wind)
         return pl.request(x, wind[0], wind[1], stamp=odom.stamp + lead, start_actuators=a), lead
+
+    def _drop_plans_left_behind(self, odom: OdomSample) -> None:
+        """Forget the plans (and the warm start) when the ship is more than one ship length
+        from where its plan has it at the odometry stamp (moved by a tug, a simulator
+        reset): its plan no longer predicts it, and as a warm start it cost 8-15 s of
+        solve where a cold one takes about 1 s (measured by the soak, docs/studies.md)."""
+        with self._lock:
+            plans = self._published
+            if not plans or not all(math.isfinite(v) for v in odom.state):
+                return
+            plan = plans[active_plan(plans, odom.stamp)]
+            off = distance_from_plan(plan, odom.stamp, odom.state)
+            if off <= self.planner.L:
+                return
+            self._published, self._warm = [], None
+        self.get_logger().warning(
+            f"the ship is {off:.1f} m from its plan {plan.plan_id}: planning from scratch"
+        )
 
     def _plan_text(self, traj: Trajectory) -> str:
         """The JSON of ``traj``'s Plan message, signed with ``signing_key`` if given."""
