@@ -17,7 +17,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .acceptance import DOCKING_ACCEPTANCE, in_berth_zone
+from .acceptance import in_berth_zone
 from .actuators import ActuatorLimits
 from .corridor import plan_corridor, sample_assignment, sample_halfplanes
 from .domain import DomainParams
@@ -25,7 +25,6 @@ from .errors import InputError
 from .guess import Guess, hold_guess, linear_guess, shifted_guess, surge_balanced_actuators
 from .port import DockingPose, Port, default_port
 from .problem import (
-    GoalTolerance,
     PlannerOptions,
     PlanRequest,
     check_goal,
@@ -214,7 +213,6 @@ class Planner:
         deadline = t_start + budget
         span = (t_start, deadline)
         if hold:
-            span = (t_start, min(deadline, t_start + HOLD_SOLVE_TIME))
             result = self._solve_in_corridor(
                 req, guess, regions, assignment, a0, tf_bounds, span, Stage(band=False, hold=True)
             )
@@ -362,37 +360,17 @@ class Planner:
         guess.A[:, 0] = a0
         return guess
 
-    def _row_bounds(
+    def _upper_bounds(
         self, req, tf: float, X: np.ndarray, excess: float, stage: Stage
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Lower and upper bounds of the constraint rows: the band's rows unbounded in a
-        ``stage`` without the speed band; in a station-keeping stage the terminal pose
-        rows widened to ``hold_tolerance``."""
+    ) -> np.ndarray:
+        """Upper bounds of the constraint rows; the band's rows unbounded in a ``stage``
+        without the speed band."""
         tr = self.transcription
         band = self.options.speed_band
-        lbg = tr.lbg
         ubg = constraint_upper_bounds(tr.constraints, tr.S, tr.m, req, band, self.L, tf, X, excess)
         if not stage.band and "speed_band" in tr.constraints:
             ubg[tr.constraints["speed_band"].rows] = np.inf
-        if stage.hold:
-            tol, wide = self.options.goal_tolerance, self.hold_tolerance()
-            lbg = lbg.copy()
-            # the position row is (|error|^2 - tol^2) / (2 tol) <= 0, the heading row the
-            # heading error within +-tol
-            rows = tr.constraints["terminal_position"].rows
-            ubg[rows] = (wide.position**2 - tol.position**2) / (2 * tol.position)
-            rows = tr.constraints["terminal_heading"].rows
-            lbg[rows], ubg[rows] = -wide.heading, wide.heading
-        return lbg, ubg
-
-    def hold_tolerance(self) -> GoalTolerance:
-        """The terminal tolerance of a station-keeping plan: position and heading those of
-        a berthed ship (``acceptance.DOCKING_ACCEPTANCE``), speed and yaw rate the plan's."""
-        return replace(
-            self.options.goal_tolerance,
-            position=DOCKING_ACCEPTANCE.position,
-            heading=DOCKING_ACCEPTANCE.heading,
-        )
+        return ubg
 
     def _solve(self, req, guess: Guess, P, a0, tf_bounds, deadline, excess, stage: Stage):
         tr, o = self.transcription, self.options
@@ -401,8 +379,8 @@ class Planner:
         )
         tf0 = float(np.clip(guess.tf, *tf_bounds))
         x0 = np.clip(tr.variables.pack(guess.X, guess.A, tf0), lbx, ubx)
-        lbg, ubg = self._row_bounds(req, tf0, guess.X, excess, stage)
-        instance = NlpInstance(x0, P, lbx, ubx, lbg, ubg, guess.warm, stage.max_iter)
+        ubg = self._upper_bounds(req, tf0, guess.X, excess, stage)
+        instance = NlpInstance(x0, P, lbx, ubx, tr.lbg, ubg, guess.warm, stage.max_iter)
 
         def accept(x: np.ndarray) -> Checks:
             X, A, tf = tr.variables.unpack(x)
@@ -424,12 +402,11 @@ class Planner:
         self, req, t, X, A, excess: float = 0.0, drifts: bool = True, hold: bool = False
     ) -> Checks:
         """``verify.verify`` of a plan; ``hold``: a station-keeping plan at the berth,
-        verified without the speed band and to ``hold_tolerance``."""
+        verified without the speed band."""
         o = self.options
         speed_band = replace(o.speed_band, enabled=False) if hold else o.speed_band
-        tol = self.hold_tolerance() if hold else o.goal_tolerance
         return verify(
-            self.model, self.limits, self.port, self.dom, speed_band, tol,
+            self.model, self.limits, self.port, self.dom, speed_band, o.goal_tolerance,
             req, t, X, A, o.collision_avoidance, excess, drifts,
         )  # fmt: skip
 
@@ -447,13 +424,12 @@ class Planner:
                 self.model, self.limits, req, t, X, A
             )
         g = np.asarray(tr.g_fn(outcome.x, P)).ravel()
-        viol = tr.constraints.violations(g, *self._row_bounds(req, tf, X, excess, stage))
+        viol = tr.constraints.violations(g, tr.lbg, self._upper_bounds(req, tf, X, excess, stage))
         worst = max(viol, key=viol.get)
         status, reason = plan_status(outcome, checks, f"{worst} ({viol[worst]:.3g})")
         solve_time = time.perf_counter() - t_start
-        stated = replace(o, goal_tolerance=self.hold_tolerance()) if stage.hold else o
         problem = describe_problem(
-            self.model, self.port, self.dom, self.limits, stated, tr.terminal_hold, req, excess
+            self.model, self.port, self.dom, self.limits, o, tr.terminal_hold, req, excess
         )
         init = guess.init
         solver = SolverReport(o.solver, outcome.iterations, solve_time, max(viol[worst], 0.0), init)
@@ -504,10 +480,6 @@ HORIZON_STRETCH = 2.0
 #: enough to come back 0.5 ship lengths at a walking pace of the model, short enough that
 #: the replans (every 10 s) follow the wind.
 HOLD_TIME = 30.0
-#: Wall seconds a station-keeping solve may take: such solves end within 0.3 s or creep
-#: for hundreds of iterations (docs/nlp.md, "At the berth"); the next replan, from a
-#: fresher state, does better than waiting for them.
-HOLD_SOLVE_TIME = 2.0
 #: How many recent finishing costs set the reserve before a deadline.
 FINISH_COSTS_KEPT = 5
 

@@ -17,6 +17,7 @@ import json
 import os
 import time
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 from cryptography.exceptions import InvalidSignature
@@ -92,8 +93,9 @@ class PlanSigner:
     private: Ed25519PrivateKey
     sequence: int = field(default_factory=lambda: time.time_ns() // 1000)
 
-    @property
+    @cached_property
     def key_id(self) -> str:
+        """The id of this signer's key (``key_id``)."""
         return key_id(self.private.public_key())
 
     def sign(self, plan: Plan) -> Plan:

@@ -80,21 +80,10 @@ def test_lifecycle_transitions_open_and_close_replan(manual):
     assert g.procs["planner"].alive()
 
 
-def test_bad_parameters_give_a_clear_error_not_a_traceback(ros_env, venv_bin, tmp_path):
+def test_an_unknown_ship_leaves_the_node_up_and_unconfigured(ros_env, venv_bin, tmp_path):
+    """(Parameters out of range end the node: test_bad_inputs.py.)"""
     if not (venv_bin / "berth-planner-node").exists():
         pytest.skip("berth-planner-node not installed")
-    import subprocess
-
-    run = subprocess.run(
-        [str(venv_bin / "berth-planner-node"), "--ros-args", "-p", "n_segments:=1"],
-        env=ros_env,
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
-    assert run.returncode == 2, run.stderr
-    assert "n_segments" in run.stderr and "Traceback" not in run.stderr, run.stderr
-
     g = Graph(ros_env, venv_bin, tmp_path)
     try:  # an unknown ship: configure fails, the node stays up and says why
         proc = g.start("planner", "berth-planner-node", "ship:=Z")

@@ -88,12 +88,11 @@ def state_to_odom(
     return msg
 
 
-def wind_msg_to_mmg(msg: Vector3Stamped, frame_id: str | None = None) -> tuple[float, float]:
-    """True-wind velocity in ENU -> (speed [m/s], direction FROM, cw from x0 [rad]).
-    InputError for a non-finite vector or one above MAX_WIND_SPEED, or, when ``frame_id``
-    is given, a vector in another frame."""
-    if frame_id is not None:
-        sensing.check_frame(msg.header.frame_id, frame_id)
+def wind_msg_to_mmg(msg: Vector3Stamped, frame_id: str) -> tuple[float, float]:
+    """True-wind velocity in ENU, in frame ``frame_id`` -> (speed [m/s], direction FROM,
+    cw from x0 [rad]). InputError for a vector in another frame, a non-finite one, or one
+    above MAX_WIND_SPEED."""
+    sensing.check_frame(msg.header.frame_id, frame_id)
     v = msg.vector
     if not all(math.isfinite(c) for c in (v.x, v.y, v.z)):
         raise InputError("vector", f"not finite: ({v.x}, {v.y}, {v.z})")

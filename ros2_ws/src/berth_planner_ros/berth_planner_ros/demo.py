@@ -76,6 +76,48 @@ def fastdds_profile() -> Path | None:
         return None
 
 
+def loopback_environment() -> None:
+    """Set, unless set already, a ROS_DOMAIN_ID for this run and the package's
+    loopback-only Fast DDS profile, for this process and the nodes it starts."""
+    os.environ.setdefault("ROS_DOMAIN_ID", str(random.randint(1, 100)))
+    profile = fastdds_profile()
+    if profile is not None:
+        os.environ.setdefault("FASTDDS_DEFAULT_PROFILES_FILE", str(profile))
+        os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(profile))
+
+
+def node_commands(
+    ship: str, start, wind, time_scale: float, keys, mock=(), planner=()
+) -> dict[str, list[str]]:
+    """The command lines of the mock ship and the planner node: ship ``ship`` starting at
+    ``start`` (lab order) in ``wind`` (speed m/s, direction rad), on the mock ship's clock
+    when ``time_scale`` != 1, plans signed with ``keys`` (private, public); ``mock`` and
+    ``planner``: further ``-p`` arguments of each."""
+    sim_clock = time_scale != 1.0
+    return {
+        "mock_ship": [
+            _executable("berth-mock-ship-node"),
+            "--ros-args",
+            *_param("ship", ship),
+            *_param("initial_state", list(start)),
+            *_param("wind_speed", float(wind[0])),
+            *_param("wind_direction", float(wind[1])),
+            *_param("time_scale", float(time_scale)),
+            *_param("publish_clock", sim_clock),
+            *_param("trusted_keys", str(keys[1])),
+            *mock,
+        ],
+        "planner": [
+            _executable("berth-planner-node"),
+            "--ros-args",
+            *_param("ship", ship),
+            *_param("use_sim_time", sim_clock),
+            *_param("signing_key", str(keys[0])),
+            *planner,
+        ],
+    }
+
+
 def _executable(name: str) -> str:
     local = Path(sys.executable).parent / name
     found = str(local) if local.exists() else shutil.which(name)
@@ -282,13 +324,9 @@ def run_demo(
         noise = noise_sigmas(noise)
     except (TypeError, ValueError) as exc:
         raise InputError("noise", str(exc)) from None
-    os.environ.setdefault("ROS_DOMAIN_ID", str(random.randint(1, 100)))
-    profile = fastdds_profile()
-    if profile is not None:
-        os.environ.setdefault("FASTDDS_DEFAULT_PROFILES_FILE", str(profile))
-        os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(profile))
+    loopback_environment()
     out.mkdir(parents=True, exist_ok=True)
-    signing_key, trusted_keys = demo_keys(out / "keys")
+    keys = demo_keys(out / "keys")
     # build (or load from the compiled cache) the node's NLP here first: the planner node's
     # own build is then a cache hit, and the port/domain are at hand for the summary
     options = PlannerOptions(n_segments=n_segments)
@@ -301,35 +339,22 @@ def run_demo(
     )
     wall0 = time.perf_counter()  # the run proper: from starting the nodes
     # faster than real time: the mock ship is the clock (/clock), the planner follows it
-    sim_clock = time_scale != 1.0
     logs = out / "logs"
     logs.mkdir(exist_ok=True)
     procs: dict[str, subprocess.Popen] = {}
-    cmds = {
-        "mock_ship": [
-            _executable("berth-mock-ship-node"),
-            "--ros-args",
-            *_param("ship", ship),
-            *_param("initial_state", list(start)),
-            *_param("wind_speed", float(wind[0])),
-            *_param("wind_direction", float(wind[1])),
-            *_param("time_scale", float(time_scale)),
-            *_param("publish_clock", sim_clock),
-            *_param("noise", noise),
-            *_param("model_mismatch", float(model_mismatch)),
-            *_param("trusted_keys", str(trusted_keys)),
-        ],
-        "planner": [
-            _executable("berth-planner-node"),
-            "--ros-args",
-            *_param("ship", ship),
+    cmds = node_commands(
+        ship,
+        start,
+        wind,
+        time_scale,
+        keys,
+        mock=[*_param("noise", noise), *_param("model_mismatch", float(model_mismatch))],
+        planner=[
             *(_param("port", harbour) if harbour else []),  # none: the node's pond
             *_param("n_segments", int(n_segments)),
-            *_param("use_sim_time", sim_clock),
             *_param("replan_period", float(replan_period)),
-            *_param("signing_key", str(signing_key)),
         ],
-    }
+    )
     bag = BagWriter(out / "run.mcap")
     monitor = None
     try:

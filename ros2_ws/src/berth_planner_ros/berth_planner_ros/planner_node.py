@@ -52,7 +52,7 @@ from berth_planner_py.port_geojson import load_port
 from berth_planner_py.problem import PlannerOptions
 from berth_planner_py.problem.request import check_start_speed
 from berth_planner_py.sensing import ShipClock
-from berth_planner_py.signing import PlanSigner, load_signer, verifier_of
+from berth_planner_py.signing import PlanSigner, PlanVerifier, load_signer, verifier_of
 from berth_planner_py.trajectory import PlanResult, Trajectory, WarmStart
 
 from . import conversions as conv
@@ -179,6 +179,7 @@ class PlannerNode(LifecycleNode):
         )
         self.planner: Planner | None = None
         self._signer: PlanSigner | None = None
+        self._own_key: PlanVerifier | None = None  # the signer's key, for plan_followed
         # the plans published, as a follower switches between them (following.schedule)
         self._published: list[Trajectory] = []
         self._last_valid: Trajectory | None = None  # the plan the ship follows
@@ -245,6 +246,7 @@ class PlannerNode(LifecycleNode):
             return TransitionCallbackReturn.FAILURE
         self.planner = planner
         self._signer = signer
+        self._own_key = verifier_of(signer) if signer is not None else None
         if signer is None:
             self.get_logger().warning("plans are not signed: any participant could steer")
         self.get_logger().info(
@@ -390,8 +392,8 @@ class PlannerNode(LifecycleNode):
             return
         try:
             message = decode(msg.data, Plan)
-            if self._signer is not None:  # only a plan of our key (e.g. before a restart)
-                verifier_of(self._signer).check(message)
+            if self._own_key is not None:  # only a plan of our key (e.g. before a restart)
+                self._own_key.check(message)
             plan = from_message(message)
             if plan.ship != pl.model.name:
                 raise InputError("ship", f"a plan of ship {plan.ship!r}, not {pl.model.name!r}")

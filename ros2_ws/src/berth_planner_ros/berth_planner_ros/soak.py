@@ -11,7 +11,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import random
 import subprocess
 import time
 from pathlib import Path
@@ -25,7 +24,14 @@ from berth_planner_py.studies.cases import PAPER_CASES
 from berth_planner_py.studies.harbour_cases import scenario
 
 from . import conversions as conv
-from .demo import _executable, _param, _stop, check_environment, demo_keys, fastdds_profile
+from .demo import (
+    _param,
+    _stop,
+    check_environment,
+    demo_keys,
+    loopback_environment,
+    node_commands,
+)
 
 #: Ship lengths from the berth at which the soak sends the ship back to its start (before
 #: it reaches the berth, where the planner would switch to holding it).
@@ -161,40 +167,21 @@ def run_soak(
     if case not in PAPER_CASES:
         raise InputError("case", f"expected 1..{len(PAPER_CASES)}")
     check_environment()
-    os.environ.setdefault("ROS_DOMAIN_ID", str(random.randint(1, 100)))
-    profile = fastdds_profile()
-    if profile is not None:
-        os.environ.setdefault("FASTDDS_DEFAULT_PROFILES_FILE", str(profile))
-        os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(profile))
+    loopback_environment()
     out.mkdir(parents=True, exist_ok=True)
     logs = out / "logs"
     logs.mkdir(exist_ok=True)
-    signing_key, trusted_keys = demo_keys(out / "keys")
     port, start, wind = scenario(case, None)
     planner = Planner(ship, port=port, options=PlannerOptions(n_segments=n_segments))
     planner.prepare()  # the node's build is then a cache hit
-    sim_clock = time_scale != 1.0
-    cmds = {
-        "mock_ship": [
-            _executable("berth-mock-ship-node"),
-            "--ros-args",
-            *_param("ship", ship),
-            *_param("initial_state", list(start)),
-            *_param("wind_speed", float(wind[0])),
-            *_param("wind_direction", float(wind[1])),
-            *_param("time_scale", float(time_scale)),
-            *_param("publish_clock", sim_clock),
-            *_param("trusted_keys", str(trusted_keys)),
-        ],
-        "planner": [
-            _executable("berth-planner-node"),
-            "--ros-args",
-            *_param("ship", ship),
-            *_param("n_segments", int(n_segments)),
-            *_param("use_sim_time", sim_clock),
-            *_param("signing_key", str(signing_key)),
-        ],
-    }
+    cmds = node_commands(
+        ship,
+        start,
+        wind,
+        time_scale,
+        demo_keys(out / "keys"),
+        planner=_param("n_segments", int(n_segments)),
+    )
     procs: dict[str, subprocess.Popen] = {}
     driver = None
     records: list[dict] = []

@@ -67,6 +67,7 @@
             <topic>parameter_events</topic>
           </topics>
           <services reply="ALLOW">
+            <service>~reset</service>
             <service>~describe_parameters</service>
             <service>~get_parameter_types</service>
             <service>~get_parameters</service>
