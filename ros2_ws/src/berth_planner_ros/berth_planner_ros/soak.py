@@ -81,6 +81,18 @@ class _Driver:
     def _odom(self, msg) -> None:
         self.state = conv.odom_to_state(msg)
 
+    def distance_to(self, goal) -> float:
+        """Distance [m] of the latest odometry from ``goal`` (inf before any)."""
+        x = self.state
+        return math.inf if x is None else math.hypot(x[0] - goal.x, x[2] - goal.y)
+
+    def spin_until(self, done, timeout: float) -> bool:
+        """Spin until ``done()`` (e.g. the odometry of a reset ship has arrived)."""
+        end = time.monotonic() + timeout
+        while not done() and time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.02)
+        return bool(done())
+
     def call(self, client, timeout: float):
         """The response of one call, or None after ``timeout`` wall seconds."""
         future = client.call_async(self.request())
@@ -205,9 +217,9 @@ def run_soak(
             t0 = time.perf_counter()
             resp = driver.call(driver.replan, CALL_TIMEOUT)
             records.append(_record(resp, time.perf_counter() - t0))
-            x = driver.state
-            if x is not None and math.hypot(x[0] - planner.goal.x, x[2] - planner.goal.y) < reach:
+            if driver.distance_to(planner.goal) < reach:
                 driver.call(driver.reset, 10.0)
+                driver.spin_until(lambda: driver.distance_to(planner.goal) >= reach, 10.0)
                 resets += 1
             if len(records) % every == 0:
                 window = _window(records[-every:])
