@@ -41,16 +41,11 @@ def check_plan(
     outside their physical ranges, is older than the plan followed or over, or starts
     further from the ship than it can have moved (docs/ros_interface.md, "Plans a
     follower refuses")."""
-    if plan.ship != ship:
-        raise InputError("ship", f"a plan for ship {plan.ship!r}; this ship is {ship!r}")
+    check_plan_is_for(plan, ship, lim.names)
     if plan.status not in VALID_STATUSES:
         raise InputError("status", f"{plan.status!r}, not one a ship may follow")
     if plan.checks.get("passed") is False:
         raise InputError("checks", "its verification did not pass")
-    if set(plan.actuator_names) != set(lim.names):
-        raise InputError(
-            "actuator_names", f"{sorted(plan.actuator_names)} are not {list(lim.names)}"
-        )
     A = plan.actuators_for(lim.names)
     for i, name in enumerate(lim.names):
         check_actuator_range(name, A[i], lim.phys_lo[i], lim.phys_hi[i])
@@ -72,6 +67,15 @@ def check_plan(
         raise InputError(
             "states", f"the plan is {off:.2f} m from the ship at {t:.1f} s (at most {reach:.2f} m)"
         )
+
+
+def check_plan_is_for(plan: Trajectory, ship: str, names) -> None:
+    """InputError naming ``ship`` or ``actuator_names`` unless ``plan`` is for ship
+    ``ship`` with exactly its actuators ``names``."""
+    if plan.ship != ship:
+        raise InputError("ship", f"a plan for ship {plan.ship!r}; this ship is {ship!r}")
+    if set(plan.actuator_names) != set(names):
+        raise InputError("actuator_names", f"{sorted(plan.actuator_names)} are not {list(names)}")
 
 
 def distance_from_plan(plan: Trajectory, t: float, x) -> float:

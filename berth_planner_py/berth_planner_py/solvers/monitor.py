@@ -54,9 +54,8 @@ def early_stop_rule(accept, tf_of, warm: bool, tf_max: float, tf_ref: float) -> 
 def first_verified_rule(accept, tf_of) -> EarlyStop:
     """Stop at the first iterate that passes ``accept`` (tried every EARLY_STOP_SPACING
     iterations once the constraints hold), whatever the objective does: for a
-    station-keeping plan, whose objective (the rate regulariser) says nothing about the
-    plan's use and whose solves crept for hundreds of iterations against a wind that
-    holds the actuators near their limits."""
+    station-keeping plan, whose objective (the rate regulariser, tf being fixed) says
+    nothing about the plan's use."""
     return EarlyStop(accept, tf_of, window=1, tol=math.inf, min_iter=1, tf_cap=math.inf)
 
 

@@ -44,7 +44,13 @@ from visualization_msgs.msg import MarkerArray
 from berth_msgs_json import MessageError, Plan, PlanStatus, decode, encode
 from berth_planner_py.domain import domain_vertices
 from berth_planner_py.errors import InputError
-from berth_planner_py.following import active_plan, distance_from_plan, predict, schedule
+from berth_planner_py.following import (
+    active_plan,
+    check_plan_is_for,
+    distance_from_plan,
+    predict,
+    schedule,
+)
 from berth_planner_py.plan_message import from_message, to_message
 from berth_planner_py.planner import Planner
 from berth_planner_py.port import DockingPose, default_port
@@ -395,12 +401,7 @@ class PlannerNode(LifecycleNode):
             if self._own_key is not None:  # only a plan of our key (e.g. before a restart)
                 self._own_key.check(message)
             plan = from_message(message)
-            if plan.ship != pl.model.name:
-                raise InputError("ship", f"a plan of ship {plan.ship!r}, not {pl.model.name!r}")
-            if set(plan.actuator_names) != set(pl.limits.names):
-                raise InputError(
-                    "actuator_names", f"{sorted(plan.actuator_names)} are not {pl.limits.names}"
-                )
+            check_plan_is_for(plan, pl.model.name, pl.limits.names)
         except (MessageError, InputError) as exc:
             self._refuse("plan_followed", str(exc))
             return
