@@ -254,6 +254,7 @@ def cmd_demo(args) -> int:
                 kill_planner_after=args.kill_planner_after,
                 planner_down=args.planner_down,
                 hold_after=args.hold_after,
+                tracking=not args.no_tracking,
             )
         except RuntimeError as exc:  # a node process died: its log is named in the message
             print(f"berth-planner demo: {exc}", file=sys.stderr)
@@ -275,6 +276,7 @@ def cmd_demo(args) -> int:
         args.max_time,
         mismatch=mismatch,
         harbour=args.port,
+        tracking=not args.no_tracking,
     )
     _write_json(str(out / "summary.json"), res.summary)
     _write_json(str(out / "trajectory.json"), trajectory_doc(res, args.ship))
@@ -578,6 +580,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--no-ros", action="store_true", help="run the loop in this process instead of over ROS 2"
+    )
+    p.add_argument(
+        "--no-tracking",
+        action="store_true",
+        help="the ship applies its plans' commands open loop (no plan tracker: docs/tracking.md)",
     )
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_demo)

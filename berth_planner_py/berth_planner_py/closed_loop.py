@@ -1,7 +1,9 @@
 """Receding-horizon closed loop without ROS: the planner replans periodically from the
 simulated ship's state (wind frozen at each request) while the simulated ship follows the
-latest plan through its physical (lagged, rate-limited) actuators, and takes the safe state
-(``following.safe_command``) when a plan ends before the next one. The ROS demo runs the
+latest plan through its physical (lagged, rate-limited) actuators, with the plan-tracking
+feedback of ``tracking.py`` (the default) or the plan's commands in open loop, and takes
+the safe state (``following.safe_command``) when a plan ends before the next one and the
+tracker cannot hold it at the plan's end. The ROS demo runs the
 same loop across processes; this one is for studies, tests and a quick look.
 """
 
@@ -20,13 +22,17 @@ from .acceptance import (
     terminal_error,
     within,
 )
-from .following import follow_then_stop
+from .following import follow_then_stop, safe_command
 from .planner import Planner
 from .problem import PlannerOptions
 from .ships.model import STATE_NAMES, build_model
 from .simulate import limits
 from .studies.harbour_cases import scenario
+from .tracking import PlanTracker, track
 from .trajectory import Trajectory
+
+#: Period [s] at which the tracking law's commands are recomputed from the state.
+TRACK_PERIOD = 0.1
 
 
 @dataclass
@@ -52,10 +58,13 @@ def run_closed_loop(
     options: PlannerOptions | None = None,
     log=print,
     harbour: str | None = None,
+    tracking: bool = True,
 ) -> LoopResult:
     """Berth from a paper case, or from the scenario of a built-in ``harbour``
     (docs/harbours.md); the simulated ship may differ from the planner's model
-    (``mismatch`` scales its coefficients). Stops when berthed or at ``max_time`` [s]."""
+    (``mismatch`` scales its coefficients). ``tracking``: the ship tracks its plan with
+    feedback (``tracking.PlanTracker``, commands every TRACK_PERIOD) instead of applying
+    the plan's commands open loop. Stops when berthed or at ``max_time`` [s]."""
     wall0 = time.perf_counter()
     port, start, wind0 = scenario(case, harbour)
     planner = Planner(ship, port=port, options=options)
@@ -70,7 +79,8 @@ def run_closed_loop(
     T, S = [0.0], [x.copy()]
     plans: list[Trajectory] = []
     solve_times = []
-    plan = warm = None
+    plan = warm = law = None
+    tracker = PlanTracker(planner.model, planner.limits) if tracking else None
     berthed = False
     err = {}
     while t_sim < max_time:
@@ -88,11 +98,20 @@ def run_closed_loop(
             if res.ok:
                 plan, warm = res.trajectory, res.warm_start
                 plans.append(plan)
+                law = tracker.law(plan) if tracker is not None else None
         if plan is None:
             log("no valid plan: stopping")
             break
         n = max(1, round(replan_period / dt))
-        sim = follow_then_stop(truth, lim, x, a, plan, t_sim, n, dt, wind)
+        if law is None:
+            sim = follow_then_stop(truth, lim, x, a, plan, t_sim, n, dt, wind)
+        else:
+            every = max(1, round(TRACK_PERIOD / dt))
+
+            def fallback(xs, ended=plan):
+                return safe_command(truth, lim, xs, wind, ended)
+
+            sim = track(truth, lim, law, x, a, t_sim, n, dt, wind, every, fallback)
         errors = terminal_error(sim.states, goal)
         ok = within(errors, tol)
         j = int(np.argmax(ok)) if ok[1:].any() else len(sim.states) - 1
@@ -134,6 +153,7 @@ def run_closed_loop(
         "wall_time": time.perf_counter() - wall0,
         "sim_time": float(t_sim),
         "model_mismatch": mismatch or {},
+        "tracking": tracking,
     }
     return LoopResult(T, S, plans, summary, planner.port, dom)
 

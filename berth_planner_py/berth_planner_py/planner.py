@@ -49,6 +49,7 @@ from .solvers import (
     first_verified_rule,
     make_backend,
 )
+from .tracking import equilibrium
 from .trajectory import PlanResult, SolverReport, Trajectory, WarmStart
 from .transcription import Transcription
 from .verify import Checks, open_loop_drifts, verify
@@ -169,14 +170,21 @@ class Planner:
         req: PlanRequest,
         warm_start: WarmStart | None = None,
         time_budget: float | None = None,
+        tracked: bool = False,
     ) -> PlanResult:
         """Plan from ``req``, from ``warm_start`` (e.g. the previous result's) when given;
         ``time_budget`` [s]: a tighter wall-time bound than ``max_solve_time`` for this
-        call (e.g. an online replan while the ship follows its current plan)."""
+        call (e.g. an online replan while the ship follows its current plan). ``tracked``:
+        the ship tracks its plans with feedback (docs/tracking.md), so that in its berth
+        zone the plan is the equilibrium at the berth (:meth:`equilibrium_plan`) rather
+        than a station-keeping solve."""
         if self._reference is not None:  # checked, planned and verified at reference scale
             sim = self._similar
             res = self._reference.plan(
-                sim.request(req, up=False), sim.warm_start(warm_start, up=False), time_budget
+                sim.request(req, up=False),
+                sim.warm_start(warm_start, up=False),
+                time_budget,
+                tracked,
             )
             return sim.result(res, self.model.name, req.stamp)
         try:
@@ -193,6 +201,8 @@ class Planner:
         if warm_start is not None and warm_start.X.shape[1] != o.n_segments + 1:
             warm_start = None  # another N: of no use as a start
         hold = in_berth_zone(req.start, req.goal, self.L)
+        if hold and tracked and (held := self.equilibrium_plan(req, t_start)) is not None:
+            return held
         if hold:  # station keeping: tf fixed, no speed band (docs/nlp.md, "At the berth")
             tf_bounds = self.hold_horizon()
             guess = self._hold_guess(req, a0, tf_bounds)
@@ -314,6 +324,42 @@ class Planner:
         looped.reason += f"; the plan loops and no loop-free plan was found ({why})"
         looped.solve_time = time.perf_counter() - span[0]
         return looped
+
+    def equilibrium_plan(self, req: PlanRequest, t_start: float) -> PlanResult | None:
+        """A station-keeping plan for a ship that tracks its plans: at rest at the goal
+        for ``hold_horizon``, with the actuators that balance the request's wind there
+        (``tracking.equilibrium``, within the planner's limits), verified like any plan.
+        Its start is the berth, not the ship's state: the tracker brings the ship to it
+        (docs/tracking.md). None when no equilibrium exists (e.g. ship B at rest in a
+        cross wind): the caller solves for station keeping instead."""
+        lim, o = self.limits, self.options
+        wind = (req.wind_speed, req.wind_direction)
+        a = equilibrium(self.model, lim, req.goal, wind, self.start_actuators(req), planned=True)
+        if a is None:
+            return None
+        g = req.goal
+        tf = self.hold_horizon()[0]
+        t = np.linspace(0.0, tf, o.n_segments + 1)
+        X = np.tile(np.array([[g.x, 0.0, g.y, 0.0, g.psi, 0.0]]).T, (1, t.size))
+        A = np.tile(a[:, None], (1, t.size))
+        checks = self._verify(req, t, X, A, hold=True)
+        status = "feasible" if checks.passed else "infeasible"
+        reason = f"holding at the berth: the equilibrium there for {tf:.0f} s (tracked ship)"
+        if not checks.passed:
+            reason += "; verification failed: " + "; ".join(checks.failures())
+        solve_time = time.perf_counter() - t_start
+        problem = describe_problem(
+            self.model, self.port, self.dom, lim, o, self.transcription.terminal_hold, req, 0.0
+        )
+        solver = SolverReport("equilibrium", 0, solve_time, 0.0, "equilibrium")
+        traj = Trajectory(
+            uuid.uuid4().hex[:12], float(req.stamp), self.model.name, status, reason, wind,
+            t, X, A, tuple(lim.names), solver, checks.to_dict(), problem,
+        )  # fmt: skip
+        res = PlanResult(status, reason, traj, checks, solve_time, 0, tf, {"init": "equilibrium"})
+        if res.ok:
+            res.warm_start = WarmStart(t, X, A, req.stamp, None)
+        return res
 
     def hold_horizon(self) -> tuple[float, float]:
         """The fixed duration [s] of a station-keeping plan: HOLD_TIME, within the default

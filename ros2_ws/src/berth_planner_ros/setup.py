@@ -1,8 +1,9 @@
 """ament_python package of the berthing planner's ROS 2 nodes.
 
-``colcon build`` installs ``planner_node`` and ``mock_ship_node`` to
+``colcon build`` installs ``planner_node``, ``plan_tracker_node`` and ``mock_ship_node`` to
 ``lib/berth_planner_ros/`` (for ``ros2 run``); a plain ``pip install -e`` additionally gives
-``berth-planner-node`` and ``berth-mock-ship-node`` on the PATH.
+``berth-planner-node``, ``berth-plan-tracker-node`` and ``berth-mock-ship-node`` on the
+PATH.
 """
 
 from glob import glob
@@ -34,6 +35,8 @@ setup(
             f"mock_ship_node = {PACKAGE}.mock_ship_node:main",
             f"berth-planner-node = {PACKAGE}.planner_node:main",
             f"berth-mock-ship-node = {PACKAGE}.mock_ship_node:main",
+            f"plan_tracker_node = {PACKAGE}.tracker_node:main",
+            f"berth-plan-tracker-node = {PACKAGE}.tracker_node:main",
         ],
     },
 )

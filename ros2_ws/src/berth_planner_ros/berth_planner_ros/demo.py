@@ -87,13 +87,24 @@ def loopback_environment() -> None:
 
 
 def node_commands(
-    ship: str, start, wind, time_scale: float, keys, mock=(), planner=()
+    ship: str, start, wind, time_scale: float, keys, mock=(), planner=(), tracking: bool = True
 ) -> dict[str, list[str]]:
-    """The command lines of the mock ship and the planner node: ship ``ship`` starting at
-    ``start`` (lab order) in ``wind`` (speed m/s, direction rad), on the mock ship's clock
-    when ``time_scale`` != 1, plans signed with ``keys`` (private, public); ``mock`` and
-    ``planner``: further ``-p`` arguments of each."""
+    """The command lines of the mock ship, the planner node and (``tracking``) the plan
+    tracker: ship ``ship`` starting at ``start`` (lab order) in ``wind`` (speed m/s,
+    direction rad), on the mock ship's clock when ``time_scale`` != 1, plans signed with
+    ``keys`` (private, public); ``mock`` and ``planner``: further ``-p`` arguments of each.
+    The mock ship applies the tracker's commands up to COMMAND_TICKS odometry periods old
+    (without the tracker: never, it follows its plans open loop)."""
     sim_clock = time_scale != 1.0
+    timeout = COMMAND_TICKS * time_scale / MOCK_RATE if tracking else 0.0
+    tracker = {
+        "tracker": [
+            _executable("berth-plan-tracker-node"),
+            "--ros-args",
+            *_param("ship", ship),
+            *_param("trusted_keys", str(keys[1])),
+        ]
+    }
     return {
         "mock_ship": [
             _executable("berth-mock-ship-node"),
@@ -105,6 +116,7 @@ def node_commands(
             *_param("time_scale", float(time_scale)),
             *_param("publish_clock", sim_clock),
             *_param("trusted_keys", str(keys[1])),
+            *_param("command_timeout", float(timeout)),
             *mock,
         ],
         "planner": [
@@ -115,7 +127,14 @@ def node_commands(
             *_param("signing_key", str(keys[0])),
             *planner,
         ],
+        **(tracker if tracking else {}),
     }
+
+
+#: Odometry rate of the mock ship [Hz] (its default) and how many of its periods old the
+#: tracker's commands may be when applied (one period is the round trip odom -> command).
+MOCK_RATE = 10.0
+COMMAND_TICKS = 3
 
 
 def _executable(name: str) -> str:
@@ -152,8 +171,12 @@ class _Monitor:
         from std_msgs.msg import String
 
         self.tol = tol  # the berthed rule's tolerances at the ship's scale
+        from rclpy.signals import SignalHandlerOptions
+
         self.ctx = rclpy.Context()
-        rclpy.init(context=self.ctx)
+        # Python's own SIGINT handling: Ctrl-C raises KeyboardInterrupt in the demo's loop,
+        # which stops the node processes (rclpy's handler would only shut the context down)
+        rclpy.init(context=self.ctx, signal_handler_options=SignalHandlerOptions.NO)
         self.node = rclpy.create_node("berth_demo_monitor", context=self.ctx)
         latched = QoSProfile(
             depth=1,
@@ -295,6 +318,7 @@ def run_demo(
     kill_planner_after: int | None = None,
     planner_down: float = 8.0,
     hold_after: float = 0.0,
+    tracking: bool = True,
 ) -> dict:
     """Berth from a paper case, or from the scenario of a built-in ``harbour``
     (docs/harbours.md), over ROS; returns the summary (also in summary.json).
@@ -303,7 +327,9 @@ def run_demo(
     ``kill_planner_after``: a fault injected after that many plans: the planner process
     is killed (SIGKILL) and started again ``planner_down`` wall seconds later.
     ``hold_after``: simulated seconds the run goes on after berthing, replanning as
-    before (station keeping at the berth); ``summary["hold"]`` says how it held."""
+    before (station keeping at the berth); ``summary["hold"]`` says how it held.
+    ``tracking``: the plan tracker node keeps the ship on its plan (feedback between
+    replans); without it the ship applies its plans' commands open loop."""
     from .bag import BagWriter
     from .mock_ship_node import noise_sigmas
 
@@ -354,6 +380,7 @@ def run_demo(
             *_param("n_segments", int(n_segments)),
             *_param("replan_period", float(replan_period)),
         ],
+        tracking=tracking,
     )
     bag = BagWriter(out / "run.mcap")
     monitor = None
@@ -417,6 +444,7 @@ def run_demo(
         time_scale,
         harbour,
     )
+    summary["tracking"] = tracking
     summary["setup_time"] = round(setup, 2)  # NLP build (a compile on a fresh machine)
     if hold_after > 0.0 and berthed_at is not None:
         summary["hold"] = _hold_summary(monitor, berthed_at)

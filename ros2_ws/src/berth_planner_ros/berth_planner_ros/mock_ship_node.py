@@ -17,6 +17,10 @@ plans;
 not disturbed). With
 ``publish_clock`` it is the clock source (``/clock``, simulation time) for nodes running
 with ``use_sim_time``: then ``time_scale`` != 1 runs the whole graph faster than real time.
+Commands on ``actuator_commands`` (sensor_msgs/JointState from the ``plan_tracker`` node:
+feedback along the plan) are applied instead of the plan's own commands while they track
+the plan the ship follows or has just ended (``header.frame_id``) and are at most
+``command_timeout`` old on its clock; otherwise the ship follows its plan open loop.
 The service ``~/reset`` (std_srvs/Trigger) puts the ship back at ``initial_state`` with
 neutral actuators and no plan, as if it had just started (its clock runs on).
 """
@@ -125,6 +129,13 @@ class MockShipNode(Node):
             "PEM file of the Ed25519 public keys whose signed plans are taken "
             "(docs/ros_interface.md, 'Signed plans'); '' = any plan, signed or not",
         )
+        self.command_timeout = p(
+            "command_timeout",
+            1.0,
+            "s (simulation time) an actuator_commands message is applied after its stamp; "
+            "0 = never apply them (open-loop plan following)",
+            (0.0, 60.0),
+        )
         if len(start) != 6 or not all(math.isfinite(s) for s in start):
             raise ValueError(f"initial_state must be 6 finite numbers, got {list(start)}")
         self.noise = noise_sigmas(noise)
@@ -156,7 +167,9 @@ class MockShipNode(Node):
         self.followed_pub = self.create_publisher(String, "plan_followed", latched_qos())
         self.diag_pub = self.create_publisher(DiagnosticArray, "diagnostics", 10)
         self.refused = 0  # plans refused so far
+        self.command: tuple[str, float, np.ndarray] | None = None  # plan id, stamp, values
         self.create_subscription(String, "plan", self._on_plan, latched_qos())
+        self.create_subscription(JointState, "actuator_commands", self._on_command, 10)
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.create_timer(1.0 / self.rate, self._step)
         self._publish()
@@ -195,10 +208,28 @@ class MockShipNode(Node):
             self.pending = []
             self._follow(plan)
 
+    def _on_command(self, msg: JointState) -> None:
+        """Commands of the plan tracker, checked against the actuators' physical ranges."""
+        try:
+            c = conv.msg_to_actuators(msg, self.lim.names, self.lim.phys_lo, self.lim.phys_hi)
+        except InputError as exc:
+            self._refuse(f"ignoring actuator_commands: {exc}", "mock_ship: actuator_commands")
+            return
+        self.command = (msg.header.frame_id, conv.stamp_to_sec(msg.header.stamp), np.array(c))
+
+    def _tracked_command(self) -> np.ndarray | None:
+        """The tracker's latest commands if they track the plan followed and are fresh."""
+        if self.command is None or self.plan is None or self.command_timeout <= 0.0:
+            return None
+        plan_id, stamp, c = self.command
+        fresh = 0.0 <= self.t_sim - stamp <= self.command_timeout
+        return c if plan_id == self.plan.plan_id and fresh else None
+
     def _on_reset(self, request, response):
         """Back to ``initial_state``, neutral actuators, no plan (the clock runs on)."""
         self.x, self.a = self.start.copy(), self.lim.neutral()
         self.plan, self.pending, self.texts, self.stopping = None, [], {}, False
+        self.command = None
         response.success = True
         response.message = f"ship back at {self.start.tolist()}, waiting for a plan"
         if not self.wait_for_plan:
@@ -206,15 +237,13 @@ class MockShipNode(Node):
         self.get_logger().info(f"reset: {response.message}")
         return response
 
-    def _refuse(self, text: str) -> None:
-        """Log a refused plan and report it on ``diagnostics`` (WARN, ``mock_ship: plan``)."""
+    def _refuse(self, text: str, name: str = "mock_ship: plan") -> None:
+        """Log a refused message and report it on ``diagnostics`` (WARN, ``name``)."""
         self.refused += 1
         self.get_logger().warning(text)
         values = {"refused": self.refused}
         stamp = conv.sec_to_stamp(self.t_sim)
-        self.diag_pub.publish(
-            conv.diagnostic("mock_ship: plan", f"ship {self.ship}", 1, text, values, stamp)
-        )
+        self.diag_pub.publish(conv.diagnostic(name, f"ship {self.ship}", 1, text, values, stamp))
 
     def _follow(self, plan: Trajectory) -> None:
         """Follow ``plan`` from now on, and say so on ``plan_followed``."""
@@ -240,14 +269,24 @@ class MockShipNode(Node):
         while self.pending and self.t_sim >= self.pending[0].stamp:
             self._follow(self.pending.pop(0))
         wind = (self.wind_speed, self.wind_direction)
+        tracked = self._tracked_command()
         if self.plan is not None:
             ended = self.t_sim >= self.plan.end
             if ended and not self.stopping:
+                then = "held by the tracker" if tracked is not None else "taking the safe state"
                 self.get_logger().warning(
                     f"plan {self.plan.plan_id} ended at {self.plan.end:.1f} s with no newer "
-                    "plan: taking the safe state"
+                    f"plan: {then}"
                 )
             self.stopping = ended
+        if self.plan is None:  # no plan yet (wait_for_plan false): the initial actuators
+            C = np.tile(self.hold, (self.n_sub, 1))
+            sim = simulate(self.model, self.x, self.a, C, self.h, wind)
+        elif tracked is not None:  # feedback along the plan (zero-order hold)
+            sim = simulate(
+                self.model, self.x, self.a, np.tile(tracked, (self.n_sub, 1)), self.h, wind
+            )
+        else:  # the plan's own commands, then the safe state
             sim = follow_then_stop(
                 self.model,
                 self.lim,
@@ -259,9 +298,6 @@ class MockShipNode(Node):
                 self.h,
                 wind,
             )
-        else:  # no plan yet (wait_for_plan false): the initial actuators
-            C = np.tile(self.hold, (self.n_sub, 1))
-            sim = simulate(self.model, self.x, self.a, C, self.h, wind)
         x, a = sim.states[-1], sim.actuators[-1]
         if np.all(np.isfinite(x)) and np.all(np.isfinite(a)):
             self.x, self.a = x.copy(), a.copy()

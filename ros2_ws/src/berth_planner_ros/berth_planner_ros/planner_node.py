@@ -59,6 +59,7 @@ from berth_planner_py.problem import PlannerOptions
 from berth_planner_py.problem.request import check_start_speed
 from berth_planner_py.sensing import ShipClock
 from berth_planner_py.signing import PlanSigner, PlanVerifier, load_signer, verifier_of
+from berth_planner_py.tracking import PlanTracker, TrackingLaw, predict_tracked
 from berth_planner_py.trajectory import PlanResult, Trajectory, WarmStart
 
 from . import conversions as conv
@@ -177,6 +178,13 @@ class PlannerNode(LifecycleNode):
             "wall x the clock rate while it runs (e.g. a planner restarted mid-approach)",
             (-1.0, 3600.0),
         )
+        self.tracked = p(
+            "ship_tracks_plans",
+            True,
+            "the ship tracks its plans with feedback (the plan_tracker node, "
+            "docs/tracking.md): a replan's start is predicted with the same tracking law; "
+            "false: with the plans' commands in open loop",
+        )
         self.signing_key = p(
             "signing_key",
             "",
@@ -190,6 +198,8 @@ class PlannerNode(LifecycleNode):
         self._published: list[Trajectory] = []
         self._last_valid: Trajectory | None = None  # the plan the ship follows
         self._warm: WarmStart | None = None  # the last solution, to warm-start from
+        self._tracker: PlanTracker | None = None  # with ship_tracks_plans
+        self._laws: dict[str, TrackingLaw] = {}  # of the plans in _published, by plan id
         self._lock = threading.Lock()
         self._odom: OdomSample | None = None
         self._wind: tuple[float, float] = (0.0, 0.0)
@@ -251,6 +261,7 @@ class PlannerNode(LifecycleNode):
             self.get_logger().error(f"configure failed: {exc}")
             return TransitionCallbackReturn.FAILURE
         self.planner = planner
+        self._tracker = PlanTracker(planner.model, planner.limits) if self.tracked else None
         self._signer = signer
         self._own_key = verifier_of(signer) if signer is not None else None
         if signer is None:
@@ -555,7 +566,8 @@ class PlannerNode(LifecycleNode):
             # while the ship follows a valid plan a replan gets the shorter budget: a long
             # solve leaves the ship on an old plan in open loop
             budget = float(self.replan_solve_time) if following else None
-            res = self.planner.plan(req, warm_start=warm, time_budget=budget)
+            tracked = self._tracker is not None
+            res = self.planner.plan(req, warm_start=warm, time_budget=budget, tracked=tracked)
         except Exception as exc:  # the node must survive any solver failure
             self.get_logger().error(f"planner raised: {exc!r}")
             res = PlanResult("failed", f"planner error: {exc}", solve_time=time.perf_counter() - t0)
@@ -656,8 +668,29 @@ class PlannerNode(LifecycleNode):
         if plans:  # from the one followed at the odometry stamp on
             plans = plans[active_plan(plans, odom.stamp) :]
         hold = self.ship_actuators()
-        x, a = predict(pl.model, pl.limits, odom.state, odom.stamp, lead, plans, hold, wind)
+        if plans and self._tracker is not None:
+            laws = [self._law(p) for p in plans]
+            a0 = self._reported_actuators()
+            if a0 is None:  # none reported: where the plan followed has them
+                tk, A = plans[0].knot_times(), plans[0].actuators_for(pl.limits.names)
+                a0 = np.array([np.interp(odom.stamp, tk, row) for row in A])
+            x, a = predict_tracked(
+                pl.model, pl.limits, odom.state, a0, odom.stamp, lead, plans, laws, wind
+            )
+        else:
+            x, a = predict(pl.model, pl.limits, odom.state, odom.stamp, lead, plans, hold, wind)
         return pl.request(x, wind[0], wind[1], stamp=odom.stamp + lead, start_actuators=a), lead
+
+    def _law(self, plan: Trajectory) -> TrackingLaw:
+        """The tracking law of ``plan`` (as the plan tracker builds it), built once; laws
+        of plans no longer in ``_published`` are forgotten."""
+        law = self._laws.get(plan.plan_id)
+        if law is None:
+            law = self._tracker.law(plan)
+            keep = {p.plan_id for p in self._published}
+            self._laws = {k: v for k, v in self._laws.items() if k in keep}
+            self._laws[plan.plan_id] = law
+        return law
 
     def _drop_plans_left_behind(self, odom: OdomSample) -> None:
         """Forget the plans (and the warm start) when the ship is more than one ship length
@@ -685,11 +718,17 @@ class PlannerNode(LifecycleNode):
     def ship_actuators(self) -> np.ndarray:
         """The actuator positions the ship last reported on ``actuators`` (model units),
         if within ``stale_odom_timeout``; else neutral (as a mock ship starts)."""
+        reported = self._reported_actuators()
+        return reported if reported is not None else self.planner.limits.neutral()
+
+    def _reported_actuators(self) -> np.ndarray | None:
+        """The ship's last reported actuator positions, None if older than
+        ``stale_odom_timeout`` or never reported."""
         with self._lock:
             reported = self._actuators
         if reported is not None and self._now() - reported[1] <= self.stale_timeout:
             return reported[0].copy()
-        return self.planner.limits.neutral()
+        return None
 
     def _publish_result(self, res: PlanResult) -> PlanStatus:
         plan_id, tf, status, reason = "", None, res.status, res.reason

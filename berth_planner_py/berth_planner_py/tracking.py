@@ -1,0 +1,381 @@
+"""Plan tracking: feedback between replans (docs/tracking.md).
+
+A plan's commands applied open loop drift off it (the plans are open-loop unstable, and
+the real ship is not the model). :class:`PlanTracker` turns a plan into a
+:class:`TrackingLaw`: a time-varying LQR along the plan, from the Jacobians of the same
+CasADi RK4 step the simulator integrates (``simulate.step_functions``: ship model plus the
+lagged, rate-limited actuators), and, once the plan has ended at rest, a station-keeping
+LQR about its end (the infinite-horizon gain at the end state and actuators), where the
+ship otherwise drifts with the wind. The law maps a measured state and the actuator
+positions at a time on the plan's clock to actuator commands, clipped to the actuators'
+physical ranges; fixed actuators (ship A's propeller) keep their value.
+
+Rotating actuators (propellers, thrusters: unit rps) push with about n|n|, so their
+Jacobian vanishes at rest, where a station-keeping ship needs its bow thruster. For them
+the law works in the signed-square variable w = n|n| / s (s = COMMAND_FRACTION of the
+range, so w = n at |n| = s), linearised by a central difference of +-s in w; the command
+is n = sign(w) sqrt(|w| s): a thrust linear in the law's output.
+
+Weights: a state error costs as much as the actuator moves below when it equals the
+ship's docking acceptance (``acceptance.docking_acceptance``, scaled with the ship); a
+command deviation of COMMAND_FRACTION of an actuator's physical range costs one unit.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+import scipy.linalg
+
+from .acceptance import docking_acceptance, in_berth_zone
+from .actuators import ActuatorLimits, plan_command
+from .compiled import compiled_functions
+from .frames import wrap_angle
+from .port import DockingPose
+from .ships.model import IPSI, IR, IU, IV, IX, IY, ShipModel
+from .simulate import SimResult, replay, simulate, step_functions
+from .trajectory import Trajectory
+
+#: Step of the tracking law's discretisation [s, plan clock] at the 3 m model scale.
+TRACK_STEP = 0.5
+#: A command deviation of this fraction of an actuator's physical range costs as much as
+#: a state error of the docking acceptance.
+COMMAND_FRACTION = 0.25
+#: Weight of actuator-position errors relative to a command deviation of the same size.
+ACTUATOR_WEIGHT = 0.01
+#: Longest RK4 step [s] inside one step of the law's discretisation (as the simulator).
+MAX_SUBSTEP = 0.05
+#: Step [s] of the fine re-simulation the reference states are sampled from.
+REFERENCE_STEP = 0.1
+
+
+@lru_cache(maxsize=32)
+def _linearisation(model: ShipModel, substeps: int) -> ca.Function:
+    """(z, c, w, dt) -> (z_next, dz_next/dz, dz_next/dc) over ``dt`` of ``substeps`` RK4
+    steps of the ship and its actuators, z = [x; a] (the simulator's step: one RK4 step
+    over the whole ``dt`` would be unstable for the actuators' 0.1 s lag)."""
+    sim, _ = step_functions(model)
+    z, c, w, dt = sim.sx_in()
+    zn = z
+    for _ in range(substeps):
+        zn = sim(zn, c, w, dt / substeps)
+    f = ca.Function("track_lin", [z, c, w, dt], [zn, ca.jacobian(zn, z), ca.jacobian(zn, c)])
+    compiled = compiled_functions([f.expand()], "track")
+    return compiled["track_lin"] if compiled else f.expand()
+
+
+@lru_cache(maxsize=32)
+def _accelerations(model: ShipModel) -> ca.Function:
+    """(x, a, w) -> (du, dv, dr) and its Jacobian in a: the equilibrium equations."""
+    x, a, w = (ca.SX.sym(n, k) for n, k in (("x", 6), ("a", model.n_act), ("w", 2)))
+    acc = model.f(x, a, w)[[IU, IV, IR]]
+    return ca.Function("acc", [x, a, w], [acc, ca.jacobian(acc, a)])
+
+
+#: Largest |du|, |dv| [m/s^2] and |dr| [rad/s^2] left by an equilibrium (3 m scale).
+EQUILIBRIUM_TOLERANCE = 1e-6
+#: Start of a rotating actuator at rest in the equilibrium search, fraction of its range.
+EQUILIBRIUM_NUDGE = 0.02
+
+
+def _rotating(model: ShipModel, lim: ActuatorLimits) -> np.ndarray:
+    """Mask of the actuators in rps (propellers, thrusters: thrust ~ n|n|)."""
+    units = {a.name: a.unit for a in model.params.actuators}
+    return np.array([units[nm] == "rps" for nm in lim.names])
+
+
+def equilibrium(
+    model: ShipModel, lim: ActuatorLimits, pose: DockingPose, wind, a0, planned: bool = False
+):
+    """Actuator positions (n_act,) that hold a ship at rest at ``pose`` in ``wind`` (zero
+    accelerations), by Gauss-Newton on the free actuators from ``a0`` within their
+    physical ranges (``planned``: the planner's limits); None when there are none (e.g. an
+    underactuated ship). A rotating actuator at rest (no gradient: thrust ~ n|n|) starts
+    at EQUILIBRIUM_NUDGE of its range."""
+    acc = _accelerations(model)
+    x = np.array([pose.x, 0.0, pose.y, 0.0, pose.psi, 0.0])
+    free = np.array([f is None for f in lim.fixed])
+    lo, hi = (lim.lo, lim.hi) if planned else (lim.phys_lo, lim.phys_hi)
+    a = np.clip(np.asarray(a0, float), lo, hi)
+    nudge = EQUILIBRIUM_NUDGE * (lim.phys_hi - lim.phys_lo)
+    still = free & _rotating(model, lim) & (np.abs(a) < nudge)
+    a[still] = nudge[still]
+    w = np.asarray(wind, float)
+    for _ in range(30):
+        r, J = (np.asarray(v) for v in acc(x, a, w))
+        r = r.ravel()
+        if np.max(np.abs(r)) <= EQUILIBRIUM_TOLERANCE:
+            return a
+        step = np.linalg.lstsq(J[:, free], -r, rcond=None)[0]
+        a[free] = np.clip(a[free] + step, lo[free], hi[free])
+    return None
+
+
+def plan_goal(plan: Trajectory) -> DockingPose:
+    """The berth a plan goes to (its problem's goal; its end pose if it has none)."""
+    g = plan.problem.get("goal") if plan.problem else None
+    if g:
+        return DockingPose(float(g["x"]), float(g["y"]), float(g["psi"]))
+    end = plan.X[:, -1]
+    return DockingPose(float(end[IX]), float(end[IY]), float(end[IPSI]))
+
+
+@dataclass(frozen=True, eq=False)
+class TrackingLaw:
+    """Feedback along one plan: reference states ``Z`` (n+1, 6+n_act) [x; a] on the grid
+    ``t`` (n+1,) [s, plan clock], reference law variables ``V`` (n, n_act) and gains ``K``
+    (n, n_act, 6+n_act); after the plan's end ``K_end`` (None: no station keeping, the
+    ship takes the safe state) about the end state and ``V_end``. ``square``: actuators
+    in the signed-square variable, ``scale`` its s; ``lo``/``hi``: command bounds;
+    ``fixed``: mask of fixed actuators, held at the reference."""
+
+    plan_id: str
+    t: np.ndarray
+    Z: np.ndarray
+    V: np.ndarray
+    K: np.ndarray
+    V_end: np.ndarray
+    K_end: np.ndarray | None
+    square: np.ndarray
+    scale: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    fixed: np.ndarray
+    goal: DockingPose
+    L: float
+
+    @property
+    def end(self) -> float:
+        return float(self.t[-1])
+
+    def command(self, t: float, x, a) -> np.ndarray | None:
+        """Commands (n_act,) at time ``t`` [s] for a ship in state ``x`` (lab order) with
+        actuator positions ``a``; None after the plan's end when it cannot be held there
+        (no station-keeping gain, or the ship is outside the end's berth zone)."""
+        z = np.concatenate([np.asarray(x, float), np.asarray(a, float)])
+        if t >= self.end:
+            if self.K_end is None or not in_berth_zone(x, self.goal, self.L):
+                return None
+            z_ref, v_ref, K = self.Z[-1], self.V_end, self.K_end
+        else:
+            k = int(np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, len(self.V) - 1))
+            f = float(np.clip((t - self.t[k]) / (self.t[k + 1] - self.t[k]), 0.0, 1.0))
+            z_ref = (1.0 - f) * self.Z[k] + f * self.Z[k + 1]
+            v_ref, K = self.V[k], self.K[k]
+        dz = z_ref - z
+        dz[IPSI] = wrap_angle(dz[IPSI])
+        v = v_ref + K @ dz
+        v[self.fixed] = v_ref[self.fixed]
+        return np.clip(to_command(v, self.square, self.scale), self.lo, self.hi)
+
+
+def to_law_variable(c, square, scale) -> np.ndarray:
+    """Commands (..., n_act) -> law variables: n|n|/s where ``square``, else c."""
+    c = np.asarray(c, float)
+    return np.where(square, c * np.abs(c) / scale, c)
+
+
+def to_command(v, square, scale) -> np.ndarray:
+    """Law variables (..., n_act) -> commands: sign(w) sqrt(|w| s) where ``square``."""
+    v = np.asarray(v, float)
+    return np.where(square, np.sign(v) * np.sqrt(np.abs(v) * scale), v)
+
+
+class PlanTracker:
+    """Builds :class:`TrackingLaw` s for one ship (``model``, ActuatorLimits ``lim``)."""
+
+    def __init__(self, model: ShipModel, lim: ActuatorLimits, step: float | None = None):
+        ratio = float(model.params.froude_ratio)
+        self.model, self.lim = model, lim
+        self.step = float(step) if step is not None else TRACK_STEP * math.sqrt(ratio)
+        self.L = float(model.params["principal"]["L"])
+        self._lin = _linearisation(model, max(1, math.ceil(self.step / MAX_SUBSTEP - 1e-9)))
+        tol = docking_acceptance(ratio)
+        na = len(lim.names)
+        span = lim.phys_hi - lim.phys_lo
+        self.square = _rotating(model, lim)
+        self.scale = COMMAND_FRACTION * span
+        q = np.zeros(6 + na)
+        q[[IX, IY]] = 1.0 / tol.position**2
+        q[[IU, IV]] = 1.0 / tol.speed**2
+        q[IPSI] = 1.0 / tol.heading**2
+        q[IR] = 1.0 / tol.yaw_rate**2
+        q[6:] = ACTUATOR_WEIGHT / self.scale**2
+        self.Q = np.diag(q)
+        self.fixed = np.array([f is not None for f in lim.fixed])
+        self.free = ~self.fixed
+        self.R = np.diag(1.0 / self.scale[self.free] ** 2)
+
+    def law(self, plan: Trajectory) -> TrackingLaw:
+        """The tracking law of ``plan`` (its own wind; a valid plan of this ship)."""
+        names, lag = self.lim.names, self.lim.lag
+        tk = plan.knot_times()
+        A_knots = plan.actuators_for(names)
+        n = max(1, math.ceil(plan.tf / self.step - 1e-9))
+        t = plan.stamp + np.minimum(self.step * np.arange(n + 1), plan.tf)
+        t_fine, S = replay(
+            self.model, plan.X[:, 0], tk, A_knots.T, REFERENCE_STEP, plan.wind, plan.X
+        )
+        X = np.stack([np.interp(t, t_fine, s) for s in S.T])
+        A = np.stack([np.interp(t, tk, A_knots[j]) for j in range(len(names))])
+        Z = np.vstack([X, A]).T
+        C = plan_command(tk, A_knots.T, lag, t[:-1])
+        C[:, self.fixed] = A[self.fixed, :-1].T
+        goal = plan_goal(plan)
+        z_end = self._hold_state(goal, plan.wind, Z[-1])
+        Z[-1] = z_end
+        Zs = np.vstack([Z[:-1], z_end])  # the last row linearises station keeping
+        Cs = np.vstack([C, z_end[6:]])
+        h = np.append(np.diff(t), self.step)
+        Ak, Bk = self._jacobians(Zs, Cs, plan.wind, h)
+        K_end, P = self._station_keeping(Ak[-1], Bk[-1])
+        K = np.zeros((n, len(names), Z.shape[1]))
+        for k in range(n - 1, -1, -1):
+            Kk, P = _riccati_step(Ak[k], Bk[k], self.Q, self.R, P)
+            K[k][self.free] = Kk
+        return TrackingLaw(
+            plan_id=plan.plan_id,
+            t=t,
+            Z=Z,
+            V=to_law_variable(C, self.square, self.scale),
+            K=K,
+            V_end=to_law_variable(z_end[6:], self.square, self.scale),
+            K_end=K_end,
+            square=self.square,
+            scale=self.scale,
+            lo=self.lim.phys_lo.copy(),
+            hi=self.lim.phys_hi.copy(),
+            fixed=self.fixed,
+            goal=goal,
+            L=self.L,
+        )
+
+    def _hold_state(self, goal: DockingPose, wind, z_end: np.ndarray) -> np.ndarray:
+        """[x; a] the ship is held at after its plan: at rest at ``goal`` with the
+        actuators of equilibrium there, else at rest where the plan ends (``z_end``) with
+        its final actuators."""
+        a = equilibrium(self.model, self.lim, goal, wind, z_end[6:])
+        z = z_end.copy()
+        z[[IU, IV, IR]] = 0.0
+        if a is not None:
+            z[[IX, IY, IPSI]] = goal.x, goal.y, goal.psi
+            z[6:] = a
+        return z
+
+    def _jacobians(self, Z, C, wind, h) -> tuple[np.ndarray, np.ndarray]:
+        """Per row of ``Z`` (m, nz) and commands ``C`` (m, n_act) over steps ``h`` (m,):
+        dz_next/dz (m, nz, nz) and dz_next/dv of the free actuators' law variables (m, nz,
+        n_free), signed-square ones by a central difference of +-s."""
+        m, nz = Z.shape
+        lin = self._lin.map(m)
+        w = np.repeat(np.asarray(wind, float)[:, None], m, axis=1)
+        _, Ak, Bk = lin(Z.T, C.T, w, h[None, :])
+        Ak = np.asarray(Ak).reshape(nz, m, nz).transpose(1, 0, 2)
+        Bk = np.asarray(Bk).reshape(nz, m, -1).transpose(1, 0, 2)
+        V = to_law_variable(C, self.square, self.scale)
+        for j in np.flatnonzero(self.square & self.free):
+            ends = []
+            for d in (1.0, -1.0):
+                Vd = V.copy()
+                Vd[:, j] += d * self.scale[j]
+                Cd = to_command(Vd, self.square, self.scale)
+                ends.append(np.asarray(lin(Z.T, Cd.T, w, h[None, :])[0]).T)
+            Bk[:, :, j] = (ends[0] - ends[1]) / (2.0 * self.scale[j])
+        return Ak, Bk[:, :, self.free]
+
+    def _station_keeping(self, A, B) -> tuple[np.ndarray | None, np.ndarray]:
+        """The infinite-horizon gain (n_act, nz) of the end's linearisation ``A``, ``B``
+        (None when the ship cannot be stabilised there) and the cost-to-go matrix the
+        time-varying gains start from."""
+        try:
+            P = scipy.linalg.solve_discrete_are(A, B, self.Q, self.R)
+        except (np.linalg.LinAlgError, ValueError):
+            return None, 10.0 * self.Q
+        Kf, _ = _riccati_step(A, B, self.Q, self.R, P)
+        if np.max(np.abs(np.linalg.eigvals(A - B @ Kf))) >= 1.0 - 1e-9:
+            return None, 10.0 * self.Q
+        K = np.zeros((len(self.lim.names), A.shape[0]))
+        K[self.free] = Kf
+        return K, P
+
+
+def _riccati_step(A, B, Q, R, P) -> tuple[np.ndarray, np.ndarray]:
+    """One backward step of the discrete Riccati recursion: gain K and cost-to-go P."""
+    BtP = B.T @ P
+    K = np.linalg.solve(R + BtP @ B, BtP @ A)
+    P = Q + A.T @ P @ (A - B @ K)
+    return K, 0.5 * (P + P.T)
+
+
+def track(
+    model: ShipModel,
+    lim: ActuatorLimits,
+    law: TrackingLaw,
+    x0,
+    a0,
+    t0: float,
+    n: int,
+    dt: float,
+    wind,
+    every: int = 1,
+    fallback=None,
+) -> SimResult:
+    """Simulate ``n`` (>= 1) steps of ``dt`` [s] from ``t0`` of a ship at ``x0`` (actuator
+    positions ``a0``) under ``law``, its commands recomputed from the true state every
+    ``every`` steps (zero-order hold); where the law gives none, ``fallback(x)`` (e.g.
+    ``following.safe_command``) does."""
+    if n < 1:
+        raise ValueError(f"n: at least one step, got {n}")
+    x, a = np.asarray(x0, float), np.asarray(a0, float)
+    parts = []
+    for j in range(0, n, every):
+        m = min(every, n - j)
+        c = law.command(t0 + j * dt, x, a)
+        if c is None:
+            if fallback is None:
+                raise ValueError("the law gives no command and there is no fallback")
+            c = fallback(x)
+        parts.append(simulate(model, x, a, np.tile(c, (m, 1)), dt, wind))
+        x, a = parts[-1].states[-1], parts[-1].actuators[-1]
+    return SimResult(
+        dt * np.arange(n + 1),
+        np.vstack([parts[0].states[:1], *(p.states[1:] for p in parts)]),
+        np.vstack([parts[0].actuators[:1], *(p.actuators[1:] for p in parts)]),
+        np.vstack([p.commands for p in parts]),
+    )
+
+
+def predict_tracked(
+    model: ShipModel,
+    lim: ActuatorLimits,
+    x0,
+    a0,
+    t0: float,
+    lead: float,
+    plans: list[Trajectory],
+    laws: list[TrackingLaw],
+    wind,
+    dt: float = 0.1,
+) -> tuple[np.ndarray, np.ndarray]:
+    """State and actuator positions ``lead`` seconds after ``t0`` [s] of a ship at ``x0``
+    (actuators ``a0``) whose tracker follows ``plans`` (ascending stamps, each from its
+    stamp on) with their ``laws``, commands every ``dt``; where a law gives none, the safe
+    state (``following.safe_command``). The tracked counterpart of ``following.predict``."""
+    from .following import active_plan, safe_command
+
+    n = max(1, round(lead / dt))
+    h = lead / n
+    x, a = np.asarray(x0, float), np.asarray(a0, float)
+    for j in range(n):
+        t = t0 + j * h
+        i = active_plan(plans, t)
+        c = laws[i].command(t, x, a)
+        if c is None:
+            c = safe_command(model, lim, x, wind, plans[i])
+        sim = simulate(model, x, a, c[None, :], h, wind)
+        x, a = sim.states[-1], sim.actuators[-1]
+    return x, a

@@ -1,0 +1,175 @@
+"""ROS 2 node ``plan_tracker``: feedback along the plan the ship follows (docs/tracking.md).
+
+The planner plans; this node keeps the ship on the plan between replans, the way a
+controller server runs next to a planner server. It builds a tracking law
+(``tracking.PlanTracker``: time-varying LQR along the plan, station keeping at its end)
+for each plan on ``plan``, tracks the one the ship reports on ``plan_followed``, and for
+each ``odom`` message publishes ``actuator_commands`` (sensor_msgs/JointState: ``name`` the
+actuator names, ``position`` the commands in model units, ``header.stamp`` the odometry
+stamp they are for, ``header.frame_id`` the id of the plan they track). With
+``trusted_keys`` it takes only plans signed by one of those keys (the follower checks
+their sequence). Past a plan's end it publishes nothing when the ship cannot be held
+there: the ship then takes its own safe state. Bad messages are refused with a
+diagnostic; the node keeps its laws.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections import OrderedDict
+
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+
+from berth_msgs_json import MessageError, Plan, decode
+from berth_planner_py.errors import InputError
+from berth_planner_py.following import check_plan_is_for
+from berth_planner_py.plan_message import from_message
+from berth_planner_py.ships import build_model
+from berth_planner_py.signing import PlanVerifier, load_verifier
+from berth_planner_py.simulate import limits
+from berth_planner_py.tracking import PlanTracker, TrackingLaw
+from berth_planner_py.trajectory import VALID_STATUSES
+
+from . import conversions as conv
+from .params import declare
+from .planner_node import latched_qos
+from .runtime import run_node
+
+#: Tracking laws kept (the followed plan, and plans that start later).
+LAWS_KEPT = 4
+
+
+class PlanTrackerNode(Node):
+    def __init__(self) -> None:
+        super().__init__("plan_tracker")
+
+        def p(name, default, description, bounds=None):
+            return declare(self, name, default, description, bounds)
+
+        ship = p("ship", "A", "ship: 'A', 'B', 'A_full', 'B_full' or a ship YAML file")
+        self.map_frame = p("map_frame", "map", "ENU frame of the odom it takes")
+        step = p(
+            "law_step",
+            0.0,
+            "s between the tracking law's gains (plan clock); 0 = tracking.TRACK_STEP "
+            "(x sqrt of the ship's scale)",
+            (0.0, 60.0),
+        )
+        trusted = p(
+            "trusted_keys",
+            "",
+            "PEM file of the Ed25519 public keys whose signed plans are tracked "
+            "(docs/ros_interface.md, 'Signed plans'); '' = any plan",
+        )
+        self.verifier: PlanVerifier | None = load_verifier(trusted) if trusted else None
+        model = build_model(ship)
+        self.lim = limits(model)
+        self.tracker = PlanTracker(model, self.lim, step or None)
+        self.ship = model.name
+        self.laws: OrderedDict[str, TrackingLaw] = OrderedDict()
+        self.followed: str | None = None  # plan id the ship reports it follows
+        self.actuators = None  # the ship's reported positions (model units)
+        self.refused: dict[str, int] = {}
+        self.commands_pub = self.create_publisher(JointState, "actuator_commands", 10)
+        self.diag_pub = self.create_publisher(DiagnosticArray, "diagnostics", 10)
+        self.create_subscription(String, "plan", self._on_plan, latched_qos())
+        self.create_subscription(String, "plan_followed", self._on_followed, latched_qos())
+        self.create_subscription(JointState, "actuators", self._on_actuators, 10)
+        self.create_subscription(Odometry, "odom", self._on_odom, 10)
+        self.get_logger().info(
+            f"tracking plans of ship {self.ship} (law step {self.tracker.step:g} s)"
+        )
+        if self.verifier is None:
+            self.get_logger().warning("trusted_keys is '': any plan on 'plan' is tracked")
+
+    def _law_of(self, text: str, topic: str) -> TrackingLaw | None:
+        """The tracking law of the Plan JSON ``text`` (built once per plan id), or None
+        when the plan is refused (diagnostic naming the field)."""
+        try:
+            message = decode(text, Plan)
+            if self.verifier is not None:
+                self.verifier.check(message)
+            if message.plan_id in self.laws:
+                return self.laws[message.plan_id]
+            plan = from_message(message)
+            check_plan_is_for(plan, self.ship, self.lim.names)
+            if plan.status not in VALID_STATUSES:
+                raise InputError("status", f"{plan.status!r}, not one a ship may follow")
+            t0 = time.perf_counter()
+            law = self.tracker.law(plan)
+        except (MessageError, InputError) as exc:
+            self._refuse(topic, str(exc))
+            return None
+        except Exception as exc:  # a plan no law can be built for must not end the node
+            self._refuse(topic, f"no tracking law: {exc!r}")
+            return None
+        self.laws[plan.plan_id] = law
+        while len(self.laws) > LAWS_KEPT:
+            self.laws.popitem(last=False)
+        self.get_logger().info(
+            f"law for plan {plan.plan_id} built in {time.perf_counter() - t0:.2f} s"
+        )
+        return law
+
+    def _on_plan(self, msg: String) -> None:
+        self._law_of(msg.data, "plan")
+
+    def _on_followed(self, msg: String) -> None:
+        law = self._law_of(msg.data, "plan_followed")
+        if law is not None:
+            self.followed = law.plan_id
+            self.laws.move_to_end(law.plan_id)
+
+    def _on_actuators(self, msg: JointState) -> None:
+        try:
+            self.actuators = conv.msg_to_actuators(
+                msg, self.lim.names, self.lim.phys_lo, self.lim.phys_hi
+            )
+        except InputError as exc:
+            self._refuse("actuators", str(exc))
+
+    def _on_odom(self, msg: Odometry) -> None:
+        law = self.laws.get(self.followed) if self.followed else None
+        if law is None or self.actuators is None:
+            return
+        try:
+            x = conv.odom_to_state(msg, self.map_frame)
+        except InputError as exc:
+            self._refuse("odom", str(exc))
+            return
+        stamp = conv.stamp_to_sec(msg.header.stamp)
+        c = law.command(stamp, x, self.actuators)
+        if c is None:
+            return  # past the plan's end and not holdable: the ship's safe state
+        out = conv.actuators_to_msg(self.lim.names, c, stamp)
+        out.header.frame_id = law.plan_id
+        self.commands_pub.publish(out)
+
+    def _refuse(self, topic: str, text: str) -> None:
+        """Count, log and diagnose a refused message on ``topic``."""
+        self.refused[topic] = self.refused.get(topic, 0) + 1
+        self.get_logger().warning(f"refused on '{topic}': {text}")
+        values = {"refused": self.refused[topic]}
+        self.diag_pub.publish(
+            conv.diagnostic(
+                f"plan_tracker: {topic}",
+                f"ship {self.ship}",
+                1,
+                text,
+                values,
+                self.get_clock().now().to_msg(),
+            )
+        )
+
+
+def main(args=None) -> int:
+    return run_node(PlanTrackerNode, threads=1, args=args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,181 @@
+"""Plan tracking (tracking.py): feedback along a plan and station keeping at its berth,
+against the same plan's commands applied open loop, on a ship that is not the model."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from berth_planner_py.acceptance import (
+    DOCKING_ACCEPTANCE,
+    domain_polygons,
+    is_berthed,
+    min_clearance,
+    terminal_error,
+)
+from berth_planner_py.following import follow_then_stop, safe_command
+from berth_planner_py.planner import Planner
+from berth_planner_py.ships.model import IR, IU, IV, build_model
+from berth_planner_py.simulate import limits
+from berth_planner_py.studies.cases import case_request
+from berth_planner_py.tracking import (
+    EQUILIBRIUM_TOLERANCE,
+    PlanTracker,
+    _accelerations,
+    equilibrium,
+    predict_tracked,
+    to_command,
+    to_law_variable,
+    track,
+)
+from berth_planner_py.trajectory import SolverReport, Trajectory
+
+DT = 0.05
+HOLD = 300.0  # s after the plan's end
+
+
+@pytest.fixture(scope="module")
+def case6():
+    """Paper case 6 planned for ship A, its tracking law, and a simulated ship whose hull
+    coefficients are 10 % larger than the planner's."""
+    pl = Planner("A")
+    req = case_request(pl, 6)
+    res = pl.plan(req)
+    assert res.ok, res.reason
+    truth = build_model("A", pl.options.saturation_profile, {"hull": 1.1})
+    law = PlanTracker(pl.model, pl.limits).law(res.trajectory)
+    return pl, req, res.trajectory, truth, law
+
+
+def _runs(case6):
+    pl, req, plan, truth, law = case6
+    lim = limits(truth)
+    wind = (req.wind_speed, req.wind_direction)
+    x0, a0 = np.array(req.start), pl.start_actuators(req)
+    n = round((plan.tf + HOLD) / DT)
+
+    def fallback(x):
+        return safe_command(truth, lim, x, wind, plan)
+
+    tracked = track(truth, lim, law, x0, a0, plan.stamp, n, DT, wind, 2, fallback)
+    open_loop = follow_then_stop(truth, lim, x0, a0, plan, plan.stamp, n, DT, wind)
+    return tracked, open_loop, round(plan.tf / DT)
+
+
+@pytest.fixture(scope="module")
+def runs(case6):
+    return _runs(case6)
+
+
+def test_a_ship_unlike_the_model_ends_its_plan_berthed_only_when_tracked(case6, runs):
+    """Hull +10 %: applied open loop the plan's commands leave the ship 0.77 m from the
+    berth at tf; tracked it is berthed there."""
+    goal = case6[1].goal
+    tracked, open_loop, k = runs
+    assert is_berthed(tracked.states[k], goal)
+    assert not is_berthed(open_loop.states[k], goal)
+
+
+def test_station_keeping_holds_the_ship_at_its_berth_for_five_minutes(case6, runs):
+    """After the plan's end, in the plan's wind (0.75 m/s): the tracked ship stays berthed
+    for all 300 s and its ship domain inside the water; open loop (the safe state) it
+    drifts metres and onto the quay."""
+    pl, req = case6[0], case6[1]
+    tracked, open_loop, k = runs
+    err = terminal_error(tracked.states[k:], req.goal)
+    assert np.all(err["position"] <= DOCKING_ACCEPTANCE.position)
+    assert np.all(err["heading"] <= DOCKING_ACCEPTANCE.heading)
+    assert np.all(err["speed"] <= DOCKING_ACCEPTANCE.speed)
+    assert min_clearance(pl.port, domain_polygons(pl.dom, tracked.states[k::10])) > 0.0
+    drift = terminal_error(open_loop.states[-1], req.goal)["position"]
+    assert drift > 2.0
+
+
+def test_the_hold_is_an_equilibrium_at_the_berth(case6):
+    """The station-keeping reference is the berth at rest with actuators that balance the
+    plan's wind there (zero accelerations), the bow thruster working against it."""
+    pl, req, plan, _, law = case6
+    z = law.Z[-1]
+    assert (z[0], z[2], z[4]) == pytest.approx((req.goal.x, req.goal.y, req.goal.psi))
+    assert np.all(z[[IU, IV, IR]] == 0.0)
+    acc = np.asarray(_accelerations(pl.model)(z[:6], z[6:], np.array(plan.wind))[0])
+    assert np.max(np.abs(acc)) <= EQUILIBRIUM_TOLERANCE
+    assert abs(z[6 + pl.limits.names.index("n_bt")]) > 1.0
+
+
+def test_no_equilibrium_for_two_actuators_and_three_equations():
+    """Ship B (rudder and propeller) cannot be held at rest in a cross wind."""
+    m = build_model("B")
+    lim = limits(m)
+    from berth_planner_py.port import DockingPose
+
+    pose = DockingPose(-3.0, -1.0, np.pi)
+    assert equilibrium(m, lim, pose, (0.5, np.pi / 2), lim.neutral()) is None
+
+
+def test_outside_the_berth_zone_after_the_plan_the_law_gives_way_to_the_safe_state(case6):
+    pl, _, plan, _, law = case6
+    end = plan.X[:, -1].copy()
+    assert law.command(plan.end + 1.0, end, law.Z[-1, 6:]) is not None
+    far = end.copy()
+    far[0] += 2.0 * pl.L  # two ship lengths off the berth
+    assert law.command(plan.end + 1.0, far, law.Z[-1, 6:]) is None
+
+
+def test_commands_stay_in_the_physical_ranges_and_fixed_actuators_keep_their_value(case6):
+    pl, _, plan, _, law = case6
+    lim = pl.limits
+    x = plan.X[:, 10].copy()
+    x[2] += 5.0  # a large error saturates the feedback
+    c = law.command(plan.stamp + plan.t[10], x, plan.actuators_for(lim.names)[:, 10])
+    assert np.all(c >= lim.phys_lo) and np.all(c <= lim.phys_hi)
+    assert c[lim.names.index("n_prop")] == 10.0
+
+
+def test_signed_square_variable_round_trips():
+    square = np.array([False, True])
+    scale = np.array([0.5, 6.75])
+    c = np.array([[-0.3, -12.0], [0.2, 0.0], [0.0, 4.0]])
+    assert to_command(to_law_variable(c, square, scale), square, scale) == pytest.approx(c)
+
+
+def test_a_tracked_prediction_follows_the_plan(case6):
+    """What the planner node predicts for a ship whose tracker follows the plan: 60 s on
+    from the plan's start, within 5 cm of the plan's own state."""
+    pl, req, plan, _, law = case6
+    wind = (req.wind_speed, req.wind_direction)
+    a0 = pl.start_actuators(req)
+    x, _ = predict_tracked(
+        pl.model, pl.limits, np.array(req.start), a0, plan.stamp, 60.0, [plan], [law], wind
+    )
+    tk = plan.knot_times()
+    ref = [np.interp(plan.stamp + 60.0, law.t, law.Z[:, i]) for i in (0, 2)]
+    assert np.hypot(x[0] - ref[0], x[2] - ref[1]) < 0.05
+    assert tk[0] == plan.stamp
+
+
+def test_a_law_at_rest_for_the_underactuated_ship_is_finite():
+    """A plan of ship B that holds still: the law exists and its commands are finite."""
+    m = build_model("B")
+    lim = limits(m)
+    t = np.linspace(0.0, 30.0, 7)
+    X = np.tile(np.array([[-3.0, 0.0, -1.0, 0.0, np.pi, 0.0]]).T, (1, 7))
+    A = np.tile(lim.neutral()[:, None], (1, 7))
+    plan = Trajectory(
+        "still",
+        0.0,
+        "B",
+        "feasible",
+        "",
+        (0.5, 1.0),
+        t,
+        X,
+        A,
+        lim.names,
+        SolverReport("test", 0, 0.0, 0.0, "test"),
+        {},
+        {"goal": {"x": -3.0, "y": -1.0, "psi": np.pi}},
+    )
+    law = PlanTracker(m, lim).law(plan)
+    c = law.command(10.0, X[:, 0] + 0.01, lim.neutral())
+    assert c is not None and np.all(np.isfinite(c))
