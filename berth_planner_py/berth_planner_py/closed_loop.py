@@ -88,7 +88,7 @@ def run_closed_loop(
         remaining = (plan.end - t_sim) if plan else math.inf
         # replan while the horizon is long, and again whenever a plan ran out unberthed
         if remaining > planner.options.tf_min + 1.0 or remaining <= 0.0:
-            res = planner.plan(req, warm_start=warm)
+            res = planner.plan(req, warm_start=warm, tracked=tracking)
             solve_times.append(res.solve_time)
             log(
                 f"t={t_sim:6.1f} s replan {len(solve_times)}: {res.status} "

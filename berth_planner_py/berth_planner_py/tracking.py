@@ -54,18 +54,16 @@ REFERENCE_STEP = 0.1
 
 
 @lru_cache(maxsize=32)
-def _linearisation(model: ShipModel, substeps: int) -> ca.Function:
-    """(z, c, w, dt) -> (z_next, dz_next/dz, dz_next/dc) over ``dt`` of ``substeps`` RK4
-    steps of the ship and its actuators, z = [x; a] (the simulator's step: one RK4 step
-    over the whole ``dt`` would be unstable for the actuators' 0.1 s lag)."""
+def _linearisation(model: ShipModel) -> ca.Function:
+    """(z, c, w, dt) -> (z_next, dz_next/dz, dz_next/dc) of one RK4 step of the ship and
+    its actuators (the simulator's step), z = [x; a]; compiled when a C compiler exists
+    (a few seconds, once per ship: ``compiled.compiled_functions``)."""
     sim, _ = step_functions(model)
     z, c, w, dt = sim.sx_in()
-    zn = z
-    for _ in range(substeps):
-        zn = sim(zn, c, w, dt / substeps)
+    zn = sim(z, c, w, dt)
     f = ca.Function("track_lin", [z, c, w, dt], [zn, ca.jacobian(zn, z), ca.jacobian(zn, c)])
-    compiled = compiled_functions([f.expand()], "track")
-    return compiled["track_lin"] if compiled else f.expand()
+    compiled = compiled_functions([f], "track")
+    return compiled["track_lin"] if compiled else f
 
 
 @lru_cache(maxsize=32)
@@ -193,7 +191,8 @@ class PlanTracker:
         self.model, self.lim = model, lim
         self.step = float(step) if step is not None else TRACK_STEP * math.sqrt(ratio)
         self.L = float(model.params["principal"]["L"])
-        self._lin = _linearisation(model, max(1, math.ceil(self.step / MAX_SUBSTEP - 1e-9)))
+        self._lin = _linearisation(model)
+        self._substeps = max(1, math.ceil(self.step / MAX_SUBSTEP - 1e-9))
         tol = docking_acceptance(ratio)
         na = len(lim.names)
         span = lim.phys_hi - lim.phys_lo
@@ -267,23 +266,37 @@ class PlanTracker:
         return z
 
     def _jacobians(self, Z, C, wind, h) -> tuple[np.ndarray, np.ndarray]:
-        """Per row of ``Z`` (m, nz) and commands ``C`` (m, n_act) over steps ``h`` (m,):
-        dz_next/dz (m, nz, nz) and dz_next/dv of the free actuators' law variables (m, nz,
-        n_free), signed-square ones by a central difference of +-s."""
+        """Per row of ``Z`` (m, nz) and commands ``C`` (m, n_act) over steps ``h`` (m,),
+        each in ``_substeps`` RK4 steps (one RK4 step over a whole grid step would be
+        unstable for the actuators' 0.1 s lag): dz_next/dz (m, nz, nz) and dz_next/dv of
+        the free actuators' law variables (m, nz, n_free), signed-square ones by a central
+        difference of +-s."""
         m, nz = Z.shape
         lin = self._lin.map(m)
         w = np.repeat(np.asarray(wind, float)[:, None], m, axis=1)
-        _, Ak, Bk = lin(Z.T, C.T, w, h[None, :])
-        Ak = np.asarray(Ak).reshape(nz, m, nz).transpose(1, 0, 2)
-        Bk = np.asarray(Bk).reshape(nz, m, -1).transpose(1, 0, 2)
+        dt = (h / self._substeps)[None, :]
+
+        def propagate(Cs, jac: bool):
+            z = Z.T
+            Phi = np.broadcast_to(np.eye(nz), (m, nz, nz)).copy()
+            Gam = np.zeros((m, nz, C.shape[1]))
+            for _ in range(self._substeps):
+                zn, A, B = lin(z, Cs.T, w, dt)
+                if jac:
+                    A = np.asarray(A).reshape(nz, m, nz).transpose(1, 0, 2)
+                    B = np.asarray(B).reshape(nz, m, -1).transpose(1, 0, 2)
+                    Phi, Gam = A @ Phi, A @ Gam + B
+                z = np.asarray(zn)
+            return z.T, Phi, Gam
+
+        _, Ak, Bk = propagate(C, True)  # the difference quotients below need no Jacobians
         V = to_law_variable(C, self.square, self.scale)
         for j in np.flatnonzero(self.square & self.free):
             ends = []
             for d in (1.0, -1.0):
                 Vd = V.copy()
                 Vd[:, j] += d * self.scale[j]
-                Cd = to_command(Vd, self.square, self.scale)
-                ends.append(np.asarray(lin(Z.T, Cd.T, w, h[None, :])[0]).T)
+                ends.append(propagate(to_command(Vd, self.square, self.scale), False)[0])
             Bk[:, :, j] = (ends[0] - ends[1]) / (2.0 * self.scale[j])
         return Ak, Bk[:, :, self.free]
 

@@ -74,3 +74,17 @@ def test_closed_loop_berths_in_a_builtin_harbour(tmp_path, ros_env):
     assert s["berthed"], _why(s, tmp_path)
     assert s["harbour"] == "inner_basin" and s["case"] is None
     assert s["replans"] >= 2 and s["min_clearance"] > 0.0
+
+
+def test_the_ship_holds_at_its_berth_for_five_minutes_with_replans_going_on(tmp_path, ros_env):
+    """Case 6 (wind 0.75 m/s) at time scale 5, 300 s on after berthing: the planner keeps
+    replanning (equilibrium plans at the berth), the tracker holds the ship there: berthed
+    at the end and nearly all the time, hull always in the water."""
+    s = run_demo(
+        tmp_path, case=6, time_scale=5.0, max_time=400.0, hold_after=300.0, log=lambda *_: None
+    )
+    hold = s.get("hold")
+    assert s["berthed"] and hold is not None, _why(s, tmp_path)
+    assert hold["duration"] >= 299.0 and hold["plans"] >= 10, hold
+    assert hold["still_berthed"] and hold["berthed_share"] >= 0.9, hold
+    assert s["min_clearance"] > 0.0, _why(s, tmp_path)

@@ -44,3 +44,21 @@ def test_a_planner_killed_mid_approach_is_restarted_and_the_ship_berths(tmp_path
     assert "planning on from it" in restarted  # it took the ship's plan, not a cold guess
     if cap is not None:
         assert cap.interfaces and cap.rtps == 0, (cap.interfaces, cap.rtps, cap.frames)
+
+
+def test_with_the_planner_down_the_tracker_berths_the_ship_and_holds_it(tmp_path, ros_env):
+    """SIGKILL of the planner after 3 plans and 25 s (wall) dead at time scale 5: 125 s of
+    the ship's time without a planner, longer than the rest of its plan. The tracker
+    keeps the ship on that plan and holds it at the berth: it berths, hull in the water
+    (open loop the ship drifted 4.9 m off its plan and onto the pier in such an outage)."""
+    s = run_demo(
+        tmp_path,
+        case=6,
+        time_scale=5.0,
+        max_time=400.0,
+        kill_planner_after=3,
+        planner_down=25.0,
+        log=lambda *_: None,
+    )
+    assert s["tracking"] and s["planner_outage"]["plans_before_restart"] == 3
+    assert s["berthed"] and s["min_clearance"] > 0.0, _why(s, tmp_path)

@@ -61,22 +61,30 @@ def _grants(enclave) -> dict[tuple[str, str], set[str]]:
 def test_the_sros2_policy_lets_only_the_planner_publish_plans_and_only_the_ship_odom():
     """The policy has sros2's structure (policy 0.2.0 > enclaves > enclave[path] > profiles >
     profile[ns, node] > topics/services) and grants: `plan` published by the planner
-    enclave alone, `odom` by the ship enclave alone; the planner serves `replan`."""
+    enclave alone, `actuator_commands` by the tracker enclave alone (and taken by the
+    ship), `odom` by the ship enclave alone; the planner serves `replan`."""
     import xml.etree.ElementTree as ET
 
     root = ET.parse(POLICY).getroot()
     assert root.tag == "policy" and root.get("version") == "0.2.0"
     enclaves = {e.get("path"): e for e in root.find("enclaves")}
-    assert set(enclaves) == {"/berth/planner", "/berth/mock_ship", "/berth/operator"}
+    assert set(enclaves) == {
+        "/berth/planner",
+        "/berth/tracker",
+        "/berth/mock_ship",
+        "/berth/operator",
+    }
     for enclave in enclaves.values():
         profiles = enclave.find("profiles").findall("profile")
         assert profiles and all(p.get("ns") == "/" and p.get("node") for p in profiles)
     grants = {path: _grants(e) for path, e in enclaves.items()}
     publishers = {
         topic: {path for path, g in grants.items() if topic in g.get(("topics", "publish"), ())}
-        for topic in ("plan", "odom", "actuators", "plan_followed", "clock")
+        for topic in ("plan", "actuator_commands", "odom", "actuators", "plan_followed", "clock")
     }
     assert publishers["plan"] == {"/berth/planner"}
+    assert publishers["actuator_commands"] == {"/berth/tracker"}
+    assert "actuator_commands" in grants["/berth/mock_ship"][("topics", "subscribe")]
     for topic in ("odom", "actuators", "plan_followed", "clock"):
         assert publishers[topic] == {"/berth/mock_ship"}, topic
     assert "replan" in grants["/berth/planner"][("services", "reply")]

@@ -29,6 +29,7 @@ from berth_planner_py.acceptance import (
     is_berthed,
     min_clearance,
     terminal_error,
+    within,
 )
 from berth_planner_py.closed_loop import LoopResult
 from berth_planner_py.errors import InputError
@@ -238,7 +239,8 @@ class _Monitor:
 
 def _hold_summary(monitor: _Monitor, berthed_at: tuple[float, int, int]) -> dict:
     """How the ship held at the berth after berthing: the simulated time, the largest
-    errors over it, whether its last state is still berthed, and the plans meanwhile."""
+    errors over it, the share of its states within the berthed tolerance, whether its
+    last state is still berthed, and the plans meanwhile."""
     sim, k, n_plans = berthed_at
     err = terminal_error(np.array(monitor.states[k:]), monitor.goal)
     return {
@@ -246,6 +248,7 @@ def _hold_summary(monitor: _Monitor, berthed_at: tuple[float, int, int]) -> dict
         "duration": float(monitor.t[-1] - monitor.t[k]) if len(monitor.t) > k else 0.0,
         "max_position_error": float(np.max(err["position"])),
         "max_heading_error": float(np.max(err["heading"])),
+        "berthed_share": float(np.mean(within(err, monitor.tol))),
         "still_berthed": monitor.berthed(),
         "plans": len(monitor.plans) - n_plans,
     }

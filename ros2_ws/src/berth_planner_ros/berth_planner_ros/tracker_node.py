@@ -94,12 +94,12 @@ class PlanTrackerNode(Node):
             message = decode(text, Plan)
             if self.verifier is not None:
                 self.verifier.check(message)
-            if message.plan_id in self.laws:
-                return self.laws[message.plan_id]
             plan = from_message(message)
             check_plan_is_for(plan, self.ship, self.lim.names)
             if plan.status not in VALID_STATUSES:
                 raise InputError("status", f"{plan.status!r}, not one a ship may follow")
+            if plan.plan_id in self.laws:
+                return self.laws[plan.plan_id]
             t0 = time.perf_counter()
             law = self.tracker.law(plan)
         except (MessageError, InputError) as exc:

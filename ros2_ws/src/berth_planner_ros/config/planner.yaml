@@ -14,7 +14,15 @@ berth_planner:
     stale_odom_timeout: 2.0   # s (node clock) after which odometry counts as stale
     lead_time: -1.0           # s a plan starts after its odometry; < 0: 1.3 x recent solves
     first_lead_time: -1.0     # s, lead of the first plan when lead_time < 0; < 0: automatic
+    ship_tracks_plans: true   # the plan_tracker keeps the ship on its plans (docs/tracking.md)
     signing_key: ""           # Ed25519 private key PEM; "" = plans go out unsigned
+
+plan_tracker:
+  ros__parameters:
+    ship: "A"
+    map_frame: "map"
+    law_step: 0.0             # s between the tracking law's gains; 0 = 0.5 s x sqrt(scale)
+    trusted_keys: ""          # PEM file of the public keys whose signed plans are tracked
 
 mock_ship:
   ros__parameters:
@@ -31,3 +39,4 @@ mock_ship:
     map_frame: "map"
     base_frame: "base_link"
     trusted_keys: ""          # PEM file of the public keys whose signed plans steer; "" = any plan
+    command_timeout: 1.0      # s (sim) the tracker's actuator_commands count; 0 = open loop

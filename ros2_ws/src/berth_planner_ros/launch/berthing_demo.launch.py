@@ -1,7 +1,8 @@
 """ros2 launch berth_planner_ros berthing_demo.launch.py [case:=6]
 
-Starts the mock ship at a paper case's start (with its wind) and the planner with periodic
-replanning, both reading config/planner.yaml. DDS stays on loopback: the launch sets
+Starts the mock ship at a paper case's start (with its wind), the planner with periodic
+replanning and the plan tracker (feedback along the plan), all reading
+config/planner.yaml. DDS stays on loopback: the launch sets
 ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and the package's Fast DDS profile unless the caller
 has set them. (Not runnable in the pip-only environment: there is no `launch` on PyPI; the
 same closed loop runs there with `berth-planner demo`.)
@@ -43,6 +44,12 @@ def _nodes(context):
             executable="planner_node",
             name="berth_planner",
             parameters=[params, {"replan_period": 10.0}],
+        ),
+        Node(
+            package="berth_planner_ros",
+            executable="plan_tracker_node",
+            name="plan_tracker",
+            parameters=[params],
         ),
     ]
 

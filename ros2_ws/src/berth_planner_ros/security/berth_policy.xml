@@ -1,9 +1,10 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!--
   SROS2 access-control policy of the berth planner (docs/ros_interface.md, "SROS2 enclaves").
-  Only the planner may publish `plan`; only the ship (the mock ship, or a real ship's driver
-  in its enclave) may publish `odom`, `wind`, `actuators`, `plan_followed` and `/clock`; an
-  operator may ask for replans and send berth goals. Turn it into a keystore with
+  Only the planner may publish `plan`; only the plan tracker may publish
+  `actuator_commands`; only the ship (the mock ship, or a real ship's driver in its enclave)
+  may publish `odom`, `wind`, `actuators`, `plan_followed` and `/clock`; an operator may ask
+  for replans and send berth goals. Turn it into a keystore with
     ros2 security generate_artifacts -k KEYSTORE -p berth_policy.xml
   (security/make_keystore.sh does that) and start each node in its enclave (the ROS
   argument "enclave", e.g. /berth/planner). Node names are the nodes' defaults, in
@@ -64,10 +65,38 @@
           </topics>
           <topics subscribe="ALLOW">
             <topic>plan</topic>
+            <topic>actuator_commands</topic>
             <topic>parameter_events</topic>
           </topics>
           <services reply="ALLOW">
             <service>~reset</service>
+            <service>~describe_parameters</service>
+            <service>~get_parameter_types</service>
+            <service>~get_parameters</service>
+            <service>~list_parameters</service>
+            <service>~set_parameters</service>
+            <service>~set_parameters_atomically</service>
+          </services>
+        </profile>
+      </profiles>
+    </enclave>
+    <enclave path="/berth/tracker">
+      <profiles>
+        <profile ns="/" node="plan_tracker">
+          <topics publish="ALLOW">
+            <topic>actuator_commands</topic>
+            <topic>diagnostics</topic>
+            <topic>rosout</topic>
+            <topic>parameter_events</topic>
+          </topics>
+          <topics subscribe="ALLOW">
+            <topic>plan</topic>
+            <topic>plan_followed</topic>
+            <topic>odom</topic>
+            <topic>actuators</topic>
+            <topic>parameter_events</topic>
+          </topics>
+          <services reply="ALLOW">
             <service>~describe_parameters</service>
             <service>~get_parameter_types</service>
             <service>~get_parameters</service>

@@ -1,0 +1,141 @@
+"""The plan tracker node and the mock ship's use of its commands, in-process (real rclpy,
+callbacks called directly): commands for the plan the ship follows, bad input refused
+with the laws kept, and a ship that applies only fresh commands for its own plan
+(docs/ros_interface.md, "Faults"; docs/tracking.md)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+import rclpy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+
+from berth_msgs_json import encode
+from berth_planner_py.plan_message import to_message
+from berth_planner_py.planner import Planner
+from berth_planner_py.signing import load_signer, write_key_pair
+from berth_planner_py.studies.cases import case_request
+from berth_planner_ros import conversions as conv
+
+
+@pytest.fixture(scope="module")
+def signed(tmp_path_factory):
+    """A case-6 plan of ship A as JSON signed by a new key, the key files and the plan."""
+    keys = tmp_path_factory.mktemp("keys")
+    private, public = write_key_pair(keys)
+    pl = Planner("A")
+    res = pl.plan(case_request(pl, 6))
+    assert res.ok, res.reason
+    signer = load_signer(private)
+    message = to_message(res.trajectory)
+    return {
+        "text": encode(signer.sign(message)),
+        "unsigned": encode(message),
+        "other_ship": encode(signer.sign(dataclasses.replace(message, ship="B"))),
+        "public": str(public),
+        "plan": res.trajectory,
+        "names": pl.limits.names,
+    }
+
+
+@pytest.fixture
+def rclpy_args():
+    started = []
+
+    def init(*params):
+        args = ["--ros-args"]
+        for p in params:
+            args += ["-p", p]
+        rclpy.init(args=args)
+        started.append(True)
+
+    yield init
+    if started and rclpy.ok():
+        rclpy.shutdown()
+
+
+def _actuators(names, values) -> JointState:
+    return JointState(name=list(names), position=[float(v) for v in values])
+
+
+def test_the_tracker_commands_the_plan_the_ship_follows_and_refuses_bad_input(signed, rclpy_args):
+    from berth_planner_ros.tracker_node import PlanTrackerNode
+
+    rclpy_args(f"trusted_keys:={signed['public']}")
+    node = PlanTrackerNode()
+    sent = []
+    node.commands_pub.publish = sent.append
+    try:
+        plan = signed["plan"]
+        x0 = plan.X[:, 0]
+        a0 = plan.actuators_for(signed["names"])[:, 0]
+        node._on_plan(String(data=signed["text"]))
+        node._on_followed(String(data=signed["text"]))
+        node._on_actuators(_actuators(signed["names"], a0))
+        node._on_odom(
+            conv.state_to_odom(x0 + np.array([0.3, 0, 0, 0, 0, 0]), plan.stamp + 1.0, "map", "b")
+        )
+        assert len(sent) == 1
+        cmd = sent[0]
+        assert cmd.header.frame_id == plan.plan_id and list(cmd.name) == list(signed["names"])
+        assert conv.stamp_to_sec(cmd.header.stamp) == pytest.approx(plan.stamp + 1.0)
+        for bad, topic in (
+            ("{not json", "plan"),
+            (signed["unsigned"], "plan"),
+            (signed["other_ship"], "plan_followed"),
+        ):
+            getattr(node, "_on_plan" if topic == "plan" else "_on_followed")(String(data=bad))
+        node._on_odom(conv.state_to_odom(x0, plan.stamp + 1.5, "utm", "b"))
+        node._on_actuators(_actuators(signed["names"], [1e6] * len(signed["names"])))
+        assert node.refused == {"plan": 2, "plan_followed": 1, "odom": 1, "actuators": 1}
+        assert node.followed == plan.plan_id and list(node.laws) == [plan.plan_id]
+        node._on_odom(conv.state_to_odom(x0, plan.stamp + 2.0, "map", "b"))
+        assert len(sent) == 2  # still tracking, from the last good actuator report
+        far = x0.copy()
+        far[0] += 20.0  # past the plan's end and far from its berth: no command
+        node._on_odom(conv.state_to_odom(far, plan.end + 5.0, "map", "b"))
+        assert len(sent) == 2
+    finally:
+        node.destroy_node()
+
+
+def test_the_ship_applies_only_fresh_commands_for_the_plan_it_follows(signed, rclpy_args):
+    from berth_planner_ros.mock_ship_node import MockShipNode
+
+    plan = signed["plan"]
+    start = ",".join(repr(float(v)) for v in plan.X[:, 0])
+    rclpy_args(f"initial_state:=[{start}]", "command_timeout:=1.0")
+    node = MockShipNode()
+    try:
+        node.t_sim = plan.stamp
+        node._on_plan(String(data=signed["text"]))
+        assert node.plan is not None and node.plan.plan_id == plan.plan_id
+        names = signed["names"]
+        c = plan.actuators_for(names)[:, 0] + [0.1, 0.1, 0.0, 5.0]
+
+        def command(stamp, plan_id=plan.plan_id, values=c):
+            msg = _actuators(names, values)
+            msg.header.stamp = conv.sec_to_stamp(stamp)
+            msg.header.frame_id = plan_id
+            return msg
+
+        node._on_command(command(plan.stamp))
+        assert np.allclose(node._tracked_command(), c)
+        node.t_sim = plan.stamp + 1.5  # older than command_timeout: the plan's own commands
+        assert node._tracked_command() is None
+        node._on_command(command(node.t_sim, plan_id="another"))
+        assert node._tracked_command() is None
+        refused = node.refused
+        node._on_command(command(node.t_sim, values=[1e6] * len(names)))
+        assert node.refused == refused + 1
+        assert node.command[0] == "another"  # the refused message changed nothing
+        node._on_command(command(node.t_sim))
+        a_before = node.a.copy()
+        node._advance()  # one tick under the tracker's commands: the blades move toward them
+        rudders = [names.index("delta_port"), names.index("delta_stbd")]
+        assert np.all(np.abs(node.a - c)[rudders] < np.abs(a_before - c)[rudders])
+    finally:
+        node.destroy_node()
