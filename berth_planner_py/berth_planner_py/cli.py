@@ -255,6 +255,7 @@ def cmd_demo(args) -> int:
                 planner_down=args.planner_down,
                 hold_after=args.hold_after,
                 tracking=not args.no_tracking,
+                odom_gap=_pair("odom_gap", args.odom_gap) if args.odom_gap else None,
             )
         except RuntimeError as exc:  # a node process died: its log is named in the message
             print(f"berth-planner demo: {exc}", file=sys.stderr)
@@ -310,6 +311,43 @@ def cmd_deadlines(args) -> int:
                 f"{kind:5} {r['budget']:7.2f} {r['wall_median']:8.3f} {r['wall_max']:8.3f} "
                 f"{r['overshoot_max']:10.3f} {r['within_10_percent']:7.2f}"
             )
+    print(f"-> {args.out}")
+    return 0
+
+
+def _pair(field: str, text: str) -> tuple[float, float]:
+    """Two comma-separated numbers, or InputError naming ``field``."""
+    try:
+        a, b = (float(v) for v in text.split(","))
+    except ValueError:
+        raise InputError(field, f"expected two numbers like 30,5, got {text!r}") from None
+    return a, b
+
+
+def cmd_feedback(args) -> int:
+    from .studies.cases import PAPER_CASES
+    from .studies.feedback import ONE_PLAN, run_feedback_study
+
+    def numbers(field: str, text: str) -> tuple[float, ...]:
+        try:
+            return tuple(ONE_PLAN if v == "once" else float(v) for v in text.split(",") if v)
+        except ValueError:
+            raise InputError(field, f"expected numbers like 10,2,once, got {text!r}") from None
+
+    cases = tuple(int(v) for v in numbers("cases", args.cases))
+    if not cases or not all(c in PAPER_CASES for c in cases):
+        raise InputError("cases", f"expected paper cases 1..{len(PAPER_CASES)}, got {args.cases!r}")
+    doc = run_feedback_study(
+        args.ship, cases, numbers("hulls", args.hulls), numbers("periods", args.periods)
+    )
+    _write_json(args.out, doc)
+    for s in doc["summary"]:
+        period = s["replan_period"] or "one plan"
+        print(
+            f"replan {period!s:>8} tracked={s['tracking']!s:5} berthed {s['berthed']}/"
+            f"{s['runs']} median t {s['median_berthing_time']} s, min clearance "
+            f"{s['min_clearance']} m, domain off the water in {s['domain_left_water']}"
+        )
     print(f"-> {args.out}")
     return 0
 
@@ -582,6 +620,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--no-ros", action="store_true", help="run the loop in this process instead of over ROS 2"
     )
     p.add_argument(
+        "--odom-gap",
+        help="fault injection (ROS demo): 'START,DURATION' s of simulated time after the "
+        "first plan without odometry, wind and actuator reports",
+    )
+    p.add_argument(
         "--no-tracking",
         action="store_true",
         help="the ship applies its plans' commands open loop (no plan tracker: docs/tracking.md)",
@@ -638,6 +681,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_deadlines)
 
+    p = sub.add_parser(
+        "feedback-study",
+        help="closed loop (no ROS) per kind of feedback: replan periods, open loop or tracked",
+    )
+    p.add_argument("--ship", default="A")
+    p.add_argument("--cases", default="1,2,3,4,5,6", help="paper cases")
+    p.add_argument("--hulls", default="0.9,1.1", help="factors on the simulated hull")
+    p.add_argument(
+        "--periods", default="10,2,once", help="replan periods [s]; 'once': a single plan"
+    )
+    p.add_argument("--out", required=True, help="JSON file")
+    p.set_defaults(func=cmd_feedback)
     p = sub.add_parser("soak", help="benchmark: consecutive replans through the planner node (ROS)")
     p.add_argument("--ship", default="A")
     p.add_argument("--case", type=int, default=6, help="paper case the ship starts from")

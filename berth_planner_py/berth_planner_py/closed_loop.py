@@ -102,7 +102,7 @@ def run_closed_loop(
         if plan is None:
             log("no valid plan: stopping")
             break
-        n = max(1, round(replan_period / dt))
+        n = max(1, round(min(replan_period, max_time - t_sim) / dt))
         if law is None:
             sim = follow_then_stop(truth, lim, x, a, plan, t_sim, n, dt, wind)
         else:

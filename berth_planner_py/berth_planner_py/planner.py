@@ -49,6 +49,7 @@ from .solvers import (
     first_verified_rule,
     make_backend,
 )
+from .surge import surge_actuators
 from .tracking import equilibrium
 from .trajectory import PlanResult, SolverReport, Trajectory, WarmStart
 from .transcription import Transcription
@@ -328,19 +329,22 @@ class Planner:
     def equilibrium_plan(self, req: PlanRequest, t_start: float) -> PlanResult | None:
         """A station-keeping plan for a ship that tracks its plans: at rest at the goal
         for ``hold_horizon``, with the actuators that balance the request's wind there
-        (``tracking.equilibrium``, within the planner's limits), verified like any plan.
-        Its start is the berth, not the ship's state: the tracker brings the ship to it
-        (docs/tracking.md). None when no equilibrium exists (e.g. ship B at rest in a
-        cross wind): the caller solves for station keeping instead."""
+        (``tracking.equilibrium`` from the hover of ``surge.surge_actuators``, within the
+        planner's limits), verified like any plan. Its start is the berth, not the ship's
+        state: the tracker brings the ship to it (docs/tracking.md). None when no
+        equilibrium exists (e.g. ship B at rest in a cross wind): the caller solves for
+        station keeping instead."""
         lim, o = self.limits, self.options
         wind = (req.wind_speed, req.wind_direction)
-        a = equilibrium(self.model, lim, req.goal, wind, self.start_actuators(req), planned=True)
+        g = req.goal
+        at_rest = np.array([[g.x, 0.0, g.y, 0.0, g.psi, 0.0]]).T
+        hover = surge_actuators(self.model, lim, at_rest, np.zeros(1), wind)[:, 0]
+        a = equilibrium(self.model, lim, g, wind, hover, planned=True)
         if a is None:
             return None
-        g = req.goal
         tf = self.hold_horizon()[0]
         t = np.linspace(0.0, tf, o.n_segments + 1)
-        X = np.tile(np.array([[g.x, 0.0, g.y, 0.0, g.psi, 0.0]]).T, (1, t.size))
+        X = np.tile(at_rest, (1, t.size))
         A = np.tile(a[:, None], (1, t.size))
         checks = self._verify(req, t, X, A, hold=True)
         status = "feasible" if checks.passed else "infeasible"

@@ -168,7 +168,9 @@ class TrackingLaw:
         dz[IPSI] = wrap_angle(dz[IPSI])
         v = v_ref + K @ dz
         v[self.fixed] = v_ref[self.fixed]
-        return np.clip(to_command(v, self.square, self.scale), self.lo, self.hi)
+        c_ref = to_command(v_ref, self.square, self.scale)
+        c = np.clip(to_command(v, self.square, self.scale), c_ref - self.scale, c_ref + self.scale)
+        return np.clip(c, self.lo, self.hi)
 
 
 def to_law_variable(c, square, scale) -> np.ndarray:

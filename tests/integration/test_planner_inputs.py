@@ -116,3 +116,20 @@ def test_a_ship_moved_off_its_plan_is_planned_for_from_scratch(node, capfd):
     assert "planning from scratch" in capfd.readouterr().err
     assert again.status in ("optimal", "feasible") and again.init != "previous", again
     assert node._last_valid.X[0, 0] == pytest.approx(24.0, abs=0.5)  # from the new place
+
+
+def test_odometry_goes_stale_when_the_simulated_clock_stops(node, monkeypatch):
+    """With use_sim_time a dead /clock stops the node clock: odometry received 10 s ago on
+    the steady clock is stale although the node clock has not moved."""
+    assert node.trigger_configure() == TransitionCallbackReturn.SUCCESS
+    wall = [100.0]
+    monkeypatch.setattr("berth_planner_ros.planner_node.time.monotonic", lambda: wall[0])
+    frozen = node._now()
+    monkeypatch.setattr(node, "_now", lambda: frozen)
+    for k in range(20):  # a running ship clock at real time
+        wall[0] += 0.1
+        node._on_odom(odom(1000.0 + 0.1 * k))
+    assert node.odometry_age(node._odom, frozen) < 0.2
+    wall[0] += 10.0  # /clock (and odometry) stop; the node clock stands still
+    st = node._replan()
+    assert st.status == "rejected" and "stale" in st.reason, st.reason

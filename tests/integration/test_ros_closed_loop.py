@@ -23,7 +23,9 @@ def _why(s: dict, out) -> str:
 )
 def test_closed_loop_berths_over_ros(case, mismatch, time_scale, tmp_path, ros_env):
     """Real time (the demo as `make demo` runs it), and on the mock ship's clock five times
-    faster for another case and for a ship whose hull differs from the planner's model."""
+    faster (it publishes /clock, the planner runs with use_sim_time: lead times, replan
+    period and staleness in simulated seconds) for another case and for a ship whose
+    hull differs from the planner's model."""
     s = run_demo(
         tmp_path,
         case=case,
@@ -35,6 +37,8 @@ def test_closed_loop_berths_over_ros(case, mismatch, time_scale, tmp_path, ros_e
     assert s["berthed"], _why(s, tmp_path)
     if time_scale == 1.0:
         assert s["wall_time"] < 180.0, _why(s, tmp_path)  # the issue's bound, 2-core machine
+    else:  # on the mock ship's /clock (planner with use_sim_time): faster than real time
+        assert s["sim_time"] > 1.3 * s["wall_time"], _why(s, tmp_path)
     assert s["replans"] >= 2  # it replanned while the ship moved
     assert s["min_clearance"] > 0.0  # the hull never touched land
     e, tol = s["final_error"], s["acceptance"]
@@ -52,17 +56,6 @@ def test_no_rtps_packet_leaves_the_machine(tmp_path, ros_env):
         s = run_demo(tmp_path, case=6, max_time=20.0, log=lambda *_: None)
     assert s["replans"] >= 1  # DDS traffic really flowed (plans reached the monitor)
     assert cap.interfaces and cap.rtps == 0, (cap.interfaces, cap.rtps, cap.frames)
-
-
-def test_closed_loop_on_the_simulated_clock(tmp_path, ros_env):
-    """time_scale 2: the mock ship publishes /clock, the planner runs with use_sim_time
-    (lead times, replan period and staleness in simulated seconds). The ship berths,
-    faster than real time. (With odometry noise on top this failed 1 run in 3: replans
-    near the berth from noisy starts time out; see the issue note.)"""
-    s = run_demo(tmp_path, case=6, time_scale=2.0, max_time=400.0, log=lambda *_: None)
-    assert s["berthed"], _why(s, tmp_path)
-    assert s["sim_time"] > 1.3 * s["wall_time"], _why(s, tmp_path)
-    assert s["replans"] >= 2 and s["min_clearance"] > 0.0
 
 
 def test_closed_loop_berths_in_a_builtin_harbour(tmp_path, ros_env):

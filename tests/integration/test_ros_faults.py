@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import contextlib
 
+import pytest
+
 from berth_planner_ros.demo import run_demo
 
 
@@ -51,14 +53,42 @@ def test_with_the_planner_down_the_tracker_berths_the_ship_and_holds_it(tmp_path
     the ship's time without a planner, longer than the rest of its plan. The tracker
     keeps the ship on that plan and holds it at the berth: it berths, hull in the water
     (open loop the ship drifted 4.9 m off its plan and onto the pier in such an outage)."""
+    from netcapture import RtpsCapture, can_capture
+
+    capture = RtpsCapture() if can_capture() else contextlib.nullcontext()
+    with capture as cap:
+        s = run_demo(
+            tmp_path,
+            case=6,
+            time_scale=5.0,
+            max_time=400.0,
+            kill_planner_after=3,
+            planner_down=25.0,
+            log=lambda *_: None,
+        )
+    outage = s["planner_outage"]
+    assert s["tracking"] and "killed_at_sim" in outage, _why(s, tmp_path)
+    assert s["berthed"] and s["min_clearance"] > 0.0, _why(s, tmp_path)
+    assert outage["plans_after_restart"] == 0  # berthed on the last plan, no planner
+    if cap is not None:  # the tracker's traffic stays on loopback too
+        assert cap.interfaces and cap.rtps == 0, (cap.interfaces, cap.rtps, cap.frames)
+
+
+@pytest.mark.parametrize("duration", [5.0, 30.0])
+def test_an_odometry_dropout_is_survived_and_the_ship_berths(duration, tmp_path, ros_env):
+    """No odometry, wind or actuator reports for 5 s or 30 s (the ship's time, time scale
+    5) from 20 s after the first plan: the planner refuses to plan from stale odometry,
+    the tracker, without measurements, falls silent and the ship follows its plan open
+    loop; when odometry returns, tracking and replanning resume and the ship berths."""
     s = run_demo(
         tmp_path,
         case=6,
         time_scale=5.0,
         max_time=400.0,
-        kill_planner_after=3,
-        planner_down=25.0,
+        odom_gap=(20.0, duration),
         log=lambda *_: None,
     )
-    assert s["tracking"] and s["planner_outage"]["plans_before_restart"] == 3
+    assert s["odom_gap"]["duration"] == duration
     assert s["berthed"] and s["min_clearance"] > 0.0, _why(s, tmp_path)
+    if duration > 10.0:  # a periodic replan (every 10 s) fell into the gap
+        assert "odometry is stale" in (tmp_path / "logs" / "planner.log").read_text()

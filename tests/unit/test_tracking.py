@@ -179,3 +179,23 @@ def test_a_law_at_rest_for_the_underactuated_ship_is_finite():
     law = PlanTracker(m, lim).law(plan)
     c = law.command(10.0, X[:, 0] + 0.01, lim.neutral())
     assert c is not None and np.all(np.isfinite(c))
+
+
+def test_a_tracked_ship_in_its_berth_zone_gets_the_equilibrium_plan(case6):
+    """From 0.4 m off the berth, drifting: the plan for a tracked ship is the berth at
+    rest with the wind balanced, verified; for an untracked one a station-keeping solve."""
+    pl, req = case6[0], case6[1]
+    g = req.goal
+    start = [g.x + 0.3, 0.01, g.y - 0.25, 0.005, g.psi + 0.02, 0.0]
+    near = pl.request(start, req.wind_speed, req.wind_direction)
+    held = pl.plan(near, tracked=True)
+    assert held.ok and held.stats["init"] == "equilibrium", held.reason
+    X = held.trajectory.X
+    assert np.allclose(X, X[:, :1]) and X[0, 0] == g.x and X[2, 0] == g.y
+    assert held.checks.passed and held.tf == pytest.approx(pl.hold_horizon()[0])
+    A = held.trajectory.A
+    acc = np.asarray(_accelerations(pl.model)(X[:, 0], A[:, 0], np.array(held.trajectory.wind))[0])
+    assert np.max(np.abs(acc)) <= EQUILIBRIUM_TOLERANCE
+    assert np.all(A[:, 0] >= pl.limits.lo) and np.all(A[:, 0] <= pl.limits.hi)
+    solved = pl.plan(near)
+    assert solved.stats.get("init") != "equilibrium"

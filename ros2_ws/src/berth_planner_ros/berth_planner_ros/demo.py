@@ -322,6 +322,7 @@ def run_demo(
     planner_down: float = 8.0,
     hold_after: float = 0.0,
     tracking: bool = True,
+    odom_gap: tuple[float, float] | None = None,
 ) -> dict:
     """Berth from a paper case, or from the scenario of a built-in ``harbour``
     (docs/harbours.md), over ROS; returns the summary (also in summary.json).
@@ -332,7 +333,9 @@ def run_demo(
     ``hold_after``: simulated seconds the run goes on after berthing, replanning as
     before (station keeping at the berth); ``summary["hold"]`` says how it held.
     ``tracking``: the plan tracker node keeps the ship on its plan (feedback between
-    replans); without it the ship applies its plans' commands open loop."""
+    replans); without it the ship applies its plans' commands open loop.
+    ``odom_gap``: (start, duration) simulated seconds after the first plan during which
+    the mock ship publishes no odometry, wind or actuators (a sensor fault)."""
     from .bag import BagWriter
     from .mock_ship_node import noise_sigmas
 
@@ -349,6 +352,9 @@ def run_demo(
         raise InputError("hold_after", f"expected seconds >= 0, got {hold_after}")
     if not (math.isfinite(planner_down) and planner_down >= 0.0):
         raise InputError("planner_down", f"expected seconds >= 0, got {planner_down}")
+    gap = [float(v) for v in odom_gap] if odom_gap is not None else [0.0, 0.0]
+    if len(gap) != 2 or not all(math.isfinite(v) and v >= 0.0 for v in gap):
+        raise InputError("odom_gap", f"expected start,duration in s >= 0, got {odom_gap}")
     try:
         noise = noise_sigmas(noise)
     except (TypeError, ValueError) as exc:
@@ -377,7 +383,11 @@ def run_demo(
         wind,
         time_scale,
         keys,
-        mock=[*_param("noise", noise), *_param("model_mismatch", float(model_mismatch))],
+        mock=[
+            *_param("noise", noise),
+            *_param("model_mismatch", float(model_mismatch)),
+            *_param("odom_gap", gap),
+        ],
         planner=[
             *(_param("port", harbour) if harbour else []),  # none: the node's pond
             *_param("n_segments", int(n_segments)),
@@ -448,6 +458,8 @@ def run_demo(
         harbour,
     )
     summary["tracking"] = tracking
+    if gap[1] > 0.0:
+        summary["odom_gap"] = {"start_after_first_plan": gap[0], "duration": gap[1]}
     summary["setup_time"] = round(setup, 2)  # NLP build (a compile on a fresh machine)
     if hold_after > 0.0 and berthed_at is not None:
         summary["hold"] = _hold_summary(monitor, berthed_at)

@@ -21,6 +21,9 @@ Commands on ``actuator_commands`` (sensor_msgs/JointState from the ``plan_tracke
 feedback along the plan) are applied instead of the plan's own commands while they track
 the plan the ship follows or has just ended (``header.frame_id``) and are at most
 ``command_timeout`` old on its clock; otherwise the ship follows its plan open loop.
+``odom_gap`` = [start, duration] (simulation seconds after the first plan) is a sensor
+fault for tests: no ``odom``, ``wind`` or ``actuators`` then, while the ship (and
+``/clock``) go on.
 The service ``~/reset`` (std_srvs/Trigger) puts the ship back at ``initial_state`` with
 neutral actuators and no plan, as if it had just started (its clock runs on).
 """
@@ -136,6 +139,16 @@ class MockShipNode(Node):
             "0 = never apply them (open-loop plan following)",
             (0.0, 60.0),
         )
+        gap = p(
+            "odom_gap",
+            [0.0, 0.0],
+            "fault injection: [start, duration] s (simulation time after the first plan) "
+            "without odom, wind and actuators; duration 0 = none",
+        )
+        if len(gap) != 2 or not all(math.isfinite(v) and v >= 0.0 for v in gap):
+            raise ValueError(f"odom_gap must be [start, duration] in s >= 0, got {list(gap)}")
+        self.odom_gap = (float(gap[0]), float(gap[1]))
+        self.first_plan_at: float | None = None  # simulation s of the first plan followed
         if len(start) != 6 or not all(math.isfinite(s) for s in start):
             raise ValueError(f"initial_state must be 6 finite numbers, got {list(start)}")
         self.noise = noise_sigmas(noise)
@@ -248,6 +261,8 @@ class MockShipNode(Node):
     def _follow(self, plan: Trajectory) -> None:
         """Follow ``plan`` from now on, and say so on ``plan_followed``."""
         self.plan = plan
+        if self.first_plan_at is None:
+            self.first_plan_at = self.t_sim
         self.followed_pub.publish(String(data=self.texts[plan.plan_id]))
         keep = {p.plan_id for p in self.pending} | {plan.plan_id}
         self.texts = {k: v for k, v in self.texts.items() if k in keep}
@@ -305,9 +320,18 @@ class MockShipNode(Node):
             self.get_logger().error("simulation diverged; holding the last state")
         self.t_sim += self.h * self.n_sub
 
+    def _in_odom_gap(self) -> bool:
+        """Whether the injected sensor fault (``odom_gap``) silences the ship now."""
+        if self.first_plan_at is None or self.odom_gap[1] <= 0.0:
+            return False
+        since = self.t_sim - self.first_plan_at - self.odom_gap[0]
+        return 0.0 <= since < self.odom_gap[1]
+
     def _publish(self) -> None:
         if self.clock_pub is not None:
             self.clock_pub.publish(Clock(clock=conv.sec_to_stamp(self.t_sim)))
+        if self._in_odom_gap():
+            return
         x = self.x
         if any(self.noise):
             x = measured_state(x, self.noise, self.noise_rng)

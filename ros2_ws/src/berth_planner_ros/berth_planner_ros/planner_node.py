@@ -84,6 +84,7 @@ class OdomSample:
     state: tuple[float, ...]  # MMG, lab order
     stamp: float  # s, header stamp (receipt time when the header is empty)
     received: float  # s, node clock at receipt
+    wall: float = math.nan  # s, steady clock (time.monotonic) at receipt
 
 
 def service_qos() -> QoSProfile:
@@ -158,7 +159,8 @@ class PlannerNode(LifecycleNode):
         self.stale_timeout = p(
             "stale_odom_timeout",
             2.0,
-            "odometry older than this (node clock, s) is stale",
+            "odometry older than this is stale (s, node clock; also the steady clock x "
+            "the clock rate, which runs on when /clock stops)",
             (0.0, 3600.0),
         )
         self.lead_time = p(
@@ -377,7 +379,7 @@ class PlannerNode(LifecycleNode):
             if restarted:  # plans made on the old clock cannot be placed on this one
                 old = self._odom.stamp
                 self._published, self._warm = [], None
-            self._odom = OdomSample(state, stamp, now)
+            self._odom = OdomSample(state, stamp, now, wall)
             self._odom_times.append((wall, stamp))
         if restarted:
             self.get_logger().warning(
@@ -549,7 +551,7 @@ class PlannerNode(LifecycleNode):
             return self._reject("the node is not configured")
         if odom is None:
             return self._reject("no odometry received yet on 'odom'")
-        age = now - odom.received
+        age = self.odometry_age(odom, now)
         if age > self.stale_timeout:
             return self._reject(
                 f"odometry is stale: last message {age:.1f} s ago "
@@ -598,6 +600,13 @@ class PlannerNode(LifecycleNode):
                     f"(wall), the lead was {lead:.1f} s (node clock)"
                 )
         return self._publish_result(res)
+
+    def odometry_age(self, odom: OdomSample, now: float) -> float:
+        """Seconds (node clock) since ``odom`` arrived, judged also on the steady clock x
+        the clock rate: a simulated clock that stops (its source died) stops the node
+        clock too, and would keep old odometry fresh for ever."""
+        steady = (time.monotonic() - odom.wall) * self.clock_rate()
+        return max(now - odom.received, steady if math.isfinite(steady) else 0.0)
 
     def lateness(self, start: float) -> float:
         """How long ago [s, the ship's clock] a plan starting at ``start`` (odometry stamp
