@@ -223,6 +223,9 @@ def cmd_demo(args) -> int:
         ) from None
     if args.no_ros and args.kill_planner_after is not None:
         raise InputError("kill_planner_after", "a planner process to kill exists only over ROS")
+    for flag in ("kill_ship_after", "odom_gap"):
+        if args.no_ros and getattr(args, flag) is not None:
+            raise InputError(flag, "a ROS demo option (the loop without ROS has no processes)")
     if args.no_ros and args.hold_after:
         raise InputError("hold_after", "holding after berthing is a ROS demo option")
     out = Path(args.out)
@@ -253,6 +256,8 @@ def cmd_demo(args) -> int:
                 harbour=args.port,
                 kill_planner_after=args.kill_planner_after,
                 planner_down=args.planner_down,
+                kill_ship_after=args.kill_ship_after,
+                ship_down=args.ship_down,
                 hold_after=args.hold_after,
                 tracking=not args.no_tracking,
                 odom_gap=_pair("odom_gap", args.odom_gap) if args.odom_gap else None,
@@ -609,6 +614,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--planner-down", type=float, default=8.0, help="[s] wall time the killed planner is down"
     )
+    p.add_argument(
+        "--kill-ship-after",
+        type=int,
+        help="fault injection (ROS demo): SIGKILL the mock ship after this many plans, "
+        "start it again --ship-down s later (a new simulation from the start)",
+    )
+    p.add_argument("--ship-down", type=float, default=3.0, help="[s] wall time the ship is down")
     p.add_argument(
         "--hold-after",
         type=float,

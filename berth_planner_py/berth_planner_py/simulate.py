@@ -101,6 +101,12 @@ def _integrators(model: ShipModel) -> dict[str, ca.Function]:
     return compiled_functions(funcs, "sim") or {f.name(): f for f in funcs}
 
 
+def simulation_step(model: ShipModel) -> ca.Function:
+    """``sim_step`` of :func:`step_functions` as the simulator runs it (compiled when a C
+    compiler exists)."""
+    return _integrators(model)["sim_1"]
+
+
 def _run(model: ShipModel, kind: str, z0: np.ndarray, per_step: list[np.ndarray]) -> np.ndarray:
     """Accumulate integrator ``kind`` ("sim" or "ramp") from ``z0`` over the columns of
     ``per_step`` (its inputs after the state, each (rows, n)); returns the state after each

@@ -4,10 +4,11 @@ A plan's commands applied open loop drift off it (the plans are open-loop unstab
 the real ship is not the model). :class:`PlanTracker` turns a plan into a
 :class:`TrackingLaw`: a time-varying LQR along the plan, from the Jacobians of the same
 CasADi RK4 step the simulator integrates (``simulate.step_functions``: ship model plus the
-lagged, rate-limited actuators), and, once the plan has ended at rest, a station-keeping
-LQR about its end (the infinite-horizon gain at the end state and actuators), where the
-ship otherwise drifts with the wind. The law maps a measured state and the actuator
-positions at a time on the plan's clock to actuator commands, clipped to the actuators'
+lagged, rate-limited actuators), and, once the plan has ended, a station-keeping LQR
+about the berth at rest (the infinite-horizon gain at the equilibrium that balances the
+plan's wind there), where the ship otherwise drifts with the wind. The law maps a
+measured state and the actuator positions at a time on the plan's clock to actuator
+commands, within a trust region about the reference commands and the actuators'
 physical ranges; fixed actuators (ship A's propeller) keep their value.
 
 Rotating actuators (propellers, thrusters: unit rps) push with about n|n|, so their
@@ -37,7 +38,7 @@ from .compiled import compiled_functions
 from .frames import wrap_angle
 from .port import DockingPose
 from .ships.model import IPSI, IR, IU, IV, IX, IY, ShipModel
-from .simulate import SimResult, replay, simulate, step_functions
+from .simulate import SimResult, replay, simulate, simulation_step, step_functions
 from .trajectory import Trajectory
 
 #: Step of the tracking law's discretisation [s, plan clock] at the 3 m model scale.
@@ -194,6 +195,7 @@ class PlanTracker:
         self.step = float(step) if step is not None else TRACK_STEP * math.sqrt(ratio)
         self.L = float(model.params["principal"]["L"])
         self._lin = _linearisation(model)
+        self._step = simulation_step(model)
         self._substeps = max(1, math.ceil(self.step / MAX_SUBSTEP - 1e-9))
         tol = docking_acceptance(ratio)
         na = len(lim.names)
@@ -278,27 +280,27 @@ class PlanTracker:
         w = np.repeat(np.asarray(wind, float)[:, None], m, axis=1)
         dt = (h / self._substeps)[None, :]
 
-        def propagate(Cs, jac: bool):
-            z = Z.T
-            Phi = np.broadcast_to(np.eye(nz), (m, nz, nz)).copy()
-            Gam = np.zeros((m, nz, C.shape[1]))
-            for _ in range(self._substeps):
-                zn, A, B = lin(z, Cs.T, w, dt)
-                if jac:
-                    A = np.asarray(A).reshape(nz, m, nz).transpose(1, 0, 2)
-                    B = np.asarray(B).reshape(nz, m, -1).transpose(1, 0, 2)
-                    Phi, Gam = A @ Phi, A @ Gam + B
-                z = np.asarray(zn)
-            return z.T, Phi, Gam
-
-        _, Ak, Bk = propagate(C, True)  # the difference quotients below need no Jacobians
+        z = Z.T
+        Ak = np.broadcast_to(np.eye(nz), (m, nz, nz)).copy()
+        Bk = np.zeros((m, nz, C.shape[1]))
+        for _ in range(self._substeps):  # the chain rule over the sub-steps
+            zn, A, B = lin(z, C.T, w, dt)
+            A = np.asarray(A).reshape(nz, m, nz).transpose(1, 0, 2)
+            B = np.asarray(B).reshape(nz, m, -1).transpose(1, 0, 2)
+            Ak, Bk = A @ Ak, A @ Bk + B
+            z = np.asarray(zn)
+        step = self._step.map(m)
         V = to_law_variable(C, self.square, self.scale)
         for j in np.flatnonzero(self.square & self.free):
             ends = []
             for d in (1.0, -1.0):
                 Vd = V.copy()
                 Vd[:, j] += d * self.scale[j]
-                ends.append(propagate(to_command(Vd, self.square, self.scale), False)[0])
+                Cd = to_command(Vd, self.square, self.scale).T
+                z = Z.T
+                for _ in range(self._substeps):
+                    z = np.asarray(step(z, Cd, w, dt))
+                ends.append(z.T)
             Bk[:, :, j] = (ends[0] - ends[1]) / (2.0 * self.scale[j])
         return Ak, Bk[:, :, self.free]
 

@@ -3,6 +3,8 @@ demo's monitor in this process (recording an MCAP bag)."""
 
 from __future__ import annotations
 
+import contextlib
+
 import pytest
 from mcap_ros2.reader import read_ros2_messages
 
@@ -18,14 +20,14 @@ def _why(s: dict, out) -> str:
 
 @pytest.mark.parametrize(
     ("case", "mismatch", "time_scale"),
-    [(6, 1.0, 1.0), (5, 1.0, 5.0), (6, 1.1, 5.0)],
-    ids=["case6", "case5-x5", "case6-hull+10%-x5"],
+    [(6, 1.0, 1.0), (5, 1.1, 5.0)],
+    ids=["case6", "case5-hull+10%-x5"],
 )
 def test_closed_loop_berths_over_ros(case, mismatch, time_scale, tmp_path, ros_env):
     """Real time (the demo as `make demo` runs it), and on the mock ship's clock five times
     faster (it publishes /clock, the planner runs with use_sim_time: lead times, replan
-    period and staleness in simulated seconds) for another case and for a ship whose
-    hull differs from the planner's model."""
+    period and staleness in simulated seconds) for another case with a ship whose hull
+    differs from the planner's model."""
     s = run_demo(
         tmp_path,
         case=case,
@@ -47,17 +49,6 @@ def test_closed_loop_berths_over_ros(case, mismatch, time_scale, tmp_path, ros_e
     assert topics == set(TOPICS)
 
 
-def test_no_rtps_packet_leaves_the_machine(tmp_path, ros_env):
-    from netcapture import RtpsCapture, can_capture
-
-    if not can_capture():
-        pytest.skip("no CAP_NET_RAW or no external interface to listen on")
-    with RtpsCapture() as cap:
-        s = run_demo(tmp_path, case=6, max_time=20.0, log=lambda *_: None)
-    assert s["replans"] >= 1  # DDS traffic really flowed (plans reached the monitor)
-    assert cap.interfaces and cap.rtps == 0, (cap.interfaces, cap.rtps, cap.frames)
-
-
 def test_closed_loop_berths_in_a_builtin_harbour(tmp_path, ros_env):
     """The planner node takes the harbour as its port parameter; the ship comes through
     the inner basin's 3 m entrance channel and berths (simulated clock x3)."""
@@ -73,9 +64,15 @@ def test_the_ship_holds_at_its_berth_for_five_minutes_with_replans_going_on(tmp_
     """Case 6 (wind 0.75 m/s) at time scale 5, 300 s on after berthing: the planner keeps
     replanning (equilibrium plans at the berth), the tracker holds the ship there: berthed
     at the end and nearly all the time, hull always in the water."""
-    s = run_demo(
-        tmp_path, case=6, time_scale=5.0, max_time=400.0, hold_after=300.0, log=lambda *_: None
-    )
+    from netcapture import RtpsCapture, can_capture
+
+    capture = RtpsCapture() if can_capture() else contextlib.nullcontext()
+    with capture as cap:
+        s = run_demo(
+            tmp_path, case=6, time_scale=5.0, max_time=400.0, hold_after=300.0, log=lambda *_: None
+        )
+    if cap is not None:  # the tracker's commands and the hold plans stay on loopback
+        assert cap.interfaces and cap.rtps == 0, (cap.interfaces, cap.rtps, cap.frames)
     hold = s.get("hold")
     assert s["berthed"] and hold is not None, _why(s, tmp_path)
     assert hold["duration"] >= 299.0 and hold["plans"] >= 10, hold

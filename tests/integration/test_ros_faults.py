@@ -14,7 +14,12 @@ from berth_planner_ros.demo import run_demo
 def _why(s: dict, out) -> str:
     logs = out / "logs"
     tails = []
-    for name in ("planner.log", "planner_restarted.log", "mock_ship.log"):
+    for name in (
+        "planner.log",
+        "planner_restarted.log",
+        "mock_ship.log",
+        "mock_ship_restarted.log",
+    ):
         if (logs / name).exists():
             tails += [f"--- {name}", *(logs / name).read_text().splitlines()[-12:]]
     return "\n".join([repr(s), *tails])
@@ -80,15 +85,43 @@ def test_an_odometry_dropout_is_survived_and_the_ship_berths(duration, tmp_path,
     5) from 20 s after the first plan: the planner refuses to plan from stale odometry,
     the tracker, without measurements, falls silent and the ship follows its plan open
     loop; when odometry returns, tracking and replanning resume and the ship berths."""
+    from netcapture import RtpsCapture, can_capture
+
+    capture = RtpsCapture() if can_capture() else contextlib.nullcontext()
+    with capture as cap:
+        s = run_demo(
+            tmp_path,
+            case=6,
+            time_scale=5.0,
+            max_time=400.0,
+            odom_gap=(20.0, duration),
+            log=lambda *_: None,
+        )
+    assert s["odom_gap"]["duration"] == duration
+    assert s["berthed"] and s["min_clearance"] > 0.0, _why(s, tmp_path)
+    if cap is not None:
+        assert cap.interfaces and cap.rtps == 0, (cap.interfaces, cap.rtps, cap.frames)
+    if duration > 10.0:  # a periodic replan (every 10 s) fell into the gap
+        assert "odometry is stale" in (tmp_path / "logs" / "planner.log").read_text()
+
+
+def test_a_mock_ship_killed_and_restarted_gets_planned_for_on_its_new_clock(tmp_path, ros_env):
+    """SIGKILL of the mock ship after 3 plans, started again 3 s (wall) later as a new
+    simulation (at the start, waiting for a plan, on a new clock; time scale 5): the
+    planner takes the new clock after 2 s, drops the plans of the old one, plans at once
+    from the ship's new state, and the ship berths, hull in the water."""
     s = run_demo(
         tmp_path,
         case=6,
         time_scale=5.0,
         max_time=400.0,
-        odom_gap=(20.0, duration),
+        kill_ship_after=3,
+        ship_down=3.0,
         log=lambda *_: None,
     )
-    assert s["odom_gap"]["duration"] == duration
+    outage = s["ship_outage"]
+    assert "restarted_at_sim" in outage and outage["plans_before_restart"] >= 3
     assert s["berthed"] and s["min_clearance"] > 0.0, _why(s, tmp_path)
-    if duration > 10.0:  # a periodic replan (every 10 s) fell into the gap
-        assert "odometry is stale" in (tmp_path / "logs" / "planner.log").read_text()
+    assert outage["plans_after_restart"] >= 1, _why(s, tmp_path)
+    planner = (tmp_path / "logs" / "planner.log").read_text()
+    assert "the ship's clock restarted" in planner

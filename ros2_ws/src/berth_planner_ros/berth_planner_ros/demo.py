@@ -255,11 +255,13 @@ def _hold_summary(monitor: _Monitor, berthed_at: tuple[float, int, int]) -> dict
 
 
 class _Outage:
-    """A planner fault injected into the demo: SIGKILL after ``after`` plans, a new planner
-    process ``down`` wall seconds later. ``record`` says when (simulated time)."""
+    """A process fault injected into the demo: SIGKILL of process ``name`` ("planner" or
+    "mock_ship") after ``after`` plans, a new one ``down`` wall seconds later. A mock ship
+    starts again as a new simulation: at its initial state, waiting for a plan, on a new
+    clock. ``record`` says when (simulated time)."""
 
-    def __init__(self, after: int, down: float) -> None:
-        self.after, self.duration = after, down
+    def __init__(self, after: int, down: float, name: str = "planner") -> None:
+        self.after, self.duration, self.name = after, down, name
         self.killed_at: float | None = None  # monotonic s
         self.down = False
         self.record: dict = {"after_plans": after, "down_wall_s": down}
@@ -267,22 +269,22 @@ class _Outage:
     def step(self, procs, cmd, logs: Path, n_plans: int, monitor, log) -> None:
         sim = monitor.t[-1] if monitor.t else 0.0
         if self.killed_at is None and n_plans >= self.after:
-            procs["planner"].kill()  # SIGKILL: no shutdown, no last words
-            procs["planner"].wait(timeout=10)
+            procs[self.name].kill()  # SIGKILL: no shutdown, no last words
+            procs[self.name].wait(timeout=10)
             self.killed_at, self.down = time.monotonic(), True
             self.record["killed_at_sim"] = sim - monitor.t[0] if monitor.t else 0.0
-            log(f"fault: planner killed (SIGKILL) after {n_plans} plans")
+            log(f"fault: {self.name} killed (SIGKILL) after {n_plans} plans")
         elif self.down and time.monotonic() - self.killed_at >= self.duration:
-            procs["planner"] = subprocess.Popen(
+            procs[self.name] = subprocess.Popen(
                 cmd,
-                stdout=open(logs / "planner_restarted.log", "w"),
+                stdout=open(logs / f"{self.name}_restarted.log", "w"),
                 stderr=subprocess.STDOUT,
                 env=dict(os.environ),
             )
             self.down = False
             self.record["restarted_at_sim"] = sim - monitor.t[0] if monitor.t else 0.0
             self.record["plans_before_restart"] = n_plans
-            log(f"fault: planner started again after {self.duration:g} s")
+            log(f"fault: {self.name} started again after {self.duration:g} s")
 
 
 def demo_keys(directory: Path) -> tuple[Path, Path]:
@@ -323,6 +325,8 @@ def run_demo(
     hold_after: float = 0.0,
     tracking: bool = True,
     odom_gap: tuple[float, float] | None = None,
+    kill_ship_after: int | None = None,
+    ship_down: float = 3.0,
 ) -> dict:
     """Berth from a paper case, or from the scenario of a built-in ``harbour``
     (docs/harbours.md), over ROS; returns the summary (also in summary.json).
@@ -334,6 +338,8 @@ def run_demo(
     before (station keeping at the berth); ``summary["hold"]`` says how it held.
     ``tracking``: the plan tracker node keeps the ship on its plan (feedback between
     replans); without it the ship applies its plans' commands open loop.
+    ``kill_ship_after``: the mock ship process is killed after that many plans and
+    started again ``ship_down`` wall seconds later, a new simulation from the start.
     ``odom_gap``: (start, duration) simulated seconds after the first plan during which
     the mock ship publishes no odometry, wind or actuators (a sensor fault)."""
     from .bag import BagWriter
@@ -344,10 +350,18 @@ def run_demo(
         raise InputError("case", f"expected 1..{len(PAPER_CASES)}")
     if not (time_scale > 0 and replan_period > 0 and max_time > 0):
         raise InputError("time_scale", "time_scale, replan_period and max_time must be > 0")
-    if kill_planner_after is not None and kill_planner_after < 1:
+    for field, after in (
+        ("kill_planner_after", kill_planner_after),
+        ("kill_ship_after", kill_ship_after),
+    ):
+        if after is not None and after < 1:
+            raise InputError(field, f"expected a number of plans >= 1, got {after}")
+    if kill_planner_after is not None and kill_ship_after is not None:
         raise InputError(
-            "kill_planner_after", f"expected a number of plans >= 1, got {kill_planner_after}"
+            "kill_ship_after", "one process fault at a time (kill_planner_after given)"
         )
+    if not (math.isfinite(ship_down) and ship_down >= 0.0):
+        raise InputError("ship_down", f"expected seconds >= 0, got {ship_down}")
     if not (math.isfinite(hold_after) and hold_after >= 0.0):
         raise InputError("hold_after", f"expected seconds >= 0, got {hold_after}")
     if not (math.isfinite(planner_down) and planner_down >= 0.0):
@@ -409,13 +423,17 @@ def run_demo(
         t_first, last_report, n_plans = None, 0.0, 0
         reason = "timeout"
         berthed_at: tuple[float, int, int] | None = None  # sim s, states, plans then
-        outage = _Outage(kill_planner_after, planner_down) if kill_planner_after else None
+        outage = None
+        if kill_planner_after:
+            outage = _Outage(kill_planner_after, planner_down, "planner")
+        elif kill_ship_after:
+            outage = _Outage(kill_ship_after, ship_down, "mock_ship")
         while True:
             monitor.spin(0.5)
             if outage is not None:
-                outage.step(procs, cmds["planner"], logs, len(monitor.plans), monitor, log)
+                outage.step(procs, cmds[outage.name], logs, len(monitor.plans), monitor, log)
             for name, p in procs.items():
-                if p.poll() is not None and not (outage and outage.down and name == "planner"):
+                if p.poll() is not None and not (outage and outage.down and name == outage.name):
                     raise RuntimeError(
                         f"{name} exited with {p.returncode}; see {logs / (name + '.log')}"
                     )
@@ -465,7 +483,7 @@ def run_demo(
         summary["hold"] = _hold_summary(monitor, berthed_at)
     if outage is not None:
         before = outage.record.get("plans_before_restart", summary["replans"])
-        summary["planner_outage"] = {
+        summary[f"{outage.name.replace('mock_', '')}_outage"] = {
             **outage.record,
             "plans_after_restart": summary["replans"] - before,
         }

@@ -379,6 +379,9 @@ class PlannerNode(LifecycleNode):
             if restarted:  # plans made on the old clock cannot be placed on this one
                 old = self._odom.stamp
                 self._published, self._warm = [], None
+                # a simulated node clock went back with it: replan now, not a period
+                # after a request made on the old clock
+                self._last_request = -math.inf
             self._odom = OdomSample(state, stamp, now, wall)
             self._odom_times.append((wall, stamp))
         if restarted:
