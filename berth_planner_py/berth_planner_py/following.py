@@ -14,7 +14,7 @@ from .errors import InputError
 from .port import DockingPose
 from .sensing import check_actuator_range
 from .ships.model import IPSI, IU, IV, IX, IY
-from .simulate import SimResult, simulate
+from .simulate import SimResult, joined, simulate
 from .surge import surge_actuators
 from .trajectory import VALID_STATUSES, Trajectory
 
@@ -184,9 +184,4 @@ def follow_then_stop(
         C = np.tile(safe_command(model, lim, x, wind, plan), (m, 1))
         parts.append(simulate(model, x, a, C, dt, wind))
         x, a = parts[-1].states[-1], parts[-1].actuators[-1]
-    return SimResult(
-        dt * np.arange(n + 1),
-        np.vstack([parts[0].states[:1], *(p.states[1:] for p in parts)]),
-        np.vstack([parts[0].actuators[:1], *(p.actuators[1:] for p in parts)]),
-        np.vstack([p.commands for p in parts]),
-    )
+    return joined(parts, dt)

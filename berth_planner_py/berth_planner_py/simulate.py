@@ -143,6 +143,17 @@ def simulate(
     return SimResult(t, out[:, :6], out[:, 6:], commands)
 
 
+def joined(parts: list[SimResult], dt: float) -> SimResult:
+    """Consecutive runs of step ``dt`` [s] (each starting where the last ended) as one."""
+    n = sum(p.commands.shape[0] for p in parts)
+    return SimResult(
+        dt * np.arange(n + 1),
+        np.vstack([parts[0].states[:1], *(p.states[1:] for p in parts)]),
+        np.vstack([parts[0].actuators[:1], *(p.actuators[1:] for p in parts)]),
+        np.vstack([p.commands for p in parts]),
+    )
+
+
 def knot_steps(t_knots: np.ndarray, dt: float) -> np.ndarray:
     """Number of equal RK4 steps in each knot interval: the fewest with a step <= dt."""
     return np.maximum(1, np.ceil(np.diff(np.asarray(t_knots, float)) / dt - 1e-9)).astype(int)

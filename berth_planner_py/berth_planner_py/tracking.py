@@ -38,7 +38,7 @@ from .compiled import compiled_functions
 from .frames import wrap_angle
 from .port import DockingPose
 from .ships.model import IPSI, IR, IU, IV, IX, IY, ShipModel
-from .simulate import SimResult, replay, simulate, simulation_step, step_functions
+from .simulate import SimResult, joined, replay, simulate, simulation_step, step_functions
 from .trajectory import Trajectory
 
 #: Step of the tracking law's discretisation [s, plan clock] at the 3 m model scale.
@@ -358,12 +358,7 @@ def track(
             c = fallback(x)
         parts.append(simulate(model, x, a, np.tile(c, (m, 1)), dt, wind))
         x, a = parts[-1].states[-1], parts[-1].actuators[-1]
-    return SimResult(
-        dt * np.arange(n + 1),
-        np.vstack([parts[0].states[:1], *(p.states[1:] for p in parts)]),
-        np.vstack([parts[0].actuators[:1], *(p.actuators[1:] for p in parts)]),
-        np.vstack([p.commands for p in parts]),
-    )
+    return joined(parts, dt)
 
 
 def predict_tracked(

@@ -83,3 +83,16 @@ def can_capture() -> bool:
         return True
     except OSError:  # PermissionError without CAP_NET_RAW
         return False
+
+
+def on_loopback_only(run):
+    """``run()`` under an RtpsCapture where this machine allows one; AssertionError if an
+    RTPS datagram left loopback meanwhile. Returns what ``run`` returns."""
+    import contextlib
+
+    capture = RtpsCapture() if can_capture() else contextlib.nullcontext()
+    with capture as cap:
+        out = run()
+    if cap is not None:
+        assert cap.interfaces and cap.rtps == 0, (cap.interfaces, cap.rtps, cap.frames)
+    return out

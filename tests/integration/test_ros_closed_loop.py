@@ -3,8 +3,6 @@ demo's monitor in this process (recording an MCAP bag)."""
 
 from __future__ import annotations
 
-import contextlib
-
 import pytest
 from mcap_ros2.reader import read_ros2_messages
 
@@ -64,15 +62,13 @@ def test_the_ship_holds_at_its_berth_for_five_minutes_with_replans_going_on(tmp_
     """Case 6 (wind 0.75 m/s) at time scale 5, 300 s on after berthing: the planner keeps
     replanning (equilibrium plans at the berth), the tracker holds the ship there: berthed
     at the end and nearly all the time, hull always in the water."""
-    from netcapture import RtpsCapture, can_capture
+    from netcapture import on_loopback_only
 
-    capture = RtpsCapture() if can_capture() else contextlib.nullcontext()
-    with capture as cap:
-        s = run_demo(
+    s = on_loopback_only(  # the tracker's commands and the hold plans too
+        lambda: run_demo(
             tmp_path, case=6, time_scale=5.0, max_time=400.0, hold_after=300.0, log=lambda *_: None
         )
-    if cap is not None:  # the tracker's commands and the hold plans stay on loopback
-        assert cap.interfaces and cap.rtps == 0, (cap.interfaces, cap.rtps, cap.frames)
+    )
     hold = s.get("hold")
     assert s["berthed"] and hold is not None, _why(s, tmp_path)
     assert hold["duration"] >= 299.0 and hold["plans"] >= 10, hold

@@ -4,9 +4,8 @@ possible here, no RTPS packet leaves the machine during the fault either."""
 
 from __future__ import annotations
 
-import contextlib
-
 import pytest
+from netcapture import on_loopback_only
 
 from berth_planner_ros.demo import run_demo
 
@@ -30,11 +29,8 @@ def test_a_planner_killed_mid_approach_is_restarted_and_the_ship_berths(tmp_path
     scale 5: the ship follows its last plan meanwhile; the new planner takes the plan the
     ship follows and its actuators, plans on at once, and the ship berths without its
     hull leaving the water."""
-    from netcapture import RtpsCapture, can_capture
-
-    capture = RtpsCapture() if can_capture() else contextlib.nullcontext()
-    with capture as cap:
-        s = run_demo(
+    s = on_loopback_only(
+        lambda: run_demo(
             tmp_path,
             case=6,
             time_scale=5.0,
@@ -43,14 +39,13 @@ def test_a_planner_killed_mid_approach_is_restarted_and_the_ship_berths(tmp_path
             planner_down=8.0,
             log=lambda *_: None,
         )
+    )
     outage = s["planner_outage"]
     assert outage["plans_before_restart"] == 3 and "restarted_at_sim" in outage, _why(s, tmp_path)
     assert s["berthed"] and outage["plans_after_restart"] >= 1, _why(s, tmp_path)
     assert s["min_clearance"] > 0.0, _why(s, tmp_path)  # the hull never touched land
     restarted = (tmp_path / "logs" / "planner_restarted.log").read_text()
     assert "planning on from it" in restarted  # it took the ship's plan, not a cold guess
-    if cap is not None:
-        assert cap.interfaces and cap.rtps == 0, (cap.interfaces, cap.rtps, cap.frames)
 
 
 def test_with_the_planner_down_the_tracker_berths_the_ship_and_holds_it(tmp_path, ros_env):
@@ -58,11 +53,8 @@ def test_with_the_planner_down_the_tracker_berths_the_ship_and_holds_it(tmp_path
     the ship's time without a planner, longer than the rest of its plan. The tracker
     keeps the ship on that plan and holds it at the berth: it berths, hull in the water
     (open loop the ship drifted 4.9 m off its plan and onto the pier in such an outage)."""
-    from netcapture import RtpsCapture, can_capture
-
-    capture = RtpsCapture() if can_capture() else contextlib.nullcontext()
-    with capture as cap:
-        s = run_demo(
+    s = on_loopback_only(
+        lambda: run_demo(
             tmp_path,
             case=6,
             time_scale=5.0,
@@ -71,12 +63,11 @@ def test_with_the_planner_down_the_tracker_berths_the_ship_and_holds_it(tmp_path
             planner_down=25.0,
             log=lambda *_: None,
         )
+    )
     outage = s["planner_outage"]
     assert s["tracking"] and "killed_at_sim" in outage, _why(s, tmp_path)
     assert s["berthed"] and s["min_clearance"] > 0.0, _why(s, tmp_path)
     assert outage["plans_after_restart"] == 0  # berthed on the last plan, no planner
-    if cap is not None:  # the tracker's traffic stays on loopback too
-        assert cap.interfaces and cap.rtps == 0, (cap.interfaces, cap.rtps, cap.frames)
 
 
 @pytest.mark.parametrize("duration", [5.0, 30.0])
@@ -85,11 +76,8 @@ def test_an_odometry_dropout_is_survived_and_the_ship_berths(duration, tmp_path,
     5) from 20 s after the first plan: the planner refuses to plan from stale odometry,
     the tracker, without measurements, falls silent and the ship follows its plan open
     loop; when odometry returns, tracking and replanning resume and the ship berths."""
-    from netcapture import RtpsCapture, can_capture
-
-    capture = RtpsCapture() if can_capture() else contextlib.nullcontext()
-    with capture as cap:
-        s = run_demo(
+    s = on_loopback_only(
+        lambda: run_demo(
             tmp_path,
             case=6,
             time_scale=5.0,
@@ -97,10 +85,9 @@ def test_an_odometry_dropout_is_survived_and_the_ship_berths(duration, tmp_path,
             odom_gap=(20.0, duration),
             log=lambda *_: None,
         )
+    )
     assert s["odom_gap"]["duration"] == duration
     assert s["berthed"] and s["min_clearance"] > 0.0, _why(s, tmp_path)
-    if cap is not None:
-        assert cap.interfaces and cap.rtps == 0, (cap.interfaces, cap.rtps, cap.frames)
     if duration > 10.0:  # a periodic replan (every 10 s) fell into the gap
         assert "odometry is stale" in (tmp_path / "logs" / "planner.log").read_text()
 
