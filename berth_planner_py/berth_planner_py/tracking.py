@@ -128,9 +128,11 @@ class TrackingLaw:
     """Feedback along one plan: reference states ``Z`` (n+1, 6+n_act) [x; a] on the grid
     ``t`` (n+1,) [s, plan clock], reference law variables ``V`` (n, n_act) and gains ``K``
     (n, n_act, 6+n_act); after the plan's end ``K_end`` (None: no station keeping, the
-    ship takes the safe state) about the end state and ``V_end``. ``square``: actuators
-    in the signed-square variable, ``scale`` its s; ``lo``/``hi``: command bounds;
-    ``fixed``: mask of fixed actuators, held at the reference."""
+    ship takes the safe state) about ``Z[-1]``, the berth at rest (``V_end`` its
+    equilibrium actuators), or the plan's end at rest where there is no equilibrium.
+    ``square``: actuators in the signed-square variable, ``scale`` its s and the trust
+    region about the reference commands; ``lo``/``hi``: command bounds; ``fixed``: mask of
+    fixed actuators, held at the reference."""
 
     plan_id: str
     t: np.ndarray

@@ -179,7 +179,7 @@ class MockShipNode(Node):
         self.actuators_pub = self.create_publisher(JointState, "actuators", 10)
         self.followed_pub = self.create_publisher(String, "plan_followed", latched_qos())
         self.diag_pub = self.create_publisher(DiagnosticArray, "diagnostics", 10)
-        self.refused = 0  # plans refused so far
+        self.refused = 0  # messages refused so far (plans and actuator commands)
         self.command: tuple[str, float, np.ndarray] | None = None  # plan id, stamp, values
         self.create_subscription(String, "plan", self._on_plan, latched_qos())
         self.create_subscription(JointState, "actuator_commands", self._on_command, 10)
