@@ -1,5 +1,5 @@
-"""Closed-loop berthing over real DDS: mock ship and planner as separate processes, the
-demo's monitor in this process (recording an MCAP bag)."""
+"""Closed-loop berthing over real DDS: mock ship, planner and plan tracker as separate
+processes, the demo's monitor in this process (recording an MCAP bag)."""
 
 from __future__ import annotations
 

@@ -24,22 +24,22 @@ def _why(s: dict, out) -> str:
     return "\n".join([repr(s), *tails])
 
 
+def _case6_x5(tmp_path, **fault) -> dict:
+    """Paper case 6 over DDS, mock ship at time scale 5, with ``fault`` (run_demo's fault
+    arguments); no RTPS datagram may leave loopback meanwhile."""
+    return on_loopback_only(
+        lambda: run_demo(
+            tmp_path, case=6, time_scale=5.0, max_time=400.0, log=lambda *_: None, **fault
+        )
+    )
+
+
 def test_a_planner_killed_mid_approach_is_restarted_and_the_ship_berths(tmp_path, ros_env):
     """SIGKILL of the planner after 3 plans, 8 s (wall) dead, started again, ship at time
     scale 5: the ship follows its last plan meanwhile; the new planner takes the plan the
     ship follows and its actuators, plans on at once, and the ship berths without its
     hull leaving the water."""
-    s = on_loopback_only(
-        lambda: run_demo(
-            tmp_path,
-            case=6,
-            time_scale=5.0,
-            max_time=400.0,
-            kill_planner_after=3,
-            planner_down=8.0,
-            log=lambda *_: None,
-        )
-    )
+    s = _case6_x5(tmp_path, kill_planner_after=3, planner_down=8.0)
     outage = s["planner_outage"]
     assert outage["plans_before_restart"] == 3 and "restarted_at_sim" in outage, _why(s, tmp_path)
     assert s["berthed"] and outage["plans_after_restart"] >= 1, _why(s, tmp_path)
@@ -53,17 +53,7 @@ def test_with_the_planner_down_the_tracker_berths_the_ship_and_holds_it(tmp_path
     the ship's time without a planner, longer than the rest of its plan. The tracker
     keeps the ship on that plan and holds it at the berth: it berths, hull in the water
     (open loop the ship drifted 4.9 m off its plan and onto the pier in such an outage)."""
-    s = on_loopback_only(
-        lambda: run_demo(
-            tmp_path,
-            case=6,
-            time_scale=5.0,
-            max_time=400.0,
-            kill_planner_after=3,
-            planner_down=25.0,
-            log=lambda *_: None,
-        )
-    )
+    s = _case6_x5(tmp_path, kill_planner_after=3, planner_down=25.0)
     outage = s["planner_outage"]
     assert s["tracking"] and "killed_at_sim" in outage, _why(s, tmp_path)
     assert s["berthed"] and s["min_clearance"] > 0.0, _why(s, tmp_path)
@@ -76,16 +66,7 @@ def test_an_odometry_dropout_is_survived_and_the_ship_berths(duration, tmp_path,
     5) from 20 s after the first plan: the planner refuses to plan from stale odometry,
     the tracker, without measurements, falls silent and the ship follows its plan open
     loop; when odometry returns, tracking and replanning resume and the ship berths."""
-    s = on_loopback_only(
-        lambda: run_demo(
-            tmp_path,
-            case=6,
-            time_scale=5.0,
-            max_time=400.0,
-            odom_gap=(20.0, duration),
-            log=lambda *_: None,
-        )
-    )
+    s = _case6_x5(tmp_path, odom_gap=(20.0, duration))
     assert s["odom_gap"]["duration"] == duration
     assert s["berthed"] and s["min_clearance"] > 0.0, _why(s, tmp_path)
     if duration > 10.0:  # a periodic replan (every 10 s) fell into the gap
@@ -97,15 +78,7 @@ def test_a_mock_ship_killed_and_restarted_gets_planned_for_on_its_new_clock(tmp_
     simulation (at the start, waiting for a plan, on a new clock; time scale 5): the
     planner takes the new clock after 2 s, drops the plans of the old one, plans at once
     from the ship's new state, and the ship berths, hull in the water."""
-    s = run_demo(
-        tmp_path,
-        case=6,
-        time_scale=5.0,
-        max_time=400.0,
-        kill_ship_after=3,
-        ship_down=3.0,
-        log=lambda *_: None,
-    )
+    s = _case6_x5(tmp_path, kill_ship_after=3, ship_down=3.0)
     outage = s["ship_outage"]
     assert "restarted_at_sim" in outage and outage["plans_before_restart"] >= 3
     assert s["berthed"] and s["min_clearance"] > 0.0, _why(s, tmp_path)

@@ -1,4 +1,4 @@
-"""Declaring node parameters: one helper for both nodes (docs/ros_interface.md,
+"""Declaring node parameters: one helper for all nodes (docs/ros_interface.md,
 "Parameters")."""
 
 from __future__ import annotations
