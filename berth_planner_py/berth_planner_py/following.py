@@ -120,6 +120,13 @@ def schedule(plans: list[Trajectory], plan: Trajectory) -> list[Trajectory]:
     return [p for p in plans if p.stamp < plan.stamp] + [plan]
 
 
+def actuators_at(plan: Trajectory, names, t: float) -> np.ndarray:
+    """The planned actuator positions (len(names),) of ``plan`` at absolute time ``t``
+    [s] (its first knot's before its stamp, its last after its end)."""
+    tk = plan.knot_times()
+    return np.array([np.interp(t, tk, plan.actuator(nm)) for nm in names])
+
+
 def predict(
     model, lim, x0, t0: float, lead: float, plans: list[Trajectory], hold, wind, dt: float = 0.1
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -133,9 +140,7 @@ def predict(
     t = t0 + dt * np.arange(n)
     if plans:
         C = follow_plans(plans, lim.names, lim.lag, t)
-        p = plans[active_plan(plans, t0)]
-        tk = p.knot_times()
-        a0 = np.array([np.interp(t0, tk, p.actuator(nm)) for nm in lim.names])
+        a0 = actuators_at(plans[active_plan(plans, t0)], lim.names, t0)
     else:
         C = np.tile(np.asarray(hold, float), (n, 1))
         a0 = np.asarray(hold, float)

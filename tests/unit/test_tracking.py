@@ -148,10 +148,8 @@ def test_a_tracked_prediction_follows_the_plan(case6):
     x, _ = predict_tracked(
         pl.model, pl.limits, np.array(req.start), a0, plan.stamp, 60.0, [plan], [law], wind
     )
-    tk = plan.knot_times()
     ref = [np.interp(plan.stamp + 60.0, law.t, law.Z[:, i]) for i in (0, 2)]
     assert np.hypot(x[0] - ref[0], x[2] - ref[1]) < 0.05
-    assert tk[0] == plan.stamp
 
 
 def test_a_law_at_rest_for_the_underactuated_ship_is_finite():

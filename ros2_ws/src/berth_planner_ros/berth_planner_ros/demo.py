@@ -96,8 +96,10 @@ def node_commands(
     ``keys`` (private, public); ``mock`` and ``planner``: further ``-p`` arguments of each.
     The mock ship applies the tracker's commands up to COMMAND_TICKS odometry periods old
     (without the tracker: never, it follows its plans open loop)."""
+    from .mock_ship_node import DEFAULT_RATE
+
     sim_clock = time_scale != 1.0
-    timeout = COMMAND_TICKS * time_scale / MOCK_RATE if tracking else 0.0
+    timeout = COMMAND_TICKS * time_scale / DEFAULT_RATE if tracking else 0.0
     tracker = {
         "tracker": [
             _executable("berth-plan-tracker-node"),
@@ -132,9 +134,8 @@ def node_commands(
     }
 
 
-#: Odometry rate of the mock ship [Hz] (its default) and how many of its periods old the
-#: tracker's commands may be when applied (one period is the round trip odom -> command).
-MOCK_RATE = 10.0
+#: How many odometry periods (the mock ship's default rate) old the tracker's commands may
+#: be when applied (one period is the round trip odom -> command).
 COMMAND_TICKS = 3
 
 

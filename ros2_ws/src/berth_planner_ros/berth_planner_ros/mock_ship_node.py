@@ -60,6 +60,7 @@ from .runtime import run_node
 
 DEFAULT_START = [14.0, 0.2, -2.0, 0.0, 3.14159, 0.0]
 MAX_SIM_STEP = 0.05  # s, RK4 step of the simulation
+DEFAULT_RATE = 10.0  # Hz of odom, wind and actuators
 
 
 def noise_sigmas(values) -> list[float]:
@@ -98,7 +99,7 @@ class MockShipNode(Node):
         self.wind_direction = p(
             "wind_direction", 0.0, "rad, where the wind comes FROM, clockwise from x0 (paper)"
         )
-        self.rate = p("rate", 10.0, "Hz of odom and wind", (0.1, 1000.0))
+        self.rate = p("rate", DEFAULT_RATE, "Hz of odom and wind", (0.1, 1000.0))
         self.time_scale = p(
             "time_scale",
             1.0,

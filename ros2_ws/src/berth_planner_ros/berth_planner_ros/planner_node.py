@@ -46,6 +46,7 @@ from berth_planner_py.domain import domain_vertices
 from berth_planner_py.errors import InputError
 from berth_planner_py.following import (
     active_plan,
+    actuators_at,
     check_plan_is_for,
     distance_from_plan,
     predict,
@@ -679,17 +680,16 @@ class PlannerNode(LifecycleNode):
         plans = self._published
         if plans:  # from the one followed at the odometry stamp on
             plans = plans[active_plan(plans, odom.stamp) :]
-        hold = self.ship_actuators()
         if plans and self._tracker is not None:
             laws = [self._law(p) for p in plans]
             a0 = self._reported_actuators()
             if a0 is None:  # none reported: where the plan followed has them
-                tk, A = plans[0].knot_times(), plans[0].actuators_for(pl.limits.names)
-                a0 = np.array([np.interp(odom.stamp, tk, row) for row in A])
+                a0 = actuators_at(plans[0], pl.limits.names, odom.stamp)
             x, a = predict_tracked(
                 pl.model, pl.limits, odom.state, a0, odom.stamp, lead, plans, laws, wind
             )
         else:
+            hold = self.ship_actuators()
             x, a = predict(pl.model, pl.limits, odom.state, odom.stamp, lead, plans, hold, wind)
         return pl.request(x, wind[0], wind[1], stamp=odom.stamp + lead, start_actuators=a), lead
 
