@@ -46,6 +46,7 @@ __all__ = [
     "REPLY_STATUSES",
     "SCHEMA_PREFIX",
     "Checks",
+    "Current",
     "Message",
     "Plan",
     "PlanStatus",
@@ -304,6 +305,18 @@ class Wind(Message):
 
 
 @dataclass(frozen=True, kw_only=True)
+class Current(Record):
+    """Uniform current inside Plan: the water's velocity over ground.
+
+    x, y: its components along the MMG earth x0 and y0 axes, m/s (the direction it sets
+    TOWARD, unlike the wind's).
+    """
+
+    x: float = _field(_NUM, "velocity over ground along x0 (mmg_earth), m/s")
+    y: float = _field(_NUM, "velocity over ground along y0 (mmg_earth), m/s")
+
+
+@dataclass(frozen=True, kw_only=True)
 class PlanStatus(Message):
     """Outcome of one planning request (what the ``replan`` service answers).
 
@@ -417,12 +430,15 @@ class Plan(Message):
     plan_id: str = _field(_NAME, "unique id of this plan")
     stamp: float = _field(_NUM, "time the plan starts (t = 0), s")
     frame: str = _field(
-        _FRAME, "frame of positions and wind; always 'mmg_earth'", default=FRAME_MMG_EARTH
+        _FRAME, "frame of positions, wind and current; always 'mmg_earth'", default=FRAME_MMG_EARTH
     )
     ship: str = _field(_NAME, "ship model name, e.g. 'A'")
     status: str = _field(String(enum=PLAN_STATUSES), f"outcome: {_plan_statuses_doc()}")
     message: str = _field(String(), "human-readable solver/verification message", default="")
     wind: Wind = _field(Struct(Wind), "true wind used for planning")
+    current: Current | None = _field(
+        Struct(Current), "current used for planning; absent: still water", optional=True
+    )
     t: tuple[float, ...] = _field(
         Array(_NUM, min_items=2, why="N >= 1"),
         "knot times, s after stamp; t[0] = 0, non-decreasing",

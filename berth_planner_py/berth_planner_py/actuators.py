@@ -18,7 +18,7 @@ lag time ahead, c(t) = a_plan(t + T): :func:`plan_command`. This is documented i
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
@@ -61,6 +61,22 @@ class ActuatorLimits:
     @property
     def plan_rate(self) -> np.ndarray:
         return PLAN_RATE_FRACTION * self.rate
+
+    def pinned(self, names) -> ActuatorLimits:
+        """These limits with the actuators ``names`` fixed at their neutral position (a
+        lost actuator: a stopped thruster gives no thrust); ValueError naming an unknown
+        one."""
+        unknown = sorted(set(names) - set(self.names))
+        if unknown:
+            raise ValueError(f"no actuator {unknown[0]!r} (the ship has {', '.join(self.names)})")
+        if not names:
+            return self
+        neutral = self.neutral()
+        fixed = tuple(
+            float(neutral[i]) if n in names else f
+            for i, (n, f) in enumerate(zip(self.names, self.fixed, strict=True))
+        )
+        return replace(self, fixed=fixed)
 
     def neutral(self) -> np.ndarray:
         """Neutral positions: fixed values where given, else 0 clipped into the bounds."""

@@ -7,6 +7,7 @@ clear line on stderr).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import os
@@ -171,6 +172,8 @@ def cmd_plan(args) -> int:
     if args.warm_start:
         warm = _read_warm_start(args.warm_start, planner)
         req = planner.request(req.start, req.wind_speed, req.wind_direction, stamp=warm.stamp)
+    if args.current is not None:
+        req = dataclasses.replace(req, current=_current_vector(args.current))
     res = planner.plan(req, warm_start=warm)
     if res.status == "rejected":
         raise InputError("request", res.reason)
@@ -411,6 +414,16 @@ def _number(field: str, text, lo: float, hi: float) -> float:
     return v
 
 
+def _current_vector(text: str) -> tuple[float, float]:
+    """(c_x, c_y) [m/s, MMG earth] of ``--current SPEED,DIR_DEG`` (the direction it sets
+    toward, clockwise from x0), or InputError naming ``current``."""
+    speed, direction_deg = _pair("current", text)
+    if not (math.isfinite(speed) and speed >= 0.0 and math.isfinite(direction_deg)):
+        raise InputError("current", f"expected a speed >= 0 m/s and a finite angle, got {text!r}")
+    d = math.radians(direction_deg)
+    return speed * math.cos(d), speed * math.sin(d)
+
+
 def _pair(field: str, text: str) -> tuple[float, float]:
     """Two comma-separated numbers, or InputError naming ``field``."""
     try:
@@ -619,6 +632,8 @@ def cmd_closed_loop_study(args) -> int:
         latency=args.latency,
         fault=args.fault,
         n_segments=args.n_segments,
+        plan_current=not args.no_current_estimate,
+        replan_iterations=args.replan_iterations,
     )
     for f in feedback[1:]:
         ClosedLoopConfig(feedback=f)  # checks the name
@@ -684,6 +699,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--case", type=int, help="one of the paper's six cases")
     p.add_argument("--start", help="x,u,y,v,psi,r (m, m/s, m, m/s, rad, rad/s)")
     _add_wind(p)
+    p.add_argument(
+        "--current",
+        help="SPEED,DIR_DEG: a uniform current [m/s] setting toward DIR_DEG, clockwise from x0 "
+        "(default: still water)",
+    )
     p.add_argument("--goal", help="docking pose x,y,psi (m, m, rad); default: the port's berth")
     p.add_argument(
         "--port",
@@ -842,6 +862,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--model-error", type=float, default=0.1, help="per-group errors up to")
     p.add_argument("--latency", type=float, default=0.2, help="[s] odometry latency")
     p.add_argument(
+        "--no-current-estimate",
+        action="store_true",
+        help="plan in still water whatever the current (the current meter unused)",
+    )
+    p.add_argument(
         "--fault",
         choices=("thruster_stops", "rudder_sticks", "propeller_reduced"),
         help="an actuator fault setting in halfway along the first plan",
@@ -851,6 +876,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--scheduler", help="Dask scheduler address (tcp://HOST:PORT)")
     p.add_argument("--n-segments", type=int, default=30, help="the planner's N (ship B: 40)")
+    p.add_argument(
+        "--replan-iterations",
+        type=int,
+        default=60,
+        help="iterations of each replan solve after the first plan (reproducible runs)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_closed_loop_study)

@@ -27,12 +27,12 @@ from .acceptance import (
     within,
 )
 from .actuators import WATCH_WINDOW, ActuatorWatch
-from .disturbances import ActuatorFault, Disturbances, WindEstimator
+from .disturbances import ActuatorFault, CurrentEstimator, Disturbances, WindEstimator
 from .following import follow_plan, safe_command, stitched_start
 from .planner import Planner
 from .plant import Plant
 from .problem import PlannerOptions
-from .ships.model import IU, IV, STATE_NAMES, build_model
+from .ships.model import IU, IV, STATE_NAMES, build_model, environment
 from .simulate import limits
 from .studies.harbour_cases import scenario
 from .tracking import IntegralAction, PlanTracker
@@ -46,6 +46,9 @@ TRACK_PERIOD = 0.1
 #: Window [s] of the planner's wind estimate at the 3 m model scale (docs/disturbances.md,
 #: "What the planner freezes"); times scale with the sqrt of the Froude ratio.
 WIND_WINDOW = 30.0
+#: Window [s] of the planner's current estimate at the 3 m model scale (the same
+#: section); the current varies over minutes (``disturbances.CURRENT_PERIOD``).
+CURRENT_WINDOW = 30.0
 #: A ship not berthed at the end of a run has *stopped* when its speed over ground is
 #: below this [m/s, 3 m scale] (it is then at rest somewhere, not under way).
 STOPPED_SPEED = 0.02
@@ -80,6 +83,8 @@ def run_closed_loop(
     wind=None,
     fault_halfway: str | None = None,
     replan_solve_time: float = REPLAN_SOLVE_TIME,
+    plan_current: bool = True,
+    replan_iterations: int | None = None,
 ) -> LoopResult:
     """Berth from a paper case, or from the scenario of a built-in ``harbour``
     (docs/harbours.md), or from ``start`` (lab order) in ``wind`` (speed m/s, direction
@@ -90,8 +95,11 @@ def run_closed_loop(
     first plan's tf; ``replan_solve_time`` [s, wall] bounds every replan after the first
     plan (the first has the planner's ``max_solve_time``). ``tracking``: the ship tracks
     its plan with feedback (``tracking.PlanTracker``, commands every TRACK_PERIOD from
-    the measured state) instead of applying the plan's commands open loop. Stops when
-    berthed or at
+    the measured state) instead of applying the plan's commands open loop.
+    ``replan_iterations`` bounds the iterations of every solve of those replans
+    (``Planner.plan(iteration_budget=...)``: the same runs on any machine and under any
+    load). ``plan_current``: requests carry the current sensor's estimate (``CurrentEstimator``);
+    False plans in still water whatever the current. Stops when berthed or at
     ``max_time`` [s]."""
     wall0, cpu0 = time.perf_counter(), time.process_time()
     port, start0, wind0 = scenario(case, harbour)
@@ -107,15 +115,18 @@ def run_closed_loop(
     goal = req0.goal
     plant = Plant(truth, lim, req0.start, planner.start_actuators(req0), dist, wind, 0.0, dt)
     estimator = WindEstimator(WIND_WINDOW * math.sqrt(ratio))
+    current_meter = CurrentEstimator(CURRENT_WINDOW * math.sqrt(ratio))
     period = dist.sensing.period
     for tw in np.arange(-estimator.window, 0.0, period):  # it listened before the start
         estimator.add(float(tw), *plant.wind_reading(float(tw)))
+        current_meter.add(float(tw), *plant.current_reading(float(tw)))
     tracker = PlanTracker(planner.model, planner.limits) if tracking else None
     integral = IntegralAction()
     watch = ActuatorWatch(lim, WATCH_WINDOW * math.sqrt(ratio))
     every = max(1, round(TRACK_PERIOD * math.sqrt(ratio) / dt))
     plans: list[Trajectory] = []
     solve_times: list[float] = []
+    lost: tuple[str, ...] = ()  # actuators found not to follow their commands
     plan = warm = law = None
     next_replan = 0.0
     berthed = False
@@ -124,12 +135,15 @@ def run_closed_loop(
     while plant.t < max_time - 1e-9:
         t = plant.t
         estimator.add(t, *plant.wind_reading(t))
+        current_meter.add(t, *plant.current_reading(t))
         meas = plant.odometry(t)
         if meas is None:  # nothing measured yet: hold the actuators
             plant.advance(np.tile(plant.a, (every, 1)))
             continue
         stamp, xm = meas
         wind_est = estimator.estimate()
+        current_est = current_meter.estimate() if plan_current else (0.0, 0.0)
+        env_est = environment(wind_est, current_est)
         remaining = (plan.end - t) if plan else math.inf
         # replan on schedule while the horizon is long, and whenever a plan ran out
         if t >= next_replan - 1e-9 and (
@@ -138,14 +152,24 @@ def run_closed_loop(
             x_start, a_start = xm, plant.a
             if tracking:  # a tracked ship is on its plan: small deviations stay with it
                 x_start, a_start, _ = stitched_start(plan, lim.names, stamp, xm, plant.a, ratio)
-            req = planner.request(x_start, *wind_est, stamp=stamp, start_actuators=a_start)
+            req = planner.request(
+                x_start,
+                *wind_est,
+                stamp=stamp,
+                start_actuators=a_start,
+                current=current_est,
+                lost_actuators=lost,
+            )
             budget = replan_solve_time if plans else None
-            res = planner.plan(req, warm_start=warm, time_budget=budget, tracked=tracking)
+            iterations = replan_iterations if plans else None
+            res = planner.plan(
+                req, warm, time_budget=budget, tracked=tracking, iteration_budget=iterations
+            )
             solve_times.append(res.solve_time)
             next_replan = t + replan_period
             log(
                 f"t={t:6.1f} s replan {len(solve_times)}: {res.status} "
-                f"tf={res.tf or 0:.1f} s solve={res.solve_time:.2f} s "
+                f"tf={res.tf or 0:.1f} s solve={res.solve_time:.2f} s it={res.iterations} "
                 f"({res.stats.get('init', '-')}) {'' if res.ok else res.reason}"
             )
             if res.ok:
@@ -161,10 +185,15 @@ def run_closed_loop(
             log("no valid plan: stopping")
             break
         n = max(1, min(every, round((max_time - t) / dt)))
-        C = _commands(planner, lim, plan, law, integral, stamp, xm, plant, n, wind_est)
+        C = _commands(planner, lim, plan, law, integral, stamp, xm, plant, n, env_est)
         sim = plant.advance(C)
         for name in watch.update(plant.t, plant.a, C, dt):
-            log(f"t={plant.t:6.1f} s actuator {name} does not follow its commands")
+            log(f"t={plant.t:6.1f} s actuator {name} does not follow its commands: lost")
+            lost = (*lost, name)
+            if tracker is not None:  # the law no longer uses it, from now on
+                tracker = PlanTracker(planner.model, planner.limits.pinned(lost))
+                law = tracker.law(plan)
+            next_replan = plant.t
         ok = within(terminal_error(sim.states[1:], goal), tol)
         if ok.any():
             berthed, stop_reason = True, "berthed"
@@ -209,25 +238,28 @@ def run_closed_loop(
         "sim_time": float(plant.t),
         "model_mismatch": mismatch or {},
         "tracking": tracking,
+        "plan_current": plan_current,
         "actuator_faults": dict(watch.flagged),  # name -> s it was detected
+        "lost_actuators": list(lost),  # planned without from their detection on
     }
     return LoopResult(T, S, plans, summary, planner.port, planner.dom)
 
 
-def _commands(planner, lim, plan, law, integral, stamp, xm, plant, n, wind_est) -> np.ndarray:
+def _commands(planner, lim, plan, law, integral, stamp, xm, plant, n, env_est) -> np.ndarray:
     """Commands (n, n_act) for the next ``n`` steps: the tracking law's with its
     ``integral`` (from the state ``xm`` measured at ``stamp``) or the plan's own, and the
-    safe state after the plan where neither gives one."""
+    safe state (in the estimated environment ``env_est``) after the plan where neither
+    gives one."""
     if law is not None:
         c = integral.command(law, stamp, xm, plant.a, n * plant.dt)
         if c is None:
-            c = safe_command(planner.model, lim, xm, wind_est, plan)
+            c = safe_command(planner.model, lim, xm, env_est, plan)
         return np.tile(c, (n, 1))
     t = plant.t + plant.dt * np.arange(n)
     C = follow_plan(plan, lim.names, lim.lag, t)
     after = t >= plan.end
     if after.any():
-        C[after] = safe_command(planner.model, lim, xm, wind_est, plan)
+        C[after] = safe_command(planner.model, lim, xm, env_est, plan)
     return C
 
 

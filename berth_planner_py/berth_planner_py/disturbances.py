@@ -188,7 +188,9 @@ class Sensing:
     ``heading`` [rad], ``speed`` [m/s] (u, v) and ``yaw_rate`` [rad/s]; samples every
     ``period`` [s], each delivered ``latency`` [s] after it was taken; none taken during
     ``dropouts`` ((start, duration) [s] pairs). The wind sensor: noise ``wind_speed``
-    [m/s] and ``wind_direction`` [rad]. Noise from ``seed``."""
+    [m/s] and ``wind_direction`` [rad]. The current sensor (a Doppler log's velocity
+    through the water against the ship's velocity over ground): noise ``current`` [m/s]
+    on each earth-frame component. Noise from ``seed``."""
 
     position: float = 0.0
     heading: float = 0.0
@@ -199,6 +201,7 @@ class Sensing:
     dropouts: tuple[tuple[float, float], ...] = ()
     wind_speed: float = 0.0
     wind_direction: float = 0.0
+    current: float = 0.0
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -210,6 +213,7 @@ class Sensing:
             "latency",
             "wind_speed",
             "wind_direction",
+            "current",
         ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
@@ -239,8 +243,8 @@ class Sensing:
         return None
 
     def noise(self, stream: int, k: int, size: int) -> np.ndarray:
-        """Standard normal noise of sample ``k`` of ``stream`` (0 odometry, 1 wind):
-        the same for the same seed, whoever asks and in which order."""
+        """Standard normal noise of sample ``k`` of ``stream`` (0 odometry, 1 wind, 2
+        current): the same for the same seed, whoever asks and in which order."""
         rng = np.random.default_rng(np.random.SeedSequence([int(self.seed), stream, k % (1 << 62)]))
         return rng.standard_normal(size)
 
@@ -271,26 +275,24 @@ def sample_errors(rng: np.random.Generator, bound: float) -> dict[str, float]:
     return {g: float(1.0 + rng.uniform(-bound, bound)) for g in ERROR_GROUPS}
 
 
-class WindEstimator:
-    """The wind the planner freezes at a request: the mean of the wind sensor's "from"
-    vectors over the last ``window`` seconds (docs/disturbances.md, "What the planner
-    freezes"), so that a gust sampled at the request is not taken for the wind."""
+class WindowMean:
+    """The mean of a sensor's 2-vectors over the last ``window`` seconds (``name``: the
+    parameter that set the window, for its error)."""
 
-    def __init__(self, window: float) -> None:
+    def __init__(self, window: float, name: str = "window") -> None:
         if not (math.isfinite(window) and window >= 0.0):
-            raise InputError("wind_window", f"expected a window >= 0 s, got {window}")
+            raise InputError(name, f"expected a window >= 0 s, got {window}")
         self.window = float(window)
-        self._readings: deque[tuple[float, float, float]] = deque()  # t, from-vector
+        self._readings: deque[tuple[float, float, float]] = deque()  # t, vector
         self._sum = np.zeros(2)
 
-    def add(self, t: float, speed: float, direction: float) -> None:
-        """A reading at time ``t`` [s]: speed [m/s], direction it blows from [rad]."""
+    def add_vector(self, t: float, vx: float, vy: float) -> None:
+        """A reading (vx, vy) at time ``t`` [s]."""
         if self._readings and t < self._readings[-1][0]:  # a clock that went back
             self._readings.clear()
             self._sum[:] = 0.0
-        v = (speed * math.cos(direction), speed * math.sin(direction))
-        self._readings.append((float(t), *v))
-        self._sum += v
+        self._readings.append((float(t), float(vx), float(vy)))
+        self._sum += (vx, vy)
         cut = float(t) - self.window
         while len(self._readings) > 1 and (
             self._readings[0][0] < cut or len(self._readings) > MAX_READINGS
@@ -298,12 +300,49 @@ class WindEstimator:
             _, fx, fy = self._readings.popleft()
             self._sum -= (fx, fy)
 
-    def estimate(self) -> tuple[float, float] | None:
-        """(speed [m/s], direction [rad]) of the mean over the window; None before any."""
+    def mean(self) -> np.ndarray | None:
+        """The mean vector over the window; None before any reading."""
         if not self._readings:
             return None
-        fx, fy = self._sum / len(self._readings)
-        return float(math.hypot(fx, fy)), float(math.atan2(fy, fx))
+        return self._sum / len(self._readings)
+
+
+class WindEstimator(WindowMean):
+    """The wind the planner freezes at a request: the mean of the wind sensor's "from"
+    vectors over the last ``window`` seconds (docs/disturbances.md, "What the planner
+    freezes"), so that a gust sampled at the request is not taken for the wind."""
+
+    def __init__(self, window: float) -> None:
+        super().__init__(window, "wind_window")
+
+    def add(self, t: float, speed: float, direction: float) -> None:
+        """A reading at time ``t`` [s]: speed [m/s], direction it blows from [rad]."""
+        self.add_vector(t, speed * math.cos(direction), speed * math.sin(direction))
+
+    def estimate(self) -> tuple[float, float] | None:
+        """(speed [m/s], direction [rad]) of the mean over the window; None before any."""
+        m = self.mean()
+        if m is None:
+            return None
+        return float(math.hypot(*m)), float(math.atan2(m[1], m[0]))
+
+
+class CurrentEstimator(WindowMean):
+    """The current the planner freezes at a request: the mean over the last ``window``
+    seconds of the current sensor's velocities over ground (c_x, c_y) [m/s, earth frame]
+    (docs/disturbances.md, "What the planner freezes")."""
+
+    def __init__(self, window: float) -> None:
+        super().__init__(window, "current_window")
+
+    def add(self, t: float, cx: float, cy: float) -> None:
+        """A reading (c_x, c_y) [m/s] at time ``t`` [s]."""
+        self.add_vector(t, cx, cy)
+
+    def estimate(self) -> tuple[float, float] | None:
+        """(c_x, c_y) [m/s] of the mean over the window; None before any reading."""
+        m = self.mean()
+        return None if m is None else (float(m[0]), float(m[1]))
 
 
 def from_parameters(
@@ -317,6 +356,7 @@ def from_parameters(
     wind_noise=(0.0, 0.0),
     noise=(0.0, 0.0, 0.0, 0.0),
     noise_seed: int = 0,
+    current_noise: float = 0.0,
 ) -> Disturbances:
     """Disturbances from the mock ship's parameters (docs/ros_interface.md), for a ship
     ``model`` in the mean ``wind`` (speed m/s, direction rad) sampled every ``period`` s:
@@ -324,7 +364,8 @@ def from_parameters(
     ``current`` (speed m/s, direction it sets toward rad), ``model_errors`` (factors in
     ERROR_GROUPS order), ``odom_latency`` s, ``wind_noise`` (m/s, rad), ``noise``
     (odometry 1-sigma: position m, heading rad, speed m/s, yaw rate rad/s),
-    ``noise_seed`` (of the noise, the gusts and the current's variation).
+    ``noise_seed`` (of the noise, the gusts and the current's variation),
+    ``current_noise`` (current sensor 1-sigma per component, m/s).
     InputError naming the parameter when one is malformed."""
     current = [float(v) for v in current]
     if len(current) != 2 or not all(math.isfinite(v) for v in current) or current[0] < 0:
@@ -340,6 +381,8 @@ def from_parameters(
         raise InputError("wind_noise", f"expected 2 sigmas (m/s, rad), got {wind_noise}")
     if len(noise) != 4:
         raise InputError("noise", f"expected 4 sigmas, got {noise}")
+    if not (math.isfinite(current_noise) and current_noise >= 0.0):
+        raise InputError("current_noise", f"expected a sigma >= 0 m/s, got {current_noise}")
     k = math.sqrt(model.params.froude_ratio)
     L = float(model.params["principal"]["L"])
     noise_seed = int(noise_seed)
@@ -364,6 +407,7 @@ def from_parameters(
             period=float(period),
             wind_speed=wind_noise[0],
             wind_direction=wind_noise[1],
+            current=float(current_noise),
             seed=noise_seed,
         ),
     )

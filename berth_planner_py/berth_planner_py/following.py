@@ -168,7 +168,7 @@ def predict(
     does), or holds the commands ``hold`` when there is none. A planner requests its plan
     for that future instant, so the solve time is not lost (the ship keeps following its
     current plan meanwhile). ``lim``: the ship's ActuatorLimits; ``wind``: (speed m/s,
-    direction rad)."""
+    direction rad) or a whole environment with the current (``ships.model.environment``)."""
     n = max(1, round(lead / dt))
     t = t0 + dt * np.arange(n)
     if plans:
@@ -189,7 +189,8 @@ def safe_command(model, lim, x, wind, ended: Trajectory | None = None) -> np.nda
     brakes its surge speed to rest and hovers (ship A: VecTwin blades opened outboard, at
     rest the hover angle; ship B: propeller astern, then stopped), rudders and bow
     thruster neutral; nothing then holds sway or yaw, so the ship drifts with the wind.
-    ``x``: state (lab order); ``lim``: ActuatorLimits; ``wind``: (speed m/s, rad)."""
+    ``x``: state (lab order); ``lim``: ActuatorLimits; ``wind``: (speed m/s, rad) or a
+    whole environment (``ships.model.environment``)."""
     x = np.asarray(x, float)
     if ended is not None:
         end = ended.X[:, -1]

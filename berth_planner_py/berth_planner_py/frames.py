@@ -17,6 +17,9 @@ Wind: ROS carries the true wind *velocity* (where the air moves TO) in ENU [m/s]
 (U_T [m/s], gamma_T [rad]) with gamma_T the direction the wind blows FROM, clockwise from
 x0, so gamma_T = psi is a head wind (docs/ship_model.md, "State and frames").
 
+Current: ROS carries the water's velocity over ground (where it sets TO) in ENU [m/s];
+inside, its MMG earth components (c_x, c_y) [m/s], also where it sets to.
+
 All functions accept floats or numpy arrays (broadcasting); floats in give floats out.
 """
 
@@ -28,6 +31,8 @@ import numpy as np
 import numpy.typing as npt
 
 __all__ = [
+    "current_enu_to_mmg",
+    "current_mmg_to_enu",
     "enu_point_to_mmg",
     "enu_pose_to_mmg",
     "flu_twist_to_mmg",
@@ -77,6 +82,16 @@ def mmg_point_to_enu(x0: ArrayLike, y0: ArrayLike) -> tuple[float | np.ndarray, 
 def enu_point_to_mmg(x: ArrayLike, y: ArrayLike) -> tuple[float | np.ndarray, ...]:
     """ENU point (x, y) [m] -> MMG earth point (x0, y0) [m]."""
     return _out(np.asarray(y, dtype=float)), _out(np.asarray(x, dtype=float))
+
+
+def current_enu_to_mmg(vx: ArrayLike, vy: ArrayLike) -> tuple[float | np.ndarray, ...]:
+    """Current velocity over ground in ENU (vx, vy) [m/s] -> MMG earth (c_x, c_y) [m/s]."""
+    return enu_point_to_mmg(vx, vy)
+
+
+def current_mmg_to_enu(cx: ArrayLike, cy: ArrayLike) -> tuple[float | np.ndarray, ...]:
+    """Current velocity over ground in the MMG earth frame (c_x, c_y) [m/s] -> ENU (vx, vy)."""
+    return mmg_point_to_enu(cx, cy)
 
 
 def mmg_pose_to_enu(x0: ArrayLike, y0: ArrayLike, psi: ArrayLike) -> tuple[float | np.ndarray, ...]:

@@ -29,6 +29,7 @@ def to_plan_dict(traj: Trajectory) -> dict:
         "status": traj.status,
         "message": traj.message,
         "wind": {"speed": traj.wind[0], "direction": traj.wind[1]},
+        "current": {"x": float(traj.current[0]), "y": float(traj.current[1])},
         "t": traj.t.tolist(),
         "states": {n: traj.X[i].tolist() for i, n in enumerate(STATE_NAMES)},
         "commands": {n: traj.A[i, 1:].tolist() for i, n in enumerate(names)},
@@ -62,6 +63,7 @@ def from_message(plan: Plan) -> Trajectory:
         status=plan.status,
         message=plan.message,
         wind=(float(plan.wind.speed), float(plan.wind.direction)),
+        current=_current(plan),
         t=np.asarray(plan.t, float),
         X=np.stack([np.asarray(getattr(plan.states, n), float) for n in STATE_NAMES]),
         A=np.array([np.asarray(plan.actuators[n], float) for n in names]).reshape(
@@ -78,6 +80,12 @@ def from_message(plan: Plan) -> Trajectory:
         checks=plan.checks.to_dict(),
         problem=dict(plan.problem),
     )
+
+
+def _current(plan: Plan) -> tuple[float, float]:
+    """A plan's current (c_x, c_y) [m/s]; still water when the message has none."""
+    c = plan.current
+    return (0.0, 0.0) if c is None else (float(c.x), float(c.y))
 
 
 def from_plan_dict(data: Any) -> Trajectory:

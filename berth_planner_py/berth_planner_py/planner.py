@@ -29,6 +29,7 @@ from .problem import (
     PlanRequest,
     check_goal,
     check_in_port,
+    check_lost_actuators,
     check_port_scale,
     check_request,
     constraint_upper_bounds,
@@ -151,12 +152,25 @@ class Planner:
         return time.perf_counter() - t0
 
     def request(
-        self, start, wind_speed=0.0, wind_direction=0.0, stamp=0.0, goal=None, start_actuators=None
+        self,
+        start,
+        wind_speed=0.0,
+        wind_direction=0.0,
+        stamp=0.0,
+        goal=None,
+        start_actuators=None,
+        current=(0.0, 0.0),
+        lost_actuators=(),
     ) -> PlanRequest:
-        """A request to this planner's goal (or ``goal``); wind speed m/s, direction rad."""
+        """A request to this planner's goal (or ``goal``); wind speed m/s, direction rad;
+        ``current`` (c_x, c_y) m/s over ground, MMG earth frame; ``lost_actuators``: names
+        of actuators that no longer work."""
         actuators = None if start_actuators is None else tuple(start_actuators)
         start = tuple(float(s) for s in start)
-        return PlanRequest(start, goal or self._goal, wind_speed, wind_direction, stamp, actuators)
+        current = tuple(float(c) for c in current)
+        goal = goal or self._goal
+        lost = tuple(lost_actuators)
+        return PlanRequest(start, goal, wind_speed, wind_direction, stamp, actuators, current, lost)
 
     def default_actuators(self) -> np.ndarray:
         """``problem.default_actuators`` of this ship."""
@@ -172,10 +186,14 @@ class Planner:
         warm_start: WarmStart | None = None,
         time_budget: float | None = None,
         tracked: bool = False,
+        iteration_budget: int | None = None,
     ) -> PlanResult:
         """Plan from ``req``, from ``warm_start`` (e.g. the previous result's) when given;
         ``time_budget`` [s]: a tighter wall-time bound than ``max_solve_time`` for this
-        call (e.g. an online replan while the ship follows its current plan). ``tracked``:
+        call (e.g. an online replan while the ship follows its current plan);
+        ``iteration_budget``: a bound on the iterations of each solve of a plan from a
+        warm start or for station keeping, which unlike a wall-time bound gives the same
+        plan on any machine and under any load (the studies' replans). ``tracked``:
         the ship tracks its plans with feedback (docs/tracking.md), so that at rest at its
         berth (``acceptance.at_berth``) the plan is the equilibrium there
         (:meth:`equilibrium_plan`) rather than a station-keeping solve."""
@@ -186,10 +204,12 @@ class Planner:
                 sim.warm_start(warm_start, up=False),
                 time_budget,
                 tracked,
+                iteration_budget,
             )
             return sim.result(res, self.model.name, req.stamp)
         try:
             check_request(req, self.model.n_act)
+            check_lost_actuators(req, self.limits)
             check_in_port(req, self.port, self.dom, self.L, self.B)
             route = guide_route(self.port, req.start, (req.goal.x, req.goal.y), self.B)
         except InputError as exc:
@@ -227,8 +247,9 @@ class Planner:
         deadline = t_start + budget
         span = (t_start, deadline)
         if hold:
+            stage = Stage(band=False, hold=True, max_iter=iteration_budget)
             result = self._solve_in_corridor(
-                req, guess, regions, assignment, a0, tf_bounds, span, Stage(band=False, hold=True)
+                req, guess, regions, assignment, a0, tf_bounds, span, stage
             )
             result.reason += f"; holding at the berth (tf fixed at {tf_bounds[0]:.0f} s, no band)"
             return result
@@ -237,7 +258,10 @@ class Planner:
             and 0 < o.cold_stage_iter < o.max_iter
             and "speed_band" in tr.constraints
         )
-        stage = Stage(max_iter=o.cold_stage_iter) if staged else Stage()
+        if staged:
+            stage = Stage(max_iter=o.cold_stage_iter)
+        else:
+            stage = Stage(max_iter=iteration_budget if warm_start is not None else None)
         result = self._solve_in_corridor(
             req, guess, regions, assignment, a0, tf_bounds, span, stage
         )
@@ -269,7 +293,7 @@ class Planner:
             normals, offsets = sample_halfplanes(regions, assignment, tr.S, tr.m)
             psi_goal = _goal_branch(req.goal.psi, guess.X[IPSI, -1])
             goal = (req.goal.x, req.goal.y, psi_goal)
-            P = tr.params.pack(goal, (req.wind_speed, req.wind_direction), normals, offsets)
+            P = tr.params.pack(goal, req.environment, normals, offsets)
             assignment = None  # a retry re-assigns along the failed iterate
             tf0 = float(np.clip(guess.tf, *tf_bounds))
             excess = start_domain_excess(tr.domain_f, tr.params, req.start, P, tf0)
@@ -331,18 +355,19 @@ class Planner:
 
     def equilibrium_plan(self, req: PlanRequest, t_start: float) -> PlanResult | None:
         """A station-keeping plan for a ship that tracks its plans: at rest at the goal
-        for ``hold_horizon``, with the actuators that balance the request's wind there
+        for ``hold_horizon``, with the actuators that balance the request's wind and
+        current there
         (``tracking.equilibrium`` from the hover of ``surge.surge_actuators``, within the
         planner's limits), verified like any plan. Its start is the berth, not the ship's
         state: the tracker brings the ship to it (docs/tracking.md). None when no
         equilibrium exists (e.g. ship B at rest in a cross wind): the caller solves for
         station keeping instead."""
-        lim, o = self.limits, self.options
-        wind = (req.wind_speed, req.wind_direction)
+        lim, o = self.limits.pinned(req.lost_actuators), self.options
+        env = req.environment
         g = req.goal
         at_rest = np.array([[g.x, 0.0, g.y, 0.0, g.psi, 0.0]]).T
-        hover = surge_actuators(self.model, lim, at_rest, np.zeros(1), wind)[:, 0]
-        a = equilibrium(self.model, lim, g, wind, hover, planned=True)
+        hover = surge_actuators(self.model, lim, at_rest, np.zeros(1), env)[:, 0]
+        a = equilibrium(self.model, lim, g, env, hover, planned=True)
         if a is None:
             return None
         tf = self.hold_horizon()[0]
@@ -360,8 +385,9 @@ class Planner:
         )
         solver = SolverReport("equilibrium", 0, solve_time, 0.0, "equilibrium")
         traj = Trajectory(
-            uuid.uuid4().hex[:12], float(req.stamp), self.model.name, status, reason, wind,
-            t, X, A, tuple(lim.names), solver, checks.to_dict(), problem,
+            uuid.uuid4().hex[:12], float(req.stamp), self.model.name, status, reason,
+            (req.wind_speed, req.wind_direction), t, X, A, tuple(lim.names), solver,
+            checks.to_dict(), problem, req.current,
         )  # fmt: skip
         res = PlanResult(status, reason, traj, checks, solve_time, 0, tf, {"init": "equilibrium"})
         if res.ok:
@@ -397,8 +423,8 @@ class Planner:
         guess = linear_guess(
             req, route, o.n_segments, self.default_actuators(), o.speed_band, self.L, tf_bounds, tol
         )
-        wind = (req.wind_speed, req.wind_direction)
-        guess.A = surge_balanced_actuators(self.model, self.limits, guess.X, guess.tf, wind)
+        env = req.environment
+        guess.A = surge_balanced_actuators(self.model, self.limits, guess.X, guess.tf, env)
         guess.A[:, 0] = a0
         return guess
 
@@ -408,8 +434,8 @@ class Planner:
         previous plan shifted to now was measured worse as a start here (more solves that
         ran out of iterations or ended infeasible)."""
         guess = hold_guess(req, self.options.n_segments, tf_bounds[0], self.limits.neutral())
-        wind = (req.wind_speed, req.wind_direction)
-        guess.A = surge_balanced_actuators(self.model, self.limits, guess.X, guess.tf, wind)
+        env = req.environment
+        guess.A = surge_balanced_actuators(self.model, self.limits, guess.X, guess.tf, env)
         guess.A[:, 0] = a0
         return guess
 
@@ -481,15 +507,16 @@ class Planner:
         worst = max(viol, key=viol.get)
         status, reason = plan_status(outcome, checks, f"{worst} ({viol[worst]:.3g})")
         solve_time = time.perf_counter() - t_start
+        lim = self.limits.pinned(req.lost_actuators)
         problem = describe_problem(
-            self.model, self.port, self.dom, self.limits, o, tr.terminal_hold, req, excess
+            self.model, self.port, self.dom, lim, o, tr.terminal_hold, req, excess
         )
         init = guess.init
         solver = SolverReport(o.solver, outcome.iterations, solve_time, max(viol[worst], 0.0), init)
         traj = Trajectory(
             uuid.uuid4().hex[:12], float(req.stamp), self.model.name, status, reason,
             (req.wind_speed, req.wind_direction), t, X, A, tuple(self.limits.names), solver,
-            checks.to_dict(), problem,
+            checks.to_dict(), problem, req.current,
         )  # fmt: skip
         stats = {
             "return_status": outcome.status,

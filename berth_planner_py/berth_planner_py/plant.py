@@ -145,3 +145,10 @@ class Plant:
         return max(0.0, speed + s.wind_speed * e[0]), float(
             wrap_angle(direction + s.wind_direction * e[1])
         )
+
+    def current_reading(self, t: float) -> tuple[float, float]:
+        """The current sensor's reading (c_x, c_y) [m/s, earth frame] of the sample taken
+        at ``t`` (sampled like the wind)."""
+        s = self.dist.sensing
+        c = self.current(t)[0] + s.current * s.noise(2, round(t / s.period), 2)
+        return float(c[0]), float(c[1])

@@ -98,6 +98,8 @@ class Similarity:
             req.wind_direction,
             float(self.time(req.stamp, up)),
             None if acts is None else tuple(float(a) for a in self.actuators(acts, up)),
+            tuple(float(c * self._k(up, 0.5)) for c in req.current),
+            req.lost_actuators,
         )
 
     def warm_start(self, w: WarmStart | None, up: bool, stamp: float | None = None):
@@ -143,6 +145,8 @@ class Similarity:
         if isinstance(problem.get("wind"), dict):
             w = problem["wind"]
             problem["wind"] = {**w, "speed": w["speed"] * self._k(True, 0.5)}
+        if isinstance(problem.get("current"), dict):
+            problem["current"] = {k: v * self._k(True, 0.5) for k, v in problem["current"].items()}
         if isinstance(problem.get("ship"), dict):
             sh = problem["ship"]
             problem["ship"] = {
@@ -155,7 +159,7 @@ class Similarity:
         problem["froude_scale"] = {
             "ratio": self.ratio,
             "reference_length": REFERENCE_LENGTH,
-            "note": "ship, start, goal and wind are at the ship's scale; the other blocks "
+            "note": "ship, start, goal, wind and current are at the ship's scale; the other blocks "
             "describe the problem solved for the ship's reference copy in the port "
             "scaled by 1/ratio (docs/scaling.md)",
         }
@@ -165,6 +169,7 @@ class Similarity:
             ship=ship,
             message=self.note(tr.message),
             wind=(tr.wind[0] * self._k(True, 0.5), tr.wind[1]),
+            current=tuple(c * self._k(True, 0.5) for c in tr.current),
             t=self.time(tr.t, True),
             X=self.states(tr.X, True),
             A=self.actuators(tr.A, True),

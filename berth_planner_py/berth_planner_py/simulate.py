@@ -15,7 +15,7 @@ import numpy as np
 
 from .actuators import ActuatorLimits, lag_rate
 from .compiled import compiled_functions
-from .ships.model import ERROR_GROUPS, N_DISTURBANCE, ShipModel
+from .ships.model import ERROR_GROUPS, N_DISTURBANCE, N_ENVIRONMENT, ShipModel, environment
 
 #: Steps per integrator call: a run is cut into calls of the largest size; the remainder
 #: goes to the smallest size that holds it (the extra steps are computed and dropped).
@@ -43,8 +43,10 @@ def step_functions(model: ShipModel) -> tuple[ca.Function, ca.Function]:
     - ``sim_step``: (z = [x; a], command c, disturbance d, dt) -> z: states and physical
       (lagged, rate-limited) actuator positions of the ship under ``d``
       (``ShipModel.f_disturbed``: wind, current, model errors; :func:`disturbance_columns`);
-    - ``ramp_step``: (x, a0, a1, w, dt, reset, xr) -> x: actuator positions ramp linearly
-      from a0 to a1 over the step; with reset = 1 the step starts from xr instead of x.
+    - ``ramp_step``: (x, a0, a1, w, dt, reset, xr) -> x: the planner's model in the
+      environment w (``ships.model.ENVIRONMENT_NAMES``), actuator positions ramping
+      linearly from a0 to a1 over the step; with reset = 1 the step starts from xr
+      instead of x.
     """
     lim = limits(model)
     na = model.n_act
@@ -56,7 +58,7 @@ def step_functions(model: ShipModel) -> tuple[ca.Function, ca.Function]:
         return ca.vertcat(model.f_disturbed(zz[:6], zz[6:], d), lag_rate(zz[6:], c, rate, lag))
 
     sim = ca.Function("sim_step", [z, c, d, dt], [_rk4(zdot, z, dt)]).expand()
-    w = sym("w", 2)
+    w = sym("w", N_ENVIRONMENT)
     x, a0, a1 = sym("x", 6), sym("a0", na), sym("a1", na)
     reset, xr = sym("reset"), sym("xr", 6)
     am = 0.5 * (a0 + a1)
@@ -136,8 +138,11 @@ def disturbance_columns(
 ) -> np.ndarray:
     """The disturbance vector of each of ``n`` steps (N_DISTURBANCE, n) (``sim_step``):
     ``wind`` (U_T [m/s], psi_T [rad]) and ``current`` (c_x, c_y [m/s], earth frame), each
-    one pair or one row per step (n, 2); ``errors`` the model-error factors by group
-    (``ships.model.ERROR_GROUPS``; missing groups 1)."""
+    one pair or one row per step (n, 2), or ``wind`` one whole environment
+    (``ships.model.environment``) with ``current`` left out; ``errors`` the model-error
+    factors by group (``ships.model.ERROR_GROUPS``; missing groups 1)."""
+    if np.ndim(wind) == 1 and np.size(wind) == N_ENVIRONMENT:
+        wind, current = np.asarray(wind, float)[:2], np.asarray(wind, float)[2:]
     unknown = set(errors or {}) - set(ERROR_GROUPS)
     if unknown:
         raise ValueError(f"errors: unknown groups {sorted(unknown)}")
@@ -158,8 +163,9 @@ def simulate(
     disturbance: np.ndarray | None = None,
 ) -> SimResult:
     """Integrate from state ``x0`` (lab order) and actuator positions ``a0`` under per-step
-    commands ``commands`` (n, n_act) with step ``dt`` [s] in frozen wind (U_T, psi_T), or
-    under per-step ``disturbance`` (N_DISTURBANCE, n) (:func:`disturbance_columns`) instead."""
+    commands ``commands`` (n, n_act) with step ``dt`` [s] in a frozen ``wind`` (U_T,
+    psi_T) or environment (``ships.model.environment``), or under per-step
+    ``disturbance`` (N_DISTURBANCE, n) (:func:`disturbance_columns`) instead."""
     commands = np.atleast_2d(np.asarray(commands, dtype=float))
     n = commands.shape[0]
     z = np.concatenate([np.asarray(x0, float), np.asarray(a0, float)])
@@ -197,7 +203,8 @@ def replay(
     restarts: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Integrate the planned actuator positions (linear between the knots, ``a_knots``
-    (N+1, n_act)) exactly as planned: each knot interval in :func:`knot_steps` equal RK4
+    (N+1, n_act)) exactly as planned, in the frozen ``wind`` or environment
+    (``ships.model.environment``): each knot interval in :func:`knot_steps` equal RK4
     steps (step ends on the knots, so no actuator kink falls inside a step). ``restarts``
     (6, N+1): start every interval k from ``restarts[:, k]`` (the continuity check of
     multiple shooting) instead of from where the previous one ended. Returns (t (n+1,),
@@ -214,7 +221,7 @@ def replay(
     a_lo, a_hi = a_knots[seg], a_knots[seg + 1]
     A0 = (a_lo + (a_hi - a_lo) * f0[:, None]).T
     A1 = (a_lo + (a_hi - a_lo) * f1[:, None]).T
-    w = np.repeat(np.asarray(wind, float)[:, None], n, axis=1)
+    w = np.repeat(environment(wind)[:, None], n, axis=1)
     x0 = np.asarray(x0 if restarts is None else restarts[:, 0], float)
     if restarts is None:
         reset, xr = np.zeros((1, n)), np.zeros((6, n))

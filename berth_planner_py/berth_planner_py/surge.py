@@ -8,6 +8,8 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from .ships.model import environment
+
 #: Candidate settings searched per state (ship A: symmetric outboard blade openings; ship
 #: B: propeller rates), evenly spread over the planner's range.
 N_CANDIDATES = {"vectwin": 48, "propeller": 41}
@@ -17,7 +19,8 @@ def surge_actuators(model, limits, X: np.ndarray, need: np.ndarray, wind) -> np.
     """Actuators (n_act, k) whose total surge force (hull, propeller, rudder, wind) at
     the states ``X`` (6, k; lab order) is closest to ``need`` (k,) [N]: ship A opens both
     VecTwin blades symmetrically outboard (braking, hover), ship B sets its propeller.
-    Other actuators neutral. ``limits``: ActuatorLimits; ``wind``: (speed m/s, rad)."""
+    Other actuators neutral. ``limits``: ActuatorLimits; ``wind``: (speed m/s, rad), or
+    a whole environment with the current (``ships.model.environment``)."""
     X = np.atleast_2d(np.asarray(X, float))
     k = X.shape[1]
     names = limits.names
@@ -44,7 +47,7 @@ def surge_actuators(model, limits, X: np.ndarray, need: np.ndarray, wind) -> np.
     K = cand.size
     Xr = np.repeat(X, K, axis=1)
     Ar = np.tile(acts(cand), (1, k))
-    out = _mapped_forces(model, Xr.shape[1])(x=Xr, a=Ar, w=ca.DM(np.asarray(wind, float)))
+    out = _mapped_forces(model, Xr.shape[1])(x=Xr, a=Ar, w=ca.DM(environment(wind)))
     total = sum(np.asarray(out[f]).ravel() for f in ("X_H", "X_P", "X_R", "X_A"))
     err = np.abs(total.reshape(k, K) - np.asarray(need, float)[:, None])
     return acts(cand[np.argmin(err, axis=1)])

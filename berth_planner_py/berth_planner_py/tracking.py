@@ -45,7 +45,7 @@ from .actuators import ActuatorLimits, plan_command
 from .compiled import compiled_functions
 from .frames import wrap_angle
 from .port import DockingPose
-from .ships.model import IPSI, IR, IU, IV, IX, IY, ShipModel
+from .ships.model import IPSI, IR, IU, IV, IX, IY, N_ENVIRONMENT, ShipModel, environment
 from .simulate import (
     SimResult,
     disturbance_columns,
@@ -68,6 +68,12 @@ COMMAND_FRACTION = 0.25
 #: (a bow thruster holding a ship on the beam of a 0.05 m/s current needs 21 of 27 rps
 #: from a reference at rest near 0).
 TRUST_FRACTION = {"rad": COMMAND_FRACTION, "rps": 1.0}
+#: Range of the tracker's commands by unit: rudder angles within the planner's (the
+#: artificial saturation), rotating actuators within their physical range. Beyond the
+#: planner's range ship A's VecTwin brakes less, not more: X_P + X_R at 0.04 m/s is
+#: -0.76 N at 1.56 rad and -0.46 N at 1.83 rad, so a law pushed to the physical limit
+#: lost its braking (a ship overran its berth in a closed-loop study case).
+COMMAND_RANGE = {"rad": "planned", "rps": "physical"}
 #: Weight of actuator-position errors relative to a command deviation of the same size.
 ACTUATOR_WEIGHT = 0.01
 #: Longest RK4 step [s] inside one step of the law's discretisation: RK4 is stable for
@@ -101,7 +107,7 @@ def _linearisation(model: ShipModel) -> ca.Function:
 @lru_cache(maxsize=32)
 def _accelerations(model: ShipModel) -> ca.Function:
     """(x, a, w) -> (du, dv, dr) and its Jacobian in a: the equilibrium equations."""
-    x, a, w = (ca.SX.sym(n, k) for n, k in (("x", 6), ("a", model.n_act), ("w", 2)))
+    x, a, w = (ca.SX.sym(n, k) for n, k in (("x", 6), ("a", model.n_act), ("w", N_ENVIRONMENT)))
     acc = model.f(x, a, w)[[IU, IV, IR]]
     return ca.Function("acc", [x, a, w], [acc, ca.jacobian(acc, a)])
 
@@ -119,22 +125,31 @@ def _rotating(model: ShipModel, lim: ActuatorLimits) -> np.ndarray:
 
 
 def equilibrium(
-    model: ShipModel, lim: ActuatorLimits, pose: DockingPose, wind, a0, planned: bool = False
+    model: ShipModel,
+    lim: ActuatorLimits,
+    pose: DockingPose,
+    wind,
+    a0,
+    planned: bool = False,
+    bounds: tuple[np.ndarray, np.ndarray] | None = None,
 ):
-    """Actuator positions (n_act,) that hold a ship at rest at ``pose`` in ``wind`` (zero
-    accelerations), by Gauss-Newton on the free actuators from ``a0`` within their
-    physical ranges (``planned``: the planner's limits); None when there are none (e.g. an
-    underactuated ship). A rotating actuator at rest (no gradient: thrust ~ n|n|) starts
-    at EQUILIBRIUM_NUDGE of its range."""
+    """Actuator positions (n_act,) that hold a ship at rest at ``pose`` in ``wind`` (or a
+    whole environment, ``ships.model.environment``) with zero accelerations, by
+    Gauss-Newton on the free actuators from ``a0`` within their physical ranges
+    (``planned``: the planner's limits; ``bounds``: these (lo, hi) instead); None when
+    there are none (e.g. an underactuated ship). A rotating actuator at rest (no
+    gradient: thrust ~ n|n|) starts at EQUILIBRIUM_NUDGE of its range."""
     acc = _accelerations(model)
     x = np.array([pose.x, 0.0, pose.y, 0.0, pose.psi, 0.0])
     free = np.array([f is None for f in lim.fixed])
     lo, hi = (lim.lo, lim.hi) if planned else (lim.phys_lo, lim.phys_hi)
+    if bounds is not None:
+        lo, hi = bounds
     a = np.clip(np.asarray(a0, float), lo, hi)
     nudge = EQUILIBRIUM_NUDGE * (lim.phys_hi - lim.phys_lo)
     still = free & _rotating(model, lim) & (np.abs(a) < nudge)
     a[still] = nudge[still]
-    w = np.asarray(wind, float)
+    w = environment(wind)
     for _ in range(30):
         r, J = (np.asarray(v) for v in acc(x, a, w))
         r = r.ravel()
@@ -284,6 +299,9 @@ class PlanTracker:
         units = {a.name: a.unit for a in model.params.actuators}
         self.trust = np.array([TRUST_FRACTION.get(units[nm], COMMAND_FRACTION) for nm in lim.names])
         self.trust = self.trust * span
+        planned = np.array([COMMAND_RANGE.get(units[nm]) == "planned" for nm in lim.names])
+        self.lo = np.where(planned, lim.lo, lim.phys_lo)
+        self.hi = np.where(planned, lim.hi, lim.phys_hi)
         q = np.zeros(6 + na)
         q[[IX, IY]] = 1.0 / tol.position**2
         q[[IU, IV]] = 1.0 / tol.speed**2
@@ -299,14 +317,15 @@ class PlanTracker:
         self.R = np.diag(1.0 / self.scale[self.free] ** 2)
 
     def law(self, plan: Trajectory) -> TrackingLaw:
-        """The tracking law of ``plan`` (its own wind; a valid plan of this ship)."""
+        """The tracking law of ``plan`` (its own wind and current; a valid plan of this
+        ship)."""
         names, lag = self.lim.names, self.lim.lag
         tk = plan.knot_times()
         A_knots = plan.actuators_for(names)
         n = max(1, math.ceil(plan.tf / self.step - 1e-9))
         t = plan.stamp + np.minimum(self.step * np.arange(n + 1), plan.tf)
         t_fine, S = replay(
-            self.model, plan.X[:, 0], tk, A_knots.T, REFERENCE_STEP, plan.wind, plan.X
+            self.model, plan.X[:, 0], tk, A_knots.T, REFERENCE_STEP, plan.environment, plan.X
         )
         X = np.stack([np.interp(t, t_fine, s) for s in S.T])
         A = np.stack([np.interp(t, tk, A_knots[j]) for j in range(len(names))])
@@ -314,12 +333,12 @@ class PlanTracker:
         C = plan_command(tk, A_knots.T, lag, t[:-1])
         C[:, self.fixed] = A[self.fixed, :-1].T
         goal = plan_goal(plan)
-        z_end = self._hold_state(goal, plan.wind, Z[-1])
+        z_end = self._hold_state(goal, plan.environment, Z[-1])
         Z[-1] = z_end
         Zs = np.vstack([Z[:-1], z_end])  # the last row linearises station keeping
         Cs = np.vstack([C, z_end[6:]])
         h = np.append(np.diff(t), self.step)
-        Ak, Bk = _with_integral(*self._jacobians(Zs, Cs, plan.wind, h), h)
+        Ak, Bk = _with_integral(*self._jacobians(Zs, Cs, plan.environment, h), h)
         K_end, P = self._station_keeping(Ak[-1], Bk[-1])
         K = np.zeros((n, len(names), Ak.shape[1]))
         for k in range(n - 1, -1, -1):
@@ -336,19 +355,19 @@ class PlanTracker:
             square=self.square,
             scale=self.scale,
             trust=self.trust,
-            lo=self.lim.phys_lo.copy(),
-            hi=self.lim.phys_hi.copy(),
+            lo=self.lo.copy(),
+            hi=self.hi.copy(),
             fixed=self.fixed,
             goal=goal,
             L=self.L,
             integral_limit=self.integral_limit,
         )
 
-    def _hold_state(self, goal: DockingPose, wind, z_end: np.ndarray) -> np.ndarray:
+    def _hold_state(self, goal: DockingPose, env, z_end: np.ndarray) -> np.ndarray:
         """[x; a] the ship is held at after its plan: at rest at ``goal`` with the
         actuators of equilibrium there, else at rest where the plan ends (``z_end``) with
         its final actuators."""
-        a = equilibrium(self.model, self.lim, goal, wind, z_end[6:])
+        a = equilibrium(self.model, self.lim, goal, env, z_end[6:], bounds=(self.lo, self.hi))
         z = z_end.copy()
         z[[IU, IV, IR]] = 0.0
         if a is not None:
@@ -356,7 +375,7 @@ class PlanTracker:
             z[6:] = a
         return z
 
-    def _jacobians(self, Z, C, wind, h) -> tuple[np.ndarray, np.ndarray]:
+    def _jacobians(self, Z, C, env, h) -> tuple[np.ndarray, np.ndarray]:
         """Per row of ``Z`` (m, nz) and commands ``C`` (m, n_act) over steps ``h`` (m,),
         each in ``_substeps`` RK4 steps (one RK4 step over a whole grid step would be
         unstable for the actuators' 0.1 s lag): dz_next/dz (m, nz, nz) and dz_next/dv of
@@ -364,7 +383,7 @@ class PlanTracker:
         difference of +-s."""
         m, nz = Z.shape
         lin = self._lin.map(m)
-        w = disturbance_columns(m, wind)  # the plan's wind, no current, the planner's model
+        w = disturbance_columns(m, env)  # the plan's environment, the planner's model
         dt = (h / self._substeps)[None, :]
 
         z = Z.T

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .ships.model import STATE_NAMES
+from .ships.model import STATE_NAMES, environment
 from .verify import Checks
 
 #: Frame of a trajectory's positions and heading (docs/ship_model.md, "State and frames").
@@ -34,7 +34,9 @@ class Trajectory:
     (lab order x, u, y, v, psi, r; MMG earth frame, m, m/s, rad, rad/s) and actuator
     positions ``A`` (n_act, N+1) named ``actuator_names`` (ramping linearly between
     knots); the ship follows it from ``stamp`` [s, the requester's clock]. ``checks`` and
-    ``problem`` are the verification report and the problem description as plain data."""
+    ``problem`` are the verification report and the problem description as plain data.
+    ``wind`` and ``current`` (c_x, c_y [m/s] over ground, MMG earth frame) are the
+    environment the plan was made for (frozen at its request)."""
 
     plan_id: str
     stamp: float
@@ -49,6 +51,12 @@ class Trajectory:
     solver: SolverReport
     checks: dict = field(default_factory=dict)
     problem: dict = field(default_factory=dict)
+    current: tuple[float, float] = (0.0, 0.0)
+
+    @property
+    def environment(self) -> np.ndarray:
+        """The model's environment of this plan (``ships.model.environment``)."""
+        return environment(self.wind, self.current)
 
     @property
     def tf(self) -> float:

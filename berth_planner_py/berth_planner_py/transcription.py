@@ -3,8 +3,8 @@
 Decision variables (scaled): states at the N+1 knots, actual actuator positions at the knots
 (linear ramps in between, slope bounded by the planning rate), and the free final time tf.
 Each segment is integrated with ``rk4_substeps`` RK4 steps of the ship model and mapped over
-the segments. Requests change only parameters (goal, wind, collision half-planes per sample)
-and bounds (start state, start actuators).
+the segments. Requests change only parameters (goal, wind and current, collision
+half-planes per sample) and bounds (start state, start actuators).
 
 Two evaluation modes (``PlannerOptions.codegen``): compiled C oracles (``compiled.py``;
 the segment is an MX graph of calls to the SX ship model, so the generated derivative code
@@ -32,7 +32,7 @@ from .problem.layout import (
     constraint_layout,
     uses_terminal_hold,
 )
-from .ships.model import IPSI, IR, IU, IV, IX, IY, ShipModel
+from .ships.model import IPSI, IR, IU, IV, IX, IY, N_ENVIRONMENT, ShipModel
 
 #: Weight of the actuator-rate regulariser of the minimum-time objective (docs/nlp.md,
 #: "Objective").
@@ -44,7 +44,8 @@ MAP_THREADS = 2
 
 def stage_function(model: ShipModel, M: int, expand: bool = True) -> ca.Function:
     """(x_k, a_k, a_k1, h, w) -> (x_{k+1}, X_sub (6 x M)): M RK4 steps over a segment of
-    length h with actuators ramping linearly from a_k to a_k1. ``expand``: one SX function;
+    length h in the environment w (``ships.model.ENVIRONMENT_NAMES``) with actuators
+    ramping linearly from a_k to a_k1. ``expand``: one SX function;
     otherwise an MX graph calling the model's SX function 4 M times (for code generation)."""
     na = model.n_act
     sym = ca.SX.sym if expand else ca.MX.sym
@@ -52,7 +53,7 @@ def stage_function(model: ShipModel, M: int, expand: bool = True) -> ca.Function
     a0 = sym("a0", na)
     a1 = sym("a1", na)
     h = sym("h")
-    w = sym("w", 2)
+    w = sym("w", N_ENVIRONMENT)
     dt = h / M
     xs = []
     xi = x
@@ -106,12 +107,12 @@ class Transcription:
         V = ca.MX.sym("V", self.variables.nv)
         P = ca.MX.sym("P", self.params.size)
         X, A, tf = self.variables.symbolic(V)
-        goal, wind, normals, offsets = self.params.symbolic(P)
+        goal, env, normals, offsets = self.params.symbolic(P)
         F = stage_function(model, M, expand=not self.compiled)
         # generated code runs maps serially; the virtual machine can use threads
         Fm = F.map(N) if self.compiled else F.map(N, MAP_MODE, MAP_THREADS)
         h = tf / N
-        Xend, Xsub = Fm(X[:, :N], A[:, :N], A[:, 1:], h, wind)
+        Xend, Xsub = Fm(X[:, :N], A[:, :N], A[:, 1:], h, env)
         rows: dict[str, ca.MX] = {}
         rows["dynamics"] = (Xend - X[:, 1:]) / ca.DM(STATE_SCALE)
         rate_ref = limits.plan_rate * (options.tf_max / N)
@@ -144,7 +145,7 @@ class Transcription:
         rows["terminal_position"] = (pos_err2 - tol.position**2) / (2 * tol.position)
         rows["terminal_heading"] = xN[IPSI] - goal[2]
         if self.terminal_hold:
-            xdot = model.f(xN, A[:, N], wind)
+            xdot = model.f(xN, A[:, N], env)
             rows["terminal_hold"] = ca.vertcat(xdot[IU], xdot[IV], xdot[IR]) / ca.DM(HOLD_SCALE)
         g = []
         for name, block in self.constraints.blocks.items():

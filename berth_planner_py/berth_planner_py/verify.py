@@ -150,12 +150,12 @@ def verify(
             False,
             collision,
         )
-    wind = (req.wind_speed, req.wind_direction)
+    env = req.environment
     # 1. the plan against the simulator, segment by segment: each segment re-integrated
     #    from its knot with a fine step (the multiple-shooting continuity defect)
     n_k = knot_steps(t, SIM_DT)
     ends = np.cumsum(n_k)  # index of each segment's last step in the replay
-    tt, Xs = replay(model, X[:, 0], t, A.T, SIM_DT, wind, restarts=X)
+    tt, Xs = replay(model, X[:, 0], t, A.T, SIM_DT, env, restarts=X)
     max_defect = float(np.max(np.hypot(Xs[ends, IX] - X[IX, 1:], Xs[ends, IY] - X[IY, 1:])))
     # fine grid: every few steps inside each segment and its end, the start (data) skipped
     local = np.arange(1, ends[-1] + 1) - np.repeat(ends - n_k, n_k)  # 1..n_k per segment
@@ -239,12 +239,12 @@ def open_loop_drifts(
     the start over the whole horizon: with the exact ramps, and with the physical (lagged)
     actuators driven by the lead command. Reported, not pass criteria: the ship's weak yaw
     stability amplifies tiny differences over minutes."""
-    wind = (req.wind_speed, req.wind_direction)
-    _, Xf = replay(model, X[:, 0], t, A.T, SIM_DT, wind)
+    env = req.environment
+    _, Xf = replay(model, X[:, 0], t, A.T, SIM_DT, env)
     Xk = Xf[np.concatenate([[0], np.cumsum(knot_steps(t, SIM_DT))])].T
     drift = float(np.max(np.hypot(Xk[IX] - X[IX], Xk[IY] - X[IY])))
     n = max(1, int(np.ceil(t[-1] / LAG_DT)))
     C = plan_command(t, A.T, limits.lag, LAG_DT * np.arange(n))
-    sim = simulate(model, X[:, 0], A[:, 0], C, LAG_DT, wind)
+    sim = simulate(model, X[:, 0], A[:, 0], C, LAG_DT, env)
     Xl = np.stack([np.interp(t, sim.t, sim.states[:, i]) for i in range(6)])
     return drift, float(np.max(np.hypot(Xl[IX] - X[IX], Xl[IY] - X[IY])))

@@ -72,8 +72,22 @@ def test_a_restarted_planner_starts_from_the_ships_reported_actuators(node):
     assert node._refusals == {"actuators": 1}
     assert np.allclose(node.ship_actuators(), reported)
     node._on_odom(odom(node._now()))
-    req, lead = node._request(node._odom, (0.0, 0.0))
+    req, lead = node._request(node._odom, (0.0, 0.0), (0.0, 0.0))
     assert lead == 0.0 and np.allclose(req.start_actuators, reported)
+
+
+def test_a_request_freezes_the_mean_current_heard_on_current(node):
+    """Readings on 'current' (ENU) become the request's current in the MMG earth frame:
+    their mean over the window; still water before any."""
+    assert node.trigger_configure() == TransitionCallbackReturn.SUCCESS
+    node._on_odom(odom(node._now()))
+    req, _ = node._request(node._odom, node._wind, node._current)
+    assert req.current == (0.0, 0.0)
+    t0 = node._now()
+    for k, east in enumerate((0.02, 0.04, 0.03)):  # setting east, slightly north
+        node._on_current(conv.mmg_current_to_msg(0.01, east, t0 + 0.1 * k, "map"))
+    req, _ = node._request(node._odom, node._wind, node._current)
+    assert req.current == pytest.approx((0.01, 0.03))  # x0 north, y0 east
 
 
 def test_a_node_destroyed_during_a_solve_ends_it_quietly(node):

@@ -15,6 +15,7 @@ from berth_planner_py.disturbances import (
     MAX_READINGS,
     ActuatorFault,
     Current,
+    CurrentEstimator,
     Disturbances,
     Gusts,
     Sensing,
@@ -58,6 +59,8 @@ def test_gusts_are_reproducible_by_seed_and_steady_without_turbulence():
         (lambda: ActuatorFault("rudder_falls_off", 10.0), "fault.kind"),
         (lambda: Disturbances(errors={"keel": 1.1}), "errors"),
         (lambda: WindEstimator(-1.0), "wind_window"),
+        (lambda: CurrentEstimator(math.nan), "current_window"),
+        (lambda: Sensing(current=-0.1), "sensing.current"),
     ],
 )
 def test_bad_disturbance_settings_name_the_field(make, field):
@@ -100,8 +103,8 @@ def test_model_errors_multiply_their_group_only():
     m = build_model("A")
     x = np.array([0.0, 0.0, 0.0, 0.0, 0.4, 0.0])  # at rest: no apparent wind of its own
     a = np.array([0.2, -0.1, 10.0, 3.0])
-    d0 = np.array([0.6, 1.0, 0.0, 0.0, *[1.0] * len(ERROR_GROUPS)])
-    assert np.allclose(m.f_disturbed(x, a, d0), m.f(x, a, d0[:2]))
+    d0 = np.array([0.6, 1.0, 0.03, -0.02, *[1.0] * len(ERROR_GROUPS)])
+    assert np.allclose(m.f_disturbed(x, a, d0), m.f(x, a, d0[:4]))
     wind2 = d0.copy()
     wind2[4 + ERROR_GROUPS.index("wind")] = 2.0
     calm = np.array([0.0, 0.0, *d0[2:]])
@@ -122,6 +125,25 @@ def _cruising_plant(sensing: Sensing) -> Plant:
     plant = Plant(m, lim, [0.0, 0.3, 0.0, 0.0, 0.0, 0.0], a, Disturbances(sensing=sensing))
     plant.advance(np.tile(a, (400, 1)))  # 20 s
     return plant
+
+
+def test_a_thrust_error_reaches_the_vectwin_blades_through_the_slipstream():
+    """Ship A brakes with its blades in the slipstream of a 10 rps propeller: a thrust
+    error of +-10 % scales the blades' force with it, so braking stays braking (had it
+    scaled the propeller's own force only, +10 % would have cancelled it)."""
+    m = build_model("A")
+    x = np.array([0.0, 0.02, 0.0, 0.0, 0.0, 0.0])
+    a = np.array([-1.55, 1.55, 10.0, 0.0])  # both blades at their braking peak
+
+    def surge_rate(thrust: float) -> float:
+        d = np.array([0.0, 0.0, 0.0, 0.0, *[1.0] * len(ERROR_GROUPS)])
+        d[4 + ERROR_GROUPS.index("propeller")] = thrust
+        return float(np.asarray(m.f_disturbed(x, a, d))[IU, 0])
+
+    nominal = surge_rate(1.0)
+    assert nominal < 0.0
+    for thrust in (0.9, 1.1):
+        assert surge_rate(thrust) == pytest.approx(thrust * nominal, rel=0.2)
 
 
 def test_odometry_arrives_late_at_its_rate_and_not_at_all_during_a_dropout():
@@ -199,6 +221,23 @@ def test_the_wind_estimate_is_the_mean_over_its_window():
     assert 0.05 < direction < 0.15
     est.add(3.0, 2.0, 1.0)  # a clock that went back starts again
     assert est.estimate() == pytest.approx((2.0, 1.0))
+
+
+def test_the_current_estimate_is_the_mean_of_the_meters_readings():
+    """The current meter reads the plant's current plus its noise (seeded); the planner's
+    estimate, the mean over 30 s, is within a few mm/s of the current."""
+    m = build_model("A")
+    flow = Current(0.04, 1.0, variation=0.0, swing=0.0)
+    dist = Disturbances(current=flow, sensing=Sensing(current=0.01, seed=3))
+    plant = Plant(m, limits(m), [0.0] * 6, limits(m).neutral(), dist)
+    est = CurrentEstimator(30.0)
+    assert est.estimate() is None
+    readings = np.array([plant.current_reading(0.1 * k) for k in range(300)])
+    for k, (cx, cy) in enumerate(readings):
+        est.add(0.1 * k, cx, cy)
+    assert np.std(readings[:, 0] - flow.at(0.0)[0, 0]) == pytest.approx(0.01, rel=0.15)
+    assert plant.current_reading(5.0) == tuple(readings[50])  # the same sample, the same noise
+    assert est.estimate() == pytest.approx(tuple(flow.at(0.0)[0]), abs=0.003)
 
 
 def test_the_wind_estimate_keeps_a_bounded_number_of_readings():

@@ -96,9 +96,9 @@ def test_the_safe_state_hovers_at_rest_and_brakes_when_moving():
     at_rest = safe_command(model, lim, [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], (0.0, 0.0))
     assert moving[s] == -moving[p] and at_rest[s] == -at_rest[p]  # symmetric: no yaw
     assert moving[s] > at_rest[s] > np.radians(60.0)  # braking opens wider than hover
-    out = model.forces(x=[0.0] * 6, a=at_rest, w=[0.0, 0.0])
+    out = model.forces(x=[0.0] * 6, a=at_rest, w=[0.0] * 4)
     surge = sum(float(out[k]) for k in ("X_H", "X_P", "X_R", "X_A"))
-    full = model.forces(x=[0.0] * 6, a=lim.neutral(), w=[0.0, 0.0])
+    full = model.forces(x=[0.0] * 6, a=lim.neutral(), w=[0.0] * 4)
     thrust = sum(float(full[k]) for k in ("X_H", "X_P", "X_R", "X_A"))
     assert abs(surge) < 0.05 * thrust  # hover: almost no surge force at rest
 

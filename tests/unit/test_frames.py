@@ -175,6 +175,13 @@ def test_wind_vector_round_trip(vx: float, vy: float) -> None:
     assert back == pytest.approx((vx, vy), abs=1e-9 * (1.0 + math.hypot(vx, vy)))
 
 
+def test_current_signs_and_round_trip() -> None:
+    # water setting toward +x0 ("north") moves toward ENU +y; toward +y0 ("east"), ENU +x
+    assert fr.current_mmg_to_enu(0.5, 0.0) == (0.0, 0.5)
+    assert fr.current_mmg_to_enu(0.0, 0.5) == (0.5, 0.0)
+    assert fr.current_enu_to_mmg(*fr.current_mmg_to_enu(0.3, -0.2)) == (0.3, -0.2)
+
+
 def test_wind_arrays() -> None:
     speed, direction = fr.wind_enu_vector_to_mmg(
         np.array([0.0, 1.0, -1e-20]), np.array([0.0, 0.0, -1.0])

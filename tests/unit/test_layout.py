@@ -42,15 +42,15 @@ def test_parameters_numeric_and_symbolic_views_agree():
     lay = ParameterLayout(S, m)
     rng = np.random.default_rng(1)
     normals, offsets = rng.normal(size=(S, m, 2)), rng.normal(size=(S, m))
-    P = lay.pack((1.0, 2.0, 3.0), (0.5, 0.1), normals, offsets)
+    P = lay.pack((1.0, 2.0, 3.0), (0.5, 0.1, 0.02, -0.03), normals, offsets)
     assert P.shape == (lay.size,)
     Amat, b = lay.halfplanes(P)
     for s in range(S):  # sample s: columns 2s, 2s+1 of the normals, column s of the offsets
         np.testing.assert_array_equal(Amat[:, 2 * s : 2 * s + 2], normals[s])
         np.testing.assert_array_equal(b[:, s], offsets[s])
-    goal, wind, An, bn = (np.asarray(ca.evalf(e)) for e in lay.symbolic(ca.DM(P)))
+    goal, env, An, bn = (np.asarray(ca.evalf(e)) for e in lay.symbolic(ca.DM(P)))
     np.testing.assert_array_equal(goal.ravel(), [1.0, 2.0, 3.0])
-    np.testing.assert_array_equal(wind.ravel(), [0.5, 0.1])
+    np.testing.assert_array_equal(env.ravel(), [0.5, 0.1, 0.02, -0.03])
     np.testing.assert_array_equal(An, Amat)
     np.testing.assert_array_equal(bn, b)
 

@@ -123,6 +123,8 @@ def test_verification_catches_a_broken_plan(planner, solved):
         ((-20.0, 0.0, 3.0, 0.0, 0.0, 0.0), {}, "start"),  # on the pier
         ((20.0, float("nan"), 0.0, 0.0, math.pi, 0.0), {}, "start.u"),
         ((20.0, 0.2, 0.0, 0.0, math.pi, 0.0), {"wind_speed": -1.0}, "wind.speed"),
+        ((20.0, 0.2, 0.0, 0.0, math.pi, 0.0), {"current": (math.nan, 0.0)}, "current.x"),
+        ((20.0, 0.2, 0.0, 0.0, math.pi, 0.0), {"current": (0.0, 6.0)}, "current"),
         (
             (20.0, 0.2, 0.0, 0.0, math.pi, 0.0),
             {"goal": DockingPose(-20.0, 3.0, math.pi)},
@@ -134,6 +136,29 @@ def test_bad_requests_are_rejected_not_raised(planner, start, kw, field):
     res = planner.plan(planner.request(start, **kw))
     assert res.status == "rejected" and res.trajectory is None and res.warm_start is None
     assert res.reason.startswith(field)
+
+
+def test_a_plan_in_a_current_holds_in_that_current_and_says_so(planner):
+    """A plan made for a beam current is verified in it (its replay from the knots in the
+    planner's model with that current meets the knots), carries it through the Plan
+    message, and is not a plan for still water: replayed without the current, the ship
+    ends far from the berth."""
+    from berth_planner_py.simulate import replay
+
+    current = (0.0, 0.03)  # along y0: onto the pier side of the pond's berth
+    req = planner.request(START, current=current)
+    res = planner.plan(req)
+    assert res.ok, res.reason
+    tr = res.trajectory
+    assert tr.current == current and tr.problem["current"] == {"x": 0.0, "y": 0.03}
+    back = from_message(decode(json.dumps(to_plan_dict(tr)), Plan))
+    assert back.current == current
+    A = tr.actuators_for(planner.limits.names)
+    _, X_in = replay(planner.model, tr.X[:, 0], tr.t, A.T, 0.05, tr.environment)
+    _, X_still = replay(planner.model, tr.X[:, 0], tr.t, A.T, 0.05, tr.wind)
+    end = tr.X[[0, 2], -1]
+    assert np.hypot(*(X_in[-1, [0, 2]] - end)) < 0.5
+    assert np.hypot(*(X_still[-1, [0, 2]] - end)) > 2.0
 
 
 def test_bad_options_name_the_field():

@@ -69,11 +69,11 @@ def test_full_scale_dynamics_are_froude_similar(name):
     for _ in range(5):
         x = np.array([0.0, 0.4, 0.0, 0.0, 0.3, 0.0]) + rng.normal(0.0, [1, 0.1, 1, 0.03, 1, 0.01])
         a = np.array([s.lo + (s.hi - s.lo) * rng.uniform() for s in model.params.actuators])
-        w = (rng.uniform(0.0, 1.0), rng.uniform(-math.pi, math.pi))
+        w = (rng.uniform(0.0, 1.0), rng.uniform(-math.pi, math.pi), *rng.uniform(-0.05, 0.05, 2))
         xd_model = np.array(model.f(x, a, w)).ravel()
-        xd_full = np.array(
-            full.f(state_up(x, lam), revs_up(full.params, a, lam), (w[0] * math.sqrt(lam), w[1]))
-        ).ravel()
+        k = math.sqrt(lam)  # speeds, the wind's and the current's too
+        w_full = (w[0] * k, w[1], w[2] * k, w[3] * k)
+        xd_full = np.array(full.f(state_up(x, lam), revs_up(full.params, a, lam), w_full)).ravel()
         # d(state)/dt at full scale: state's power less a half (time x sqrt(lam))
         expected = xd_model * np.array([lam ** (p - 0.5) for p in STATE_LAW])
         np.testing.assert_allclose(xd_full, expected, rtol=1e-9, atol=1e-14)
@@ -90,7 +90,7 @@ def test_scaled_coefficients_give_the_similar_forces(name):
     a = revs_up(p, [0.25, -0.3, 10.0, 8.0] if name == "A" else [0.2, 8.0], lam)
     w = (0.6 * math.sqrt(lam), 1.0)
     direct = _forces(p, fujiwara_coefficients(p["principal"]["L"], p["wind"]), x, a, w)
-    similar = full.forces(x, a, w)
+    similar = full.forces(x, a, (*w, 0.0, 0.0))
     pr = p["principal"]
     force = 0.5 * pr["rho"] * pr["L"] * pr["d"] * x[1] ** 2  # hydrodynamic force scale [N]
     for i, k in enumerate(FORCE_NAMES):

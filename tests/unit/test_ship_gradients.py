@@ -13,7 +13,7 @@ from berth_planner_py.ships import build_model
 def jac_function(model):
     x = ca.SX.sym("x", 6)
     a = ca.SX.sym("a", model.n_act)
-    w = ca.SX.sym("w", 2)
+    w = ca.SX.sym("w", 4)
     z = ca.vertcat(x, a, w)
     f = model.f(x, a, w)
     return ca.Function("J", [z], [f, ca.jacobian(f, z)])
@@ -39,7 +39,7 @@ def random_points(model, rng, n):
             rng.uniform(-0.05, 0.05),
         ]
         a = [rng.uniform(lo, hi) for lo, hi in lim]
-        w = [rng.uniform(0, 2.0), rng.uniform(0, 2 * np.pi)]
+        w = [rng.uniform(0, 2.0), rng.uniform(0, 2 * np.pi), *rng.uniform(-0.1, 0.1, 2)]
         yield np.array(x + a + w)
 
 
@@ -70,5 +70,5 @@ def test_model_is_finite_at_rest_and_zero_wind():
     for ship in ("A", "B"):
         model = build_model(ship)
         J = jac_function(model)
-        f0, jac = (np.asarray(o) for o in J(np.zeros(6 + model.n_act + 2)))
+        f0, jac = (np.asarray(o) for o in J(np.zeros(6 + model.n_act + 4)))
         assert np.all(np.isfinite(f0)) and np.all(np.isfinite(jac))

@@ -10,13 +10,15 @@ import pytest
 from scipy.optimize import brentq
 
 from berth_planner_py.ships import build_model
+from berth_planner_py.ships.model import environment
 from berth_planner_py.simulate import simulate
 
 DEG = math.pi / 180
 
 
-def forces(model, x, a, w=(0.0, 0.0)):
-    return {k: float(v) for k, v in model.forces(x=x, a=a, w=w).items()}
+def forces(model, x, a, wind=(0.0, 0.0)):
+    """The force components at state x, actuators a in ``wind`` (still water)."""
+    return {k: float(v) for k, v in model.forces(x=x, a=a, w=environment(wind)).items()}
 
 
 def state(u=0.0, v=0.0, r=0.0, psi=0.0):
@@ -187,7 +189,7 @@ def test_15_eom_unit_surge_force(ship, udot):
 
 def test_15_eom_accelerates_by_applied_force(A):
     # hull and all actuators off, at rest: the only force is the propeller's bollard thrust
-    xdot = np.asarray(A.f([0.0] * 6, [0.0, 0.0, 10.0, 0.0], [0.0, 0.0])).ravel()
+    xdot = np.asarray(A.f([0.0] * 6, [0.0, 0.0, 10.0, 0.0], [0.0] * 4)).ravel()
     f = forces(A, state(), [0, 0, 10, 0])
     Xsum = f["X_H"] + f["X_P"] + f["X_R"] + f["X_A"]
     assert xdot[1] == pytest.approx(Xsum * 7.53e-3, rel=0.002)

@@ -31,7 +31,7 @@ def test_compiled_integrators_match_the_virtual_machine(model):
     rng = np.random.default_rng(0)
     z = np.concatenate([[2.0, 0.3, -1.0, 0.05, 0.7, 0.01], _commands(model, 1)[0]])
     C = _commands(model, 8).T
-    w = np.tile(np.array(WIND)[:, None], (1, 8))
+    w = np.tile(np.array([*WIND, 0.03, -0.02])[:, None], (1, 8))
     d = simulate.disturbance_columns(8, WIND, (0.03, -0.02), {"hull": 1.1, "rudder": 0.9})
     dt = np.full((1, 8), 0.05)
     for f in simulate.accumulated(model):

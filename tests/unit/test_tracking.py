@@ -101,7 +101,7 @@ def test_the_hold_is_an_equilibrium_at_the_berth(case6):
     z = law.Z[-1]
     assert (z[0], z[2], z[4]) == pytest.approx((req.goal.x, req.goal.y, req.goal.psi))
     assert np.all(z[[IU, IV, IR]] == 0.0)
-    acc = np.asarray(_accelerations(pl.model)(z[:6], z[6:], np.array(plan.wind))[0])
+    acc = np.asarray(_accelerations(pl.model)(z[:6], z[6:], plan.environment)[0])
     assert np.max(np.abs(acc)) <= EQUILIBRIUM_TOLERANCE
     assert abs(z[6 + pl.limits.names.index("n_bt")]) > 1.0
 
@@ -195,7 +195,7 @@ def test_a_tracked_ship_in_its_berth_zone_gets_the_equilibrium_plan(case6):
     assert np.allclose(X, X[:, :1]) and X[0, 0] == g.x and X[2, 0] == g.y
     assert held.checks.passed and held.tf == pytest.approx(pl.hold_horizon()[0])
     A = held.trajectory.A
-    acc = np.asarray(_accelerations(pl.model)(X[:, 0], A[:, 0], np.array(held.trajectory.wind))[0])
+    acc = np.asarray(_accelerations(pl.model)(X[:, 0], A[:, 0], held.trajectory.environment)[0])
     assert np.max(np.abs(acc)) <= EQUILIBRIUM_TOLERANCE
     assert np.all(A[:, 0] >= pl.limits.lo) and np.all(A[:, 0] <= pl.limits.hi)
     solved = pl.plan(near)

@@ -77,7 +77,8 @@ def variable_bounds(
     rest within the goal tolerance, actuators inside their limits (fixed ones at their
     value), tf inside ``tf_bounds`` [s], every heading after the start inside ``heading``
     [rad] (None: +-``HEADING_TURNS`` about the start's). ``limits``: the ship's
-    ``ActuatorLimits``."""
+    ``ActuatorLimits`` (the request's lost actuators are pinned at neutral)."""
+    limits = limits.pinned(req.lost_actuators)
     N = layout.N
     x0 = np.array(req.start)
     xmin, ymin, xmax, ymax = water_bounds

@@ -25,7 +25,7 @@ def describe_problem(
     req: PlanRequest,
     excess: float = 0.0,
 ) -> dict:
-    """Ship, port, start, goal, tolerances, wind, speed band, ship domain (with the
+    """Ship, port, start, goal, tolerances, wind, current, speed band, ship domain (with the
     request's recovery allowance ``excess`` [m]), actuator limits and options."""
     o, band, g = options, options.speed_band, req.goal
     p = model.params["principal"]
@@ -41,6 +41,8 @@ def describe_problem(
             "yaw_rate": o.goal_tolerance.yaw_rate,
         },
         "wind": {"speed": req.wind_speed, "direction": req.wind_direction},
+        "current": {"x": req.current[0], "y": req.current[1]},
+        "lost_actuators": list(req.lost_actuators),
         "speed_band": {
             "enabled": band.enabled,
             "u_sN": band.u_sN,

@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..ships.model import N_ENVIRONMENT, environment
+
 #: Scales of the decision variables: positions, speeds, heading, yaw rate (lab order
 #: x, u, y, v, psi, r; the NLP sees value / scale), and of the final time tf [s].
 STATE_SCALE = np.array([10.0, 0.5, 10.0, 0.5, 1.0, 0.05])
@@ -68,32 +70,38 @@ class VariableLayout:
         return X, A, V[-1] * TF_SCALE
 
 
+#: Length of P before the half-planes: the goal (3) and the environment.
+_HEAD = 3 + N_ENVIRONMENT
+
+
 @dataclass(frozen=True)
 class ParameterLayout:
-    """The parameter vector P = [goal x, y, psi (3), wind speed, direction (2), half-plane
-    normals (m, 2 S) column-major, half-plane offsets (m, S) column-major]: for each of the
-    S collision samples, m half-planes n . z <= b in the earth frame [m]."""
+    """The parameter vector P = [goal x, y, psi (3), environment (4: wind speed,
+    direction, current c_x, c_y; ``ships.model.ENVIRONMENT_NAMES``), half-plane normals
+    (m, 2 S) column-major, half-plane offsets (m, S) column-major]: for each of the S
+    collision samples, m half-planes n . z <= b in the earth frame [m]."""
 
     S: int
     m: int
 
     @property
     def size(self) -> int:
-        return 5 + 3 * self.S * self.m
+        return _HEAD + 3 * self.S * self.m
 
     @property
     def _normals(self) -> slice:
-        return slice(5, 5 + 2 * self.S * self.m)
+        return slice(_HEAD, _HEAD + 2 * self.S * self.m)
 
     @property
     def _offsets(self) -> slice:
-        return slice(5 + 2 * self.S * self.m, self.size)
+        return slice(_HEAD + 2 * self.S * self.m, self.size)
 
-    def pack(self, goal, wind, normals: np.ndarray, offsets: np.ndarray) -> np.ndarray:
-        """P from the goal (x, y, psi), the wind (speed, direction), and each sample's
-        half-planes: ``normals`` (S, m, 2), ``offsets`` (S, m)."""
+    def pack(self, goal, env, normals: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+        """P from the goal (x, y, psi), the environment (``ships.model.environment``), and
+        each sample's half-planes: ``normals`` (S, m, 2), ``offsets`` (S, m)."""
         Amat = np.concatenate([normals[s] for s in range(self.S)], axis=1)  # (m, 2S)
-        return np.concatenate([list(goal) + list(wind), Amat.ravel(order="F"), offsets.ravel()])
+        head = np.concatenate([np.asarray(goal, float), environment(env)])
+        return np.concatenate([head, Amat.ravel(order="F"), offsets.ravel()])
 
     def halfplanes(self, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(normals (m, 2 S), offsets (m, S)) of a numeric P; sample s uses columns
@@ -102,12 +110,13 @@ class ParameterLayout:
         return Amat, P[self._offsets].reshape((self.m, self.S), order="F")
 
     def symbolic(self, P) -> tuple:
-        """(goal (3), wind (2), normals (m, 2 S), offsets (m, S)) of a CasADi vector P."""
+        """(goal (3), environment (4), normals (m, 2 S), offsets (m, S)) of a CasADi
+        vector P."""
         import casadi as ca
 
         normals = ca.reshape(P[self._normals], self.m, 2 * self.S)
         offsets = ca.reshape(P[self._offsets], self.m, self.S)
-        return P[0:3], P[3:5], normals, offsets
+        return P[0:3], P[3:_HEAD], normals, offsets
 
 
 @dataclass(frozen=True)

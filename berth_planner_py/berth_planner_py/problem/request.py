@@ -17,7 +17,7 @@ import shapely
 from ..domain import DomainParams, domain_vertices
 from ..errors import InputError
 from ..port import DockingPose, Port, ship_outline
-from ..ships.model import IPSI, IR, IU, IV, IX, IY, STATE_NAMES
+from ..ships.model import IPSI, IR, IU, IV, IX, IY, STATE_NAMES, environment
 
 #: Range of the low-speed model (docs/ship_model.md, "State and frames"): |u|, |v| [m/s],
 #: |r| [rad/s] of a start.
@@ -28,7 +28,10 @@ START_SPEED_RANGE = (1.5, 1.0, 0.5)
 class PlanRequest:
     """One planning request: start state (lab order x,u,y,v,psi,r), start actuator
     positions (None: neutral), goal, wind frozen at the request time (speed m/s, direction
-    it blows from, rad), request time ``stamp`` [s]."""
+    it blows from, rad), request time ``stamp`` [s], and the current frozen at the
+    request time: its velocity over ground (c_x, c_y) [m/s] in the MMG earth frame.
+    ``lost_actuators``: actuators that no longer work (e.g. a bow thruster found
+    stopped), planned at their neutral position."""
 
     start: tuple[float, ...]
     goal: DockingPose
@@ -36,14 +39,24 @@ class PlanRequest:
     wind_direction: float = 0.0
     stamp: float = 0.0
     start_actuators: tuple[float, ...] | None = None
+    current: tuple[float, float] = (0.0, 0.0)
+    lost_actuators: tuple[str, ...] = ()
 
     def with_start(self, start, stamp: float) -> PlanRequest:
         return replace(self, start=tuple(float(s) for s in start), stamp=stamp)
+
+    @property
+    def environment(self) -> np.ndarray:
+        """The model's environment of this request (``ships.model.environment``)."""
+        return environment((self.wind_speed, self.wind_direction), self.current)
 
 
 #: Strongest true wind a plan is made for, m/s (about Beaufort 11): the wind-load
 #: coefficients are fitted for berthing weather, far below that.
 MAX_WIND_SPEED = 30.0
+#: Fastest current a plan is made for, m/s (about 10 knots, the strongest tidal streams):
+#: the hull forces are fitted for manoeuvring, not for a ship swept sideways faster.
+MAX_CURRENT_SPEED = 5.0
 
 
 def check_request(req: PlanRequest, n_act: int) -> None:
@@ -64,9 +77,26 @@ def check_request(req: PlanRequest, n_act: int) -> None:
         )
     if not _finite(req.wind_direction):
         raise InputError("wind.direction", "not a finite number")
+    if len(req.current) != 2:
+        raise InputError("current", "expected 2 values c_x, c_y [m/s]")
+    for name, v in zip(("x", "y"), req.current, strict=True):
+        if not _finite(v):
+            raise InputError(f"current.{name}", "not a finite number")
+    if math.hypot(*req.current) > MAX_CURRENT_SPEED:
+        raise InputError(
+            "current", f"faster than {MAX_CURRENT_SPEED:g} m/s: outside the model's validity"
+        )
     if req.start_actuators is not None:
         if len(req.start_actuators) != n_act or not all(map(_finite, req.start_actuators)):
             raise InputError("start_actuators", f"expected {n_act} finite numbers")
+
+
+def check_lost_actuators(req: PlanRequest, limits) -> None:
+    """Reject lost actuators the ship does not have, naming ``lost_actuators``."""
+    try:
+        limits.pinned(req.lost_actuators)
+    except ValueError as exc:
+        raise InputError("lost_actuators", str(exc)) from None
 
 
 def check_in_port(req: PlanRequest, port: Port, dom: DomainParams, L: float, B: float) -> None:
@@ -142,7 +172,8 @@ def default_actuators(limits) -> np.ndarray:
 
 def start_actuators(req: PlanRequest, limits) -> np.ndarray:
     """The request's start actuators (``default_actuators`` when None), clipped to the
-    limits, fixed actuators at their value."""
+    limits, fixed and lost actuators at their value."""
+    limits = limits.pinned(req.lost_actuators)
     a0 = default_actuators(limits) if req.start_actuators is None else req.start_actuators
     a0 = np.clip(np.array(a0, dtype=float), limits.lo, limits.hi)
     for i, f in enumerate(limits.fixed):

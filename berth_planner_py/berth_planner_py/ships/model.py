@@ -3,14 +3,14 @@ the mock ship.
 
 State (lab order; docs/ship_model.md, "State and frames"): x = [x0, u, y0, v, psi, r]
 (m, m/s, m, m/s, rad, rad/s) in the MMG earth frame / ship frame at midship. Actuator
-positions ``a`` in the order of :attr:`ShipModel.actuator_names` (rad, rps). Wind ``w`` =
-[U_T, psi_T]: true wind speed [m/s] and the direction it blows from, clockwise from x0
-[rad], frozen for a plan.
+positions ``a`` in the order of :attr:`ShipModel.actuator_names` (rad, rps). Environment
+``w`` = [U_T, psi_T, c_x, c_y]: true wind speed [m/s] and the direction it blows from,
+clockwise from x0 [rad], and a uniform current's velocity over ground in the earth frame
+[m/s], frozen for a plan (:func:`environment`). The hull, propeller and rudder forces act
+in the velocity through the water, the wind forces in the velocity over ground.
 
 The simulated ship may meet more than the planner's model: ``ShipModel.f_disturbed`` adds
-a uniform current (the hull, propeller and rudder forces in the velocity through the
-water, the wind forces in the velocity over ground) and per-group model errors
-(docs/disturbances.md). With no current and unit errors it is ``f`` exactly.
+per-group model errors (docs/disturbances.md). With unit errors it is ``f`` exactly.
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ from functools import cached_property
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
 
 from .hull import hull_forces
 from .params import ShipParams, load_ship
@@ -35,25 +36,23 @@ from .wind import fujiwara_coefficients, wind_forces
 STATE_NAMES = ("x", "u", "y", "v", "psi", "r")
 IX, IU, IY, IV, IPSI, IR = range(6)
 #: Model-error groups of ``f_disturbed``: each multiplies the forces of its part of the
-#: model (``added_mass``: m_x, m_y and the yaw inertia I_zG + J_z, lumped in the data).
+#: model (``added_mass``: m_x, m_y and the yaw inertia I_zG + J_z, lumped in the data;
+#: ``propeller``: its thrust coefficient, so the rudders' slipstream feels it too).
 ERROR_GROUPS = ("hull", "added_mass", "propeller", "rudder", "bow_thruster", "wind")
 _GROUP_FORCES = {
     "hull": ("X_H", "Y_H", "N_H"),
-    "propeller": ("X_P", "Y_P", "N_P"),
     "rudder": ("X_R", "Y_R", "N_R"),
     "bow_thruster": ("Y_BT", "N_BT"),
     "wind": ("X_A", "Y_A", "N_A"),
 }
-#: The disturbance vector ``d`` of ``f_disturbed`` and the simulator: true wind (speed
-#: [m/s], direction it blows from [rad]), current velocity over ground in the earth frame
-#: (x0, y0 components [m/s]) and the model-error factors of ERROR_GROUPS (1 = none).
-DISTURBANCE_NAMES = (
-    "wind_speed",
-    "wind_direction",
-    "current_x",
-    "current_y",
-    *(f"error_{g}" for g in ERROR_GROUPS),
-)
+#: The environment ``w`` of the model, frozen for a plan: true wind (speed [m/s],
+#: direction it blows from [rad]) and the current's velocity over ground in the earth
+#: frame (x0, y0 components [m/s]).
+ENVIRONMENT_NAMES = ("wind_speed", "wind_direction", "current_x", "current_y")
+N_ENVIRONMENT = len(ENVIRONMENT_NAMES)
+#: The disturbance vector ``d`` of ``f_disturbed`` and the simulator: the environment,
+#: then the model-error factors of ERROR_GROUPS (1 = none).
+DISTURBANCE_NAMES = (*ENVIRONMENT_NAMES, *(f"error_{g}" for g in ERROR_GROUPS))
 N_DISTURBANCE = len(DISTURBANCE_NAMES)
 FORCE_NAMES = (
     "X_H",
@@ -87,10 +86,12 @@ def mass_properties(p: ShipParams) -> dict[str, float]:
     }
 
 
-def _forces(p: ShipParams, wind_coeffs: dict, x, a, w, ground=None) -> dict:
+def _forces(p: ShipParams, wind_coeffs: dict, x, a, w, ground=None, thrust=None) -> dict:
     """All force components [N, N m] at state x, actuator positions a, wind w (symbolic);
     the wind forces at the velocity of state ``ground`` when given (x is then the velocity
-    through the water, ``ground`` the velocity over ground)."""
+    through the water, ``ground`` the velocity over ground). ``thrust`` (None: 1)
+    multiplies the propeller's thrust coefficient: its forces and the slipstream the
+    rudders work in."""
     u, v, psi, r = x[IU], x[IV], x[IPSI], x[IR]
     ground = x if ground is None else ground
     names = p.actuator_names
@@ -99,6 +100,9 @@ def _forces(p: ShipParams, wind_coeffs: dict, x, a, w, ground=None) -> dict:
     out = dict.fromkeys(FORCE_NAMES, 0.0)
     out["X_H"], out["Y_H"], out["N_H"] = hull_forces(p.data, u, v, r, U)
     prop = propeller_forces(p.data, u, v, r, U, act["n_prop"])
+    if thrust is not None:
+        for k in ("X", "Y", "N", "KTn2"):
+            prop[k] = prop[k] * thrust
     out["X_P"], out["Y_P"], out["N_P"] = prop["X"], prop["Y"], prop["N"]
     if p.rudder_model == "vectwin":
         out["X_R"], out["Y_R"], out["N_R"] = vectwin_forces(
@@ -118,7 +122,7 @@ def _forces(p: ShipParams, wind_coeffs: dict, x, a, w, ground=None) -> dict:
     return out
 
 
-def _similar_forces(p: ShipParams, x, a, w, ground=None) -> dict:
+def _similar_forces(p: ShipParams, x, a, w, ground=None, thrust=None) -> dict:
     """The forces of a ship of another length than ``REFERENCE_LENGTH``: those of its
     reference copy at the Froude-similar state, actuators and wind, scaled back
     (docs/scaling.md). The same as evaluating the scaled coefficients with every smoothing
@@ -130,7 +134,7 @@ def _similar_forces(p: ShipParams, x, a, w, ground=None) -> dict:
     w_ref = ca.vertcat(w[0] / math.sqrt(lam), w[1])
     coeffs = fujiwara_coefficients(ref["principal"]["L"], ref["wind"])
     g = None if ground is None else ground * s
-    F = _forces(ref, coeffs, x * s, a * k_act, w_ref, g)
+    F = _forces(ref, coeffs, x * s, a * k_act, w_ref, g, thrust)
 
     def power(name: str) -> float:  # forces by their first letter; 1-w, 1-t dimensionless
         if name in FORCE_POWERS:
@@ -168,22 +172,51 @@ class ShipModel:
     def n_act(self) -> int:
         return len(self.params.actuators)
 
-    def _all_forces(self, x, a, w, ground=None) -> dict:
+    def _all_forces(self, x, a, w, ground=None, thrust=None) -> dict:
         if self.params.froude_ratio == 1.0:
-            return _forces(self.params, self.wind_coeffs, x, a, w, ground)
-        return _similar_forces(self.params, x, a, w, ground)
+            return _forces(self.params, self.wind_coeffs, x, a, w, ground, thrust)
+        return _similar_forces(self.params, x, a, w, ground, thrust)
+
+    def _forces_in_current(self, x, a, w, thrust=None) -> tuple[dict, object, object]:
+        """(forces, u_c, v_c) at state x (velocity over ground) in the environment w
+        (ENVIRONMENT_NAMES): the hull, propeller and rudder forces at the velocity through
+        the water, the wind forces at the velocity over ground; (u_c, v_c) the current's
+        body-frame components. ``thrust``: factor on the propeller's thrust coefficient."""
+        psi = x[IPSI]
+        uc = w[2] * ca.cos(psi) + w[3] * ca.sin(psi)
+        vc = -w[2] * ca.sin(psi) + w[3] * ca.cos(psi)
+        xw = ca.vertcat(x[IX], x[IU] - uc, x[IY], x[IV] - vc, psi, x[IR])
+        return self._all_forces(xw, a, w[:2], ground=x, thrust=thrust), uc, vc
+
+    def _dynamics(self, x, a, w, errors=None):
+        """xdot at state x (velocity over ground), actuators a, environment w
+        (ENVIRONMENT_NAMES) and model-error factors ``errors`` by ERROR_GROUPS (None:
+        none); see :attr:`f`."""
+        thrust = None if errors is None else errors["propeller"]
+        F, uc, vc = self._forces_in_current(x, a, w, thrust)
+        added_mass = 1.0
+        if errors is not None:
+            for group, names in _GROUP_FORCES.items():
+                for k in names:
+                    F[k] = F[k] * errors[group]
+            added_mass = errors["added_mass"]
+        r = x[IR]
+        du, dv, dr = self._accelerations(F, x[IU] - uc, x[IV] - vc, r, added_mass)
+        return self._xdot(x, du + r * vc, dv - r * uc, dr)
 
     @cached_property
     def _sym(self):
         x = ca.SX.sym("x", 6)
         a = ca.SX.sym("a", self.n_act)
-        w = ca.SX.sym("w", 2)
-        return x, a, w, self._all_forces(x, a, w)
+        w = ca.SX.sym("w", N_ENVIRONMENT)
+        return x, a, w
 
     @cached_property
     def forces(self) -> ca.Function:
-        """forces(x, a, w) -> the components in FORCE_NAMES plus KTn2, 1-w, 1-t."""
-        x, a, w, F = self._sym
+        """forces(x, a, w) -> the components in FORCE_NAMES plus KTn2, 1-w, 1-t at state x
+        (velocity over ground) in the environment w (ENVIRONMENT_NAMES)."""
+        x, a, w = self._sym
+        F = self._forces_in_current(x, a, w)[0]
         keys = [*FORCE_NAMES, "KTn2", "one_minus_w", "one_minus_t"]
         return ca.Function("forces", [x, a, w], [ca.SX(F[k]) for k in keys], ["x", "a", "w"], keys)
 
@@ -220,15 +253,8 @@ class ShipModel:
 
     @cached_property
     def f(self) -> ca.Function:
-        """f(x, a, w) -> xdot: kinematics plus the equations of motion about midship."""
-        x, a, w, F = self._sym
-        acc = self._accelerations(F, x[IU], x[IV], x[IR])
-        xdot = self._xdot(x, *acc)
-        return ca.Function("f_" + self.name, [x, a, w], [xdot], ["x", "a", "w"], ["xdot"])
-
-    @cached_property
-    def f_disturbed(self) -> ca.Function:
-        """f_disturbed(x, a, d) -> xdot with the disturbance vector d (DISTURBANCE_NAMES).
+        """f(x, a, w) -> xdot: kinematics plus the equations of motion about midship, in
+        the environment w (ENVIRONMENT_NAMES: wind and current, frozen for a plan).
 
         x holds the velocity over ground. A current uniform in space and fixed in the earth
         frame, c = (c_x, c_y), has body components (u_c, v_c) = R(psi)^T c; the equations
@@ -237,22 +263,36 @@ class ShipModel:
         irrotational current), whose rate differs from the rate over ground by
         d(u_c, v_c)/dt = (r v_c, -r u_c). A slowly varying current's own rate is
         neglected. The propeller and rudder inflow is the water's (the current enters
-        them through u - u_c, v - v_c); the wind forces see the velocity over ground."""
+        them through u - u_c, v - v_c); the wind forces see the velocity over ground. With
+        no current, the velocities through the water and over ground are the same."""
+        x, a, w = self._sym
+        xdot = self._dynamics(x, a, w)
+        return ca.Function("f_" + self.name, [x, a, w], [xdot], ["x", "a", "w"], ["xdot"])
+
+    @cached_property
+    def f_disturbed(self) -> ca.Function:
+        """f_disturbed(x, a, d) -> xdot of :attr:`f` with the disturbance vector d
+        (DISTURBANCE_NAMES: the environment, then the model-error factors, which multiply
+        the forces of their group; ``added_mass`` m_x, m_y and I_zG + J_z; ``propeller``
+        the thrust coefficient, which the rudders' slipstream carries too)."""
         x = ca.SX.sym("x", 6)
         a = ca.SX.sym("a", self.n_act)
         d = ca.SX.sym("d", N_DISTURBANCE)
-        psi, r = x[IPSI], x[IR]
-        uc = d[2] * ca.cos(psi) + d[3] * ca.sin(psi)
-        vc = -d[2] * ca.sin(psi) + d[3] * ca.cos(psi)
-        xw = ca.vertcat(x[IX], x[IU] - uc, x[IY], x[IV] - vc, psi, r)
-        F = self._all_forces(xw, a, d[:2], ground=x)
-        error = dict(zip(ERROR_GROUPS, ca.vertsplit(d[4:]), strict=True))
-        for group, names in _GROUP_FORCES.items():
-            for k in names:
-                F[k] = F[k] * error[group]
-        du, dv, dr = self._accelerations(F, xw[IU], xw[IV], r, error["added_mass"])
-        xdot = self._xdot(x, du + r * vc, dv - r * uc, dr)
+        errors = dict(zip(ERROR_GROUPS, ca.vertsplit(d[N_ENVIRONMENT:]), strict=True))
+        xdot = self._dynamics(x, a, d[:N_ENVIRONMENT], errors)
         return ca.Function("fd_" + self.name, [x, a, d], [xdot], ["x", "a", "d"], ["xdot"])
+
+
+def environment(wind=(0.0, 0.0), current=(0.0, 0.0)) -> np.ndarray:
+    """The environment vector w of the model (ENVIRONMENT_NAMES) from the true ``wind``
+    (speed [m/s], direction it blows from [rad]) and the ``current`` over ground (c_x,
+    c_y [m/s], earth frame). ``wind`` may already be a whole environment (4 values)."""
+    w = np.asarray(wind, float)
+    if w.shape == (N_ENVIRONMENT,):
+        return w.copy()
+    if w.shape != (2,):
+        raise ValueError(f"wind: expected (speed, direction), got shape {w.shape}")
+    return np.concatenate([w, np.asarray(current, float).reshape(2)])
 
 
 _CACHE: dict[tuple, ShipModel] = {}

@@ -62,9 +62,14 @@ class ClosedLoopConfig:
     odometry_period: float = 0.1
     wind_speed_noise: float = 0.1
     wind_direction_noise: float = 0.05
+    current_noise: float = 0.01  # current meter 1-sigma per component, m/s
+    plan_current: bool = True  # requests carry the current estimate (False: still water)
     fault: str | None = None  # an actuator fault setting in halfway along the first plan
     max_time: float = 500.0
     replan_solve_time: float = 3.0  # [s, wall] bound of every replan after the first plan
+    #: bound on the iterations of each solve of those replans: the same runs on any
+    #: machine and load (warm replans converge in 5-60 iterations; docs/studies.md)
+    replan_iterations: int = 60
     n_segments: int = 30  # the planner's N (ship B needs 40: docs/decisions.md)
 
     def __post_init__(self) -> None:
@@ -76,6 +81,10 @@ class ClosedLoopConfig:
             v = getattr(self, f.name)
             if isinstance(v, float) and not (math.isfinite(v) and v >= 0.0):
                 raise InputError(f.name, f"expected a finite value >= 0, got {v}")
+        if not 1 <= self.replan_iterations <= 10000:
+            raise InputError(
+                "replan_iterations", f"expected 1..10000, got {self.replan_iterations}"
+            )
         if not 2 <= self.n_segments <= 400:
             raise InputError("n_segments", f"expected 2..400, got {self.n_segments}")
         for name in ("max_time", "odometry_period", "replan_solve_time"):
@@ -133,6 +142,7 @@ def mock_ship_parameters(case: dict, cfg: ClosedLoopConfig) -> dict:
         "model_errors": [case["model_errors"][g] for g in ERROR_GROUPS],
         "odom_latency": cfg.latency * k,
         "wind_noise": [cfg.wind_speed_noise * k, cfg.wind_direction_noise],
+        "current_noise": cfg.current_noise * k,
     }
 
 
@@ -162,6 +172,8 @@ def run_case(case: dict, cfg: ClosedLoopConfig) -> dict:
         wind=(case["wind_speed"], math.radians(case["wind_direction_deg"])),
         fault_halfway=cfg.fault,
         replan_solve_time=cfg.replan_solve_time,
+        replan_iterations=cfg.replan_iterations,
+        plan_current=cfg.plan_current,
         options=PlannerOptions(n_segments=cfg.n_segments),
         log=lambda *_: None,
     )

@@ -14,7 +14,7 @@ from sensor_msgs.msg import JointState
 
 from berth_planner_py import frames, sensing
 from berth_planner_py.errors import InputError
-from berth_planner_py.problem.request import MAX_WIND_SPEED
+from berth_planner_py.problem.request import MAX_CURRENT_SPEED, MAX_WIND_SPEED
 from berth_planner_py.trajectory import Trajectory
 
 # lab order of the planner's state vector
@@ -107,6 +107,33 @@ def wind_msg_to_mmg(msg: Vector3Stamped, frame_id: str) -> tuple[float, float]:
 def mmg_wind_to_msg(speed: float, direction: float, stamp: float, frame_id: str) -> Vector3Stamped:
     """(speed, direction) in the paper's convention -> true-wind velocity in ENU."""
     vx, vy = frames.wind_mmg_to_enu_vector(speed, direction)
+    msg = Vector3Stamped()
+    msg.header.stamp = sec_to_stamp(stamp)
+    msg.header.frame_id = frame_id
+    msg.vector.x, msg.vector.y = float(vx), float(vy)
+    return msg
+
+
+def current_msg_to_mmg(msg: Vector3Stamped, frame_id: str) -> tuple[float, float]:
+    """Current velocity over ground in ENU, in frame ``frame_id`` -> (c_x, c_y) [m/s] in
+    the MMG earth frame. InputError for a vector in another frame, a non-finite one, or
+    one faster than MAX_CURRENT_SPEED."""
+    sensing.check_frame(msg.header.frame_id, frame_id)
+    v = msg.vector
+    if not all(math.isfinite(c) for c in (v.x, v.y, v.z)):
+        raise InputError("vector", f"not finite: ({v.x}, {v.y}, {v.z})")
+    speed = math.hypot(v.x, v.y)
+    if speed > MAX_CURRENT_SPEED:
+        raise InputError(
+            "vector", f"{speed:.2f} m/s, above {MAX_CURRENT_SPEED:g} m/s (the model's validity)"
+        )
+    cx, cy = frames.current_enu_to_mmg(v.x, v.y)
+    return float(cx), float(cy)
+
+
+def mmg_current_to_msg(cx: float, cy: float, stamp: float, frame_id: str) -> Vector3Stamped:
+    """(c_x, c_y) [m/s, MMG earth] -> the current's velocity over ground in ENU."""
+    vx, vy = frames.current_mmg_to_enu(cx, cy)
     msg = Vector3Stamped()
     msg.header.stamp = sec_to_stamp(stamp)
     msg.header.frame_id = frame_id

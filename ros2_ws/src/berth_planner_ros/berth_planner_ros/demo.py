@@ -358,8 +358,8 @@ def run_demo(
     ``start`` (lab order) and ``wind`` (speed m/s, direction rad) replace the case's;
     ``disturbances``: the mock ship's disturbance parameters (docs/disturbances.md:
     ``gust_intensity``, ``current``, ``model_errors``, ``odom_latency``, ``wind_noise``,
-    ``noise_seed``, ``actuator_fault``, ``fault_at``), e.g. a closed-loop study case's
-    (``closed_loop_study.mock_ship_parameters``)."""
+    ``current_noise``, ``noise_seed``, ``actuator_fault``, ``fault_at``), e.g. a
+    closed-loop study case's (``closed_loop_study.mock_ship_parameters``)."""
     from .bag import BagWriter
     from .mock_ship_node import noise_sigmas
 
@@ -532,6 +532,7 @@ DISTURBANCE_PARAMS = {
     "model_errors": list,
     "odom_latency": float,
     "wind_noise": list,
+    "current_noise": float,
     "actuator_fault": str,
     "fault_at": float,
 }

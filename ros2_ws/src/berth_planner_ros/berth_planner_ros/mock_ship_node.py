@@ -9,8 +9,10 @@ is kept until then); when a plan ends with no newer one the ship takes the safe 
 to rest), never simply the last command. It refuses plans ``following.check_plan``
 refuses, with a diagnostic; with ``trusted_keys`` it takes only plans signed by one of
 those keys, each key's sequence numbers increasing (``signing.PlanVerifier``). Publishes
-``odom`` (pose ENU, twist FLU), ``wind`` (true wind velocity in ENU) and ``actuators``
-(sensor_msgs/JointState: the actual actuator positions in model units) at ``rate`` Hz, and
+``odom`` (pose ENU, twist FLU), ``wind`` (true wind velocity in ENU), ``current``
+(geometry_msgs/Vector3Stamped: a current meter's reading of the water's velocity over
+ground in ENU, with ``current_noise``) and ``actuators`` (sensor_msgs/JointState: the
+actual actuator positions in model units) at ``rate`` Hz, and
 ``plan_followed`` (the plan it follows as it was received, latched) whenever it switches
 plans;
 ``noise`` adds Gaussian measurement noise to the published odometry (the ship itself is
@@ -26,7 +28,7 @@ feedback along the plan) are applied instead of the plan's own commands while th
 the plan the ship follows or has just ended (``header.frame_id``) and are at most
 ``command_timeout`` old on its clock; otherwise the ship follows its plan open loop.
 ``odom_gap`` = [start, duration] (simulation seconds after the first plan) is a sensor
-fault for tests: no ``odom``, ``wind`` or ``actuators`` then, while the ship (and
+fault for tests: no ``odom``, ``wind``, ``current`` or ``actuators`` then, while the ship (and
 ``/clock``) go on.
 The service ``~/reset`` (std_srvs/Trigger) puts the ship back at ``initial_state`` with
 neutral actuators and no plan, as if it had just started (its clock runs on).
@@ -128,6 +130,9 @@ class MockShipNode(Node):
             "odom_latency", 0.0, "s (simulation time) from a state to its odom message", (0.0, 10.0)
         )
         wind_noise = p("wind_noise", [0.0, 0.0], "wind sensor noise, 1-sigma: speed m/s, rad")
+        current_noise = p(
+            "current_noise", 0.0, "current meter noise, 1-sigma per component, m/s", (0.0, 10.0)
+        )
         gust_intensity = p(
             "gust_intensity",
             0.0,
@@ -170,7 +175,7 @@ class MockShipNode(Node):
             "odom_gap",
             [0.0, 0.0],
             "fault injection: [start, duration] s (simulation time after the first plan) "
-            "without odom, wind and actuators; duration 0 = none",
+            "without odom, wind, current and actuators; duration 0 = none",
         )
         if len(gap) != 2 or not all(math.isfinite(v) and v >= 0.0 for v in gap):
             raise ValueError(f"odom_gap must be [start, duration] in s >= 0, got {list(gap)}")
@@ -204,6 +209,7 @@ class MockShipNode(Node):
                 wind_noise,
                 self.noise,
                 noise_seed,
+                current_noise,
             )
         except InputError as exc:
             raise ValueError(str(exc)) from None
@@ -223,6 +229,7 @@ class MockShipNode(Node):
         self.clock_pub = self.create_publisher(Clock, "/clock", 10) if self.publish_clock else None
         self.odom_pub = self.create_publisher(Odometry, "odom", 10)
         self.wind_pub = self.create_publisher(Vector3Stamped, "wind", 10)
+        self.current_pub = self.create_publisher(Vector3Stamped, "current", 10)
         self.actuators_pub = self.create_publisher(JointState, "actuators", 10)
         self.followed_pub = self.create_publisher(String, "plan_followed", latched_qos())
         self.diag_pub = self.create_publisher(DiagnosticArray, "diagnostics", 10)
@@ -413,6 +420,8 @@ class MockShipNode(Node):
         )
         speed, direction = self.plant.wind_reading(self.t_sim)
         self.wind_pub.publish(conv.mmg_wind_to_msg(speed, direction, self.t_sim, self.map_frame))
+        cx, cy = self.plant.current_reading(self.t_sim)
+        self.current_pub.publish(conv.mmg_current_to_msg(cx, cy, self.t_sim, self.map_frame))
         self.actuators_pub.publish(conv.actuators_to_msg(self.lim.names, self.a, self.t_sim))
 
 

@@ -2,8 +2,10 @@
 
 Subscribes ``odom`` (nav_msgs/Odometry, ENU/FLU, in ``map_frame``; implausible messages are
 refused, ``sensing``), ``wind`` (geometry_msgs/Vector3Stamped, true wind velocity in ENU),
-``actuators`` (sensor_msgs/JointState, the ship's actuator positions) and ``plan_followed``
-(the plan the ship follows: a node restarted mid-approach plans on from both) and
+``current`` (geometry_msgs/Vector3Stamped, the current's velocity over ground in ENU; none
+received: still water), ``actuators`` (sensor_msgs/JointState, the ship's actuator
+positions) and ``plan_followed`` (the plan the ship follows: a node restarted
+mid-approach plans on from both) and
 ``berth_goal``; with ``signing_key`` every plan is signed (``signing``) and a followed plan
 is taken only with this key's signature; serves ``replan`` (std_srvs/Trigger,
 answer: JSON PlanStatus in ``response.message``); publishes ``plan`` (std_msgs/String JSON
@@ -16,7 +18,7 @@ opens ``replan`` and the publishers, ``deactivate``/``cleanup`` release them; ``
 ``berth_planner/change_state`` (lifecycle_msgs/ChangeState).
 
 The solve runs in its own mutually exclusive callback group on a MultiThreadedExecutor, so
-odometry and wind keep being received while the NLP is being solved.
+odometry, wind and current keep being received while the NLP is being solved.
 """
 
 from __future__ import annotations
@@ -42,8 +44,8 @@ from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
 from berth_msgs_json import MessageError, Plan, PlanStatus, decode, encode
-from berth_planner_py.closed_loop import WIND_WINDOW
-from berth_planner_py.disturbances import WindEstimator
+from berth_planner_py.closed_loop import CURRENT_WINDOW, WIND_WINDOW
+from berth_planner_py.disturbances import CurrentEstimator, WindEstimator
 from berth_planner_py.domain import domain_vertices
 from berth_planner_py.errors import InputError
 from berth_planner_py.following import (
@@ -62,6 +64,7 @@ from berth_planner_py.port_geojson import load_port
 from berth_planner_py.problem import PlannerOptions
 from berth_planner_py.problem.request import check_start_speed
 from berth_planner_py.sensing import ShipClock
+from berth_planner_py.ships.model import environment
 from berth_planner_py.signing import PlanSigner, PlanVerifier, load_signer, verifier_of
 from berth_planner_py.tracking import PlanTracker, TrackingLaw, predict_tracked
 from berth_planner_py.trajectory import PlanResult, Trajectory, WarmStart
@@ -199,6 +202,14 @@ class PlannerNode(LifecycleNode):
             "< 0: WIND_WINDOW = 30 s x sqrt(the ship's Froude ratio)",
             (-1.0, 3600.0),
         )
+        self.current_window = p(
+            "current_window",
+            -1.0,
+            "s (ship clock) of current readings whose mean is the current a request freezes "
+            "(docs/disturbances.md, 'What the planner freezes'); 0 = the latest reading; "
+            "< 0: CURRENT_WINDOW = 30 s x sqrt(the ship's Froude ratio)",
+            (-1.0, 3600.0),
+        )
         self.signing_key = p(
             "signing_key",
             "",
@@ -218,6 +229,8 @@ class PlannerNode(LifecycleNode):
         self._odom: OdomSample | None = None
         self._wind: tuple[float, float] = (0.0, 0.0)
         self._wind_estimate: WindEstimator | None = None  # made with the planner
+        self._current: tuple[float, float] = (0.0, 0.0)  # still water until measured
+        self._current_estimate: CurrentEstimator | None = None
         self.replans = 0
         self._last_request = -math.inf
         self._last_failed = False  # the last periodic replan found no valid plan
@@ -280,8 +293,12 @@ class PlannerNode(LifecycleNode):
         window = float(self.wind_window)
         if window < 0.0:
             window = WIND_WINDOW * math.sqrt(planner.model.params.froude_ratio)
+        current_window = float(self.current_window)
+        if current_window < 0.0:
+            current_window = CURRENT_WINDOW * math.sqrt(planner.model.params.froude_ratio)
         with self._lock:
             self._wind_estimate = WindEstimator(window)
+            self._current_estimate = CurrentEstimator(current_window)
         self._signer = signer
         self._own_key = verifier_of(signer) if signer is not None else None
         if signer is None:
@@ -294,6 +311,9 @@ class PlannerNode(LifecycleNode):
         self._subs = [
             self.create_subscription(Odometry, "odom", self._on_odom, 10, callback_group=io),
             self.create_subscription(Vector3Stamped, "wind", self._on_wind, 10, callback_group=io),
+            self.create_subscription(
+                Vector3Stamped, "current", self._on_current, 10, callback_group=io
+            ),
             self.create_subscription(
                 PoseStamped, "berth_goal", self._on_goal, 10, callback_group=io
             ),
@@ -371,6 +391,7 @@ class PlannerNode(LifecycleNode):
             self._ship_clock = ShipClock()
         self.planner = None  # the NLP and its solvers go with it, and its plans
         self._wind_estimate = None
+        self._current_estimate = None
         self._published, self._last_valid, self._warm = [], None, None
 
     # -- inputs -------------------------------------------------------------------
@@ -486,6 +507,20 @@ class PlannerNode(LifecycleNode):
             self._wind_estimate.add(stamp, *wind)
             self._wind = self._wind_estimate.estimate()
 
+    def _on_current(self, msg) -> None:
+        try:
+            current = conv.current_msg_to_mmg(msg, self.map_frame)
+        except InputError as exc:
+            self._refuse("current", str(exc))
+            return
+        stamp = conv.stamp_to_sec(msg.header.stamp)
+        with self._lock:
+            if self._current_estimate is None:
+                self._current = current
+                return
+            self._current_estimate.add(stamp, *current)
+            self._current = self._current_estimate.estimate()
+
     def _on_goal(self, msg) -> None:
         """A new docking pose (ENU): used by the next replan; the markers follow it. A pose
         whose ship domain would not fit in the water is refused (the old goal stays)."""
@@ -555,8 +590,8 @@ class PlannerNode(LifecycleNode):
             self._last_failed = st.status not in ("optimal", "feasible")
 
     def replan(self) -> PlanStatus:
-        """Plan from the latest odometry with the wind frozen now; never raises, never
-        waits: while another replan runs it answers ``rejected`` (busy) at once."""
+        """Plan from the latest odometry with the wind and current frozen now; never raises,
+        never waits: while another replan runs it answers ``rejected`` (busy) at once."""
         if not self._solving.acquire(blocking=False):
             busy = time.monotonic() - self._solve_started
             return self._reject(
@@ -571,7 +606,7 @@ class PlannerNode(LifecycleNode):
 
     def _replan(self) -> PlanStatus:
         with self._lock:
-            odom, wind = self._odom, self._wind
+            odom, wind, current = self._odom, self._wind, self._current
         now = self._now()
         self.replans += 1
         if self.planner is None:
@@ -591,7 +626,7 @@ class PlannerNode(LifecycleNode):
         warm = self._warm
         following = warm is not None  # a plan to follow and warm-start from
         try:
-            req, lead = self._request(odom, wind)
+            req, lead = self._request(odom, wind, current)
             # while the ship follows a valid plan a replan gets the shorter budget: a long
             # solve leaves the ship on an old plan in open loop
             budget = float(self.replan_solve_time) if following else None
@@ -688,8 +723,9 @@ class PlannerNode(LifecycleNode):
         # on while it is solved; a ship waiting for its first plan does not
         return FIRST_LEAD_UNDER_WAY * self.clock_rate() if self.ship_under_way() else 0.0
 
-    def _request(self, odom: OdomSample, wind):
-        """The request for ``lead`` seconds after the odometry stamp (and that lead): the
+    def _request(self, odom: OdomSample, wind, current):
+        """The request for ``lead`` seconds after the odometry stamp (and that lead), in the
+        frozen ``wind`` (speed m/s, rad) and ``current`` (c_x, c_y m/s, MMG earth): the
         state predicted along the plans the ship follows meanwhile (or with neutral
         actuators before the node has a plan of its own: the ship's reported ones, held); a
         tracked ship's start is stitched to its plan when near it
@@ -700,8 +736,9 @@ class PlannerNode(LifecycleNode):
                 raise InputError("start", "not finite")
             check_start_speed(odom.state)
         except InputError:
-            return pl.request(odom.state, wind[0], wind[1], stamp=odom.stamp), 0.0
+            return pl.request(odom.state, *wind, stamp=odom.stamp, current=current), 0.0
         lead = max(self.lead(), 0.0)
+        env = environment(wind, current)
         plans = self._published
         if plans:  # from the one followed at the odometry stamp on
             plans = plans[active_plan(plans, odom.stamp) :]
@@ -711,7 +748,7 @@ class PlannerNode(LifecycleNode):
             if a0 is None:  # none reported: where the plan followed has them
                 a0 = actuators_at(plans[0], pl.limits.names, odom.stamp)
             x, a = predict_tracked(
-                pl.model, pl.limits, odom.state, a0, odom.stamp, lead, plans, laws, wind
+                pl.model, pl.limits, odom.state, a0, odom.stamp, lead, plans, laws, env
             )
             t0 = odom.stamp + lead
             followed = plans[active_plan(plans, t0)]
@@ -719,8 +756,9 @@ class PlannerNode(LifecycleNode):
             x, a, _ = stitched_start(followed, pl.limits.names, t0, x, a, ratio)
         else:
             hold = self.ship_actuators()
-            x, a = predict(pl.model, pl.limits, odom.state, odom.stamp, lead, plans, hold, wind)
-        return pl.request(x, wind[0], wind[1], stamp=odom.stamp + lead, start_actuators=a), lead
+            x, a = predict(pl.model, pl.limits, odom.state, odom.stamp, lead, plans, hold, env)
+        stamp = odom.stamp + lead
+        return pl.request(x, *wind, stamp=stamp, start_actuators=a, current=current), lead
 
     def _law(self, plan: Trajectory) -> TrackingLaw:
         """The tracking law of ``plan`` (as the plan tracker builds it), built once; laws
