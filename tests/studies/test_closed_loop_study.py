@@ -100,6 +100,7 @@ def test_local_and_dask_reports_match(tmp_path):
     (["--max-current", "-0.1"], "max_current"),
     (["--n", "0"], "n"),
     (["--scheduler", "localhost:8786"], "scheduler"),
+    (["--replan-iterations", "0"], "replan_iterations"),
 ])  # fmt: skip
 def test_bad_study_options_exit_2_naming_the_field(tmp_path, capsys, args, field):
     code = main(["closed-loop-study", *args, "--out", str(tmp_path / "out")])
@@ -107,3 +108,24 @@ def test_bad_study_options_exit_2_naming_the_field(tmp_path, capsys, args, field
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and field in err[0], err
     assert not (tmp_path / "out").exists()
+
+
+def test_a_thruster_found_stopped_is_planned_without_from_then_on():
+    """Paper case 6 with the bow thruster stopped from 20 s on: the loop finds it once the
+    tracker asks it for thrust (near the berth, at about 130 s), says so, and every plan
+    it makes afterwards keeps the thruster at 0."""
+    from berth_planner_py.closed_loop import run_closed_loop
+    from berth_planner_py.disturbances import ActuatorFault, Disturbances
+
+    logs: list[str] = []
+    stopped = Disturbances(faults=(ActuatorFault("thruster_stops", at=20.0),))
+    res = run_closed_loop("A", case=6, max_time=150.0, disturbances=stopped, log=logs.append)
+    s = res.summary
+    assert s["lost_actuators"] == ["n_bt"] and "n_bt" in s["actuator_faults"]
+    found = s["actuator_faults"]["n_bt"]
+    assert any("n_bt does not follow its commands" in line for line in logs)
+    after = [p for p in res.plans if p.stamp >= found]
+    assert after, "no plan after the detection"
+    for plan in after:
+        assert plan.problem["lost_actuators"] == ["n_bt"]
+        assert abs(plan.actuator("n_bt")).max() == 0.0

@@ -161,6 +161,20 @@ def test_a_plan_in_a_current_holds_in_that_current_and_says_so(planner):
     assert np.hypot(*(X_still[-1, [0, 2]] - end)) > 2.0
 
 
+def test_a_plan_without_a_lost_actuator_never_uses_it(planner):
+    """A bow thruster found stopped: the plan keeps it at 0 throughout (the NLP is not
+    rebuilt: its bounds pin it), says so in its problem block, and an actuator the ship
+    lacks is rejected by name."""
+    req = planner.request(START, wind_speed=0.3, lost_actuators=("n_bt",))
+    res = planner.plan(req)
+    assert res.ok, res.reason
+    tr = res.trajectory
+    assert np.all(tr.actuator("n_bt") == 0.0)
+    assert tr.problem["lost_actuators"] == ["n_bt"]
+    bad = planner.plan(planner.request(START, lost_actuators=("stern_thruster",)))
+    assert bad.status == "rejected" and bad.reason.startswith("lost_actuators")
+
+
 def test_bad_options_name_the_field():
     with pytest.raises(InputError, match=r"options\.n_segments"):
         PlannerOptions(n_segments=1).validated()

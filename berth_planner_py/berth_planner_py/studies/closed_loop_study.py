@@ -428,7 +428,14 @@ def _markdown(rep: dict) -> str:
         f"{100 * c['model_error']:.0f} % per group, odometry noise "
         f"({c['position_noise']:g} m, {c['heading_noise']:g} rad, {c['speed_noise']:g} m/s, "
         f"{c['yaw_rate_noise']:g} rad/s), latency {c['latency']:g} s every "
-        f"{c['odometry_period']:g} s; fault: {c['fault'] or 'none'}.",
+        f"{c['odometry_period']:g} s, current meter noise {c['current_noise']:g} m/s; "
+        f"fault: {c['fault'] or 'none'}.",
+        "",
+        "The planner freezes the mean of the current meter's last 30 s at each request."
+        if c["plan_current"]
+        else "The planner plans in still water (the current meter unused).",
+        f"Replans after the first plan: at most {c['replan_iterations']} iterations per "
+        f"solve, {c['replan_solve_time']:g} s wall.",
         "",
         f"Executor {rep['timing']['executor']}, wall time {rep['timing']['wall']:.0f} s on "
         f"{rep['timing']['cpus']} CPUs.",

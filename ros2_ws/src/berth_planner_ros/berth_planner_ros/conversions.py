@@ -88,57 +88,53 @@ def state_to_odom(
     return msg
 
 
-def wind_msg_to_mmg(msg: Vector3Stamped, frame_id: str) -> tuple[float, float]:
-    """True-wind velocity in ENU, in frame ``frame_id`` -> (speed [m/s], direction FROM,
-    cw from x0 [rad]). InputError for a vector in another frame, a non-finite one, or one
-    above MAX_WIND_SPEED."""
+def _planar_velocity(msg: Vector3Stamped, frame_id: str, limit: float) -> tuple[float, float]:
+    """(vx, vy) [m/s, ENU] of a velocity message in frame ``frame_id``; InputError for
+    another frame, a non-finite component, or a horizontal speed above ``limit``."""
     sensing.check_frame(msg.header.frame_id, frame_id)
     v = msg.vector
     if not all(math.isfinite(c) for c in (v.x, v.y, v.z)):
         raise InputError("vector", f"not finite: ({v.x}, {v.y}, {v.z})")
-    speed, direction = frames.wind_enu_vector_to_mmg(v.x, v.y)
-    if speed > MAX_WIND_SPEED:
-        raise InputError(
-            "vector", f"{speed:.1f} m/s, above {MAX_WIND_SPEED:g} m/s (the model's validity)"
-        )
-    return float(speed), float(direction)
+    speed = math.hypot(v.x, v.y)
+    if speed > limit:
+        raise InputError("vector", f"{speed:.2f} m/s, above {limit:g} m/s (the model's validity)")
+    return float(v.x), float(v.y)
 
 
-def mmg_wind_to_msg(speed: float, direction: float, stamp: float, frame_id: str) -> Vector3Stamped:
-    """(speed, direction) in the paper's convention -> true-wind velocity in ENU."""
-    vx, vy = frames.wind_mmg_to_enu_vector(speed, direction)
+def _velocity_msg(vx: float, vy: float, stamp: float, frame_id: str) -> Vector3Stamped:
     msg = Vector3Stamped()
     msg.header.stamp = sec_to_stamp(stamp)
     msg.header.frame_id = frame_id
     msg.vector.x, msg.vector.y = float(vx), float(vy)
     return msg
+
+
+def wind_msg_to_mmg(msg: Vector3Stamped, frame_id: str) -> tuple[float, float]:
+    """True-wind velocity in ENU, in frame ``frame_id`` -> (speed [m/s], direction FROM,
+    cw from x0 [rad]). InputError for a vector in another frame, a non-finite one, or
+    one above MAX_WIND_SPEED."""
+    speed, direction = frames.wind_enu_vector_to_mmg(
+        *_planar_velocity(msg, frame_id, MAX_WIND_SPEED)
+    )
+    return float(speed), float(direction)
+
+
+def mmg_wind_to_msg(speed: float, direction: float, stamp: float, frame_id: str) -> Vector3Stamped:
+    """(speed, direction) in the paper's convention -> true-wind velocity in ENU."""
+    return _velocity_msg(*frames.wind_mmg_to_enu_vector(speed, direction), stamp, frame_id)
 
 
 def current_msg_to_mmg(msg: Vector3Stamped, frame_id: str) -> tuple[float, float]:
     """Current velocity over ground in ENU, in frame ``frame_id`` -> (c_x, c_y) [m/s] in
     the MMG earth frame. InputError for a vector in another frame, a non-finite one, or
     one faster than MAX_CURRENT_SPEED."""
-    sensing.check_frame(msg.header.frame_id, frame_id)
-    v = msg.vector
-    if not all(math.isfinite(c) for c in (v.x, v.y, v.z)):
-        raise InputError("vector", f"not finite: ({v.x}, {v.y}, {v.z})")
-    speed = math.hypot(v.x, v.y)
-    if speed > MAX_CURRENT_SPEED:
-        raise InputError(
-            "vector", f"{speed:.2f} m/s, above {MAX_CURRENT_SPEED:g} m/s (the model's validity)"
-        )
-    cx, cy = frames.current_enu_to_mmg(v.x, v.y)
+    cx, cy = frames.current_enu_to_mmg(*_planar_velocity(msg, frame_id, MAX_CURRENT_SPEED))
     return float(cx), float(cy)
 
 
 def mmg_current_to_msg(cx: float, cy: float, stamp: float, frame_id: str) -> Vector3Stamped:
     """(c_x, c_y) [m/s, MMG earth] -> the current's velocity over ground in ENU."""
-    vx, vy = frames.current_mmg_to_enu(cx, cy)
-    msg = Vector3Stamped()
-    msg.header.stamp = sec_to_stamp(stamp)
-    msg.header.frame_id = frame_id
-    msg.vector.x, msg.vector.y = float(vx), float(vy)
-    return msg
+    return _velocity_msg(*frames.current_mmg_to_enu(cx, cy), stamp, frame_id)
 
 
 def plan_to_path(plan: Trajectory, frame_id: str) -> Path:

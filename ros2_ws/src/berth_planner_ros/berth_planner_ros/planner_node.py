@@ -494,32 +494,27 @@ class PlannerNode(LifecycleNode):
         )
 
     def _on_wind(self, msg) -> None:
-        try:
-            wind = conv.wind_msg_to_mmg(msg, self.map_frame)
-        except InputError as exc:
-            self._refuse("wind", str(exc))
-            return
-        stamp = conv.stamp_to_sec(msg.header.stamp)
-        with self._lock:
-            if self._wind_estimate is None:
-                self._wind = wind
-                return
-            self._wind_estimate.add(stamp, *wind)
-            self._wind = self._wind_estimate.estimate()
+        self._on_reading("wind", conv.wind_msg_to_mmg, msg)
 
     def _on_current(self, msg) -> None:
+        self._on_reading("current", conv.current_msg_to_mmg, msg)
+
+    def _on_reading(self, topic: str, convert, msg) -> None:
+        """A ``wind`` or ``current`` reading: refused with a diagnostic when implausible,
+        else added to its estimate (``_<topic>_estimate``), whose mean over the window is
+        what requests freeze (``_<topic>``)."""
         try:
-            current = conv.current_msg_to_mmg(msg, self.map_frame)
+            value = convert(msg, self.map_frame)
         except InputError as exc:
-            self._refuse("current", str(exc))
+            self._refuse(topic, str(exc))
             return
         stamp = conv.stamp_to_sec(msg.header.stamp)
         with self._lock:
-            if self._current_estimate is None:
-                self._current = current
-                return
-            self._current_estimate.add(stamp, *current)
-            self._current = self._current_estimate.estimate()
+            estimate = getattr(self, f"_{topic}_estimate")
+            if estimate is not None:
+                estimate.add(stamp, *value)
+                value = estimate.estimate()
+            setattr(self, f"_{topic}", value)
 
     def _on_goal(self, msg) -> None:
         """A new docking pose (ENU): used by the next replan; the markers follow it. A pose
