@@ -367,7 +367,7 @@ class Planner:
         g = req.goal
         at_rest = np.array([[g.x, 0.0, g.y, 0.0, g.psi, 0.0]]).T
         hover = surge_actuators(self.model, lim, at_rest, np.zeros(1), env)[:, 0]
-        a = equilibrium(self.model, lim, g, env, hover, planned=True)
+        a = equilibrium(self.model, lim, g, env, hover, bounds=(lim.lo, lim.hi))
         if a is None:
             return None
         tf = self.hold_horizon()[0]

@@ -130,21 +130,18 @@ def equilibrium(
     pose: DockingPose,
     wind,
     a0,
-    planned: bool = False,
     bounds: tuple[np.ndarray, np.ndarray] | None = None,
 ):
     """Actuator positions (n_act,) that hold a ship at rest at ``pose`` in ``wind`` (or a
     whole environment, ``ships.model.environment``) with zero accelerations, by
-    Gauss-Newton on the free actuators from ``a0`` within their physical ranges
-    (``planned``: the planner's limits; ``bounds``: these (lo, hi) instead); None when
-    there are none (e.g. an underactuated ship). A rotating actuator at rest (no
-    gradient: thrust ~ n|n|) starts at EQUILIBRIUM_NUDGE of its range."""
+    Gauss-Newton on the free actuators from ``a0`` within ``bounds`` (lo, hi; None: their
+    physical ranges); None when there are none (e.g. an underactuated ship). A rotating
+    actuator at rest (no gradient: thrust ~ n|n|) starts at EQUILIBRIUM_NUDGE of its
+    range."""
     acc = _accelerations(model)
     x = np.array([pose.x, 0.0, pose.y, 0.0, pose.psi, 0.0])
     free = np.array([f is None for f in lim.fixed])
-    lo, hi = (lim.lo, lim.hi) if planned else (lim.phys_lo, lim.phys_hi)
-    if bounds is not None:
-        lo, hi = bounds
+    lo, hi = (lim.phys_lo, lim.phys_hi) if bounds is None else bounds
     a = np.clip(np.asarray(a0, float), lo, hi)
     nudge = EQUILIBRIUM_NUDGE * (lim.phys_hi - lim.phys_lo)
     still = free & _rotating(model, lim) & (np.abs(a) < nudge)
