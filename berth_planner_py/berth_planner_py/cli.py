@@ -100,7 +100,7 @@ def _options(args):
         kw["hessian"] = args.hessian
     if getattr(args, "solver", None) is not None:
         kw["solver"] = args.solver
-    for name in ("halfplanes", "corridor_aspect"):
+    for name in ("halfplanes", "corridor_aspect", "horizon"):
         if getattr(args, name, None) is not None:
             kw[name] = getattr(args, name)
     return PlannerOptions(**kw).validated()
@@ -540,7 +540,14 @@ def _add_planner_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--n-segments", type=int, help="multiple-shooting segments N")
     p.add_argument("--max-solve-time", type=float, help="[s]")
     p.add_argument("--objective", choices=["min_time", "paper"])
-    p.add_argument("--saturation-profile", help="actuator saturation profile of the ship file")
+    p.add_argument(
+        "--saturation-profile",
+        help="actuator envelope: 'paper' (the paper's artificial saturation, the default), "
+        "'full' (the hardware ranges) or another profile of the ship file",
+    )
+    p.add_argument(
+        "--horizon", type=float, help="longest plan [s] (default: 2.5 s x N x 4, stretched)"
+    )
     p.add_argument("--halfplanes", type=int, help="faces per convex free region (6-32)")
     p.add_argument(
         "--corridor-aspect",
@@ -566,6 +573,7 @@ def _add_hessian(p: argparse.ArgumentParser) -> None:
 
 def cmd_feasibility(args) -> int:
     from .studies.feasibility import DEFAULT_STRATEGIES, StudyConfig, study_port
+    from .studies.starts import POND_HARD_STARTS
     from .studies.study_runner import run_study
 
     if args.n < 1:
@@ -581,7 +589,13 @@ def cmd_feasibility(args) -> int:
         n_segments=args.n_segments,  # checks the names
         max_solve_time=args.max_solve_time,
         strategies=strategies,
+        starts=args.starts,
+        saturation_profile=args.saturation_profile,
+        horizon=args.horizon,
     )
+    cfg.options()  # a bad profile or horizon: exit 2 before any worker starts
+    if args.starts == "hard_fixed" and args.n > len(POND_HARD_STARTS):
+        raise InputError("n", f"there are {len(POND_HARD_STARTS)} fixed hard starts")
     if len(strategies) < args.retries:
         raise InputError(
             "strategies",
@@ -600,7 +614,9 @@ def cmd_feasibility(args) -> int:
     out = Path(args.out)
     rep = run_study(args.n, args.retries, args.seed, args.workers, args.scheduler, cfg, out)
     shares = ", ".join(f"{s:.1f} %" for s in rep["feasible_share_after_attempt"])
-    paper = " (paper: 50, 62.5, 71, 75 %)" if args.port is None else ""
+    paper = (
+        " (paper: 50, 62.5, 71, 75 %)" if args.port is None and args.starts == "approach" else ""
+    )
     print(
         f"feasible after each attempt: {shares}{paper}; "
         f"wall {rep['timing']['wall']:.0f} s -> {out / 'report.md'}"
@@ -677,6 +693,38 @@ def cmd_validate(args) -> int:
         + f" -> {args.out}/report.json"
     )
     return 0
+
+
+def _width(text: str) -> tuple[str, float]:
+    name, _, value = text.partition("=")
+    try:
+        return name.strip(), float(value)
+    except ValueError:
+        raise InputError("width", f"expected NAME=VALUE, got {text!r}") from None
+
+
+def cmd_fidelity(args) -> int:
+    from .fidelity.report import fidelity_report, markdown
+    from .ships import build_model
+
+    n = args.points
+    if not (16 <= n <= 2**20 and n & (n - 1) == 0):
+        raise InputError("points", "expected a power of two in [16, 1048576] (a Sobol sequence)")
+    model = build_model(args.ship)
+    if model.params.froude_ratio != 1.0:
+        raise InputError("ship", "the published model is written at the ships' own scale")
+    widths = dict(_width(w) for w in args.width or [])
+    rep = fidelity_report(model, n, args.seed, runs=not args.no_runs, widths=widths)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    tag = "".join(f"_{k}{v:g}" for k, v in widths.items())
+    stem = f"fidelity_ship{model.name}{tag}"
+    (out / f"{stem}.json").write_text(json.dumps(rep, indent=1) + "\n")
+    text = markdown(rep)
+    (out / f"{stem}.md").write_text(text)
+    print(text, end="")
+    print(f"-> {out / stem}.md, {out / stem}.json")
+    return 0 if rep["meets_target"] else 1
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -839,6 +887,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scheduler", help="Dask scheduler address (tcp://HOST:PORT)")
     p.add_argument("--n-segments", type=int, default=30)
     p.add_argument("--max-solve-time", type=float, default=60.0, help="[s] per attempt")
+    p.add_argument(
+        "--starts",
+        choices=["approach", "hard", "hard_fixed"],
+        default="approach",
+        help="approach (default); hard: random starts at rest or slow next to a quay, the "
+        "bow away from the berth; hard_fixed: the pond's eight such starts "
+        "(docs/studies.md, 'Hard starts')",
+    )
+    p.add_argument(
+        "--saturation-profile", help="actuator envelope: paper (default), full, or another"
+    )
+    p.add_argument("--horizon", type=float, help="longest plan [s] (default: the planner's)")
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_feasibility)
 
@@ -933,6 +993,22 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("keygen", help="a key pair for signed plans (docs/ros_interface.md)")
     p.add_argument("--out", required=True, help="directory of the two PEM files")
     p.set_defaults(func=cmd_keygen)
+
+    p = sub.add_parser(
+        "fidelity", help="the smoothed model against the published piecewise model, per force"
+    )
+    p.add_argument("--ship", default="A", help="A, B or a ship YAML file at its own scale")
+    p.add_argument("--points", type=int, default=16384, help="Sobol points (a power of two)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--no-runs", action="store_true", help="skip the steady runs (faster)")
+    p.add_argument(
+        "--width",
+        action="append",
+        metavar="NAME=VALUE",
+        help="try a smoothing width instead of the model's (W_JS=0.03; repeatable)",
+    )
+    p.add_argument("--out", default="fidelity")
+    p.set_defaults(func=cmd_fidelity)
 
     p = sub.add_parser("bench", help="planner timings (cold, warm, against N)")
     p.add_argument("--ship", default="A")

@@ -398,17 +398,18 @@ class Planner:
         """The fixed duration [s] of a station-keeping plan: HOLD_TIME, within the default
         horizon and at least ``tf_min``."""
         o = self.options
-        default = o.max_rk4_step * o.n_segments * o.rk4_substeps
-        tf = float(np.clip(HOLD_TIME, o.tf_min, default))
+        tf = float(np.clip(HOLD_TIME, o.tf_min, o.default_horizon))
         return tf, tf
 
     def horizon(self, guess_tf: float, factor: float) -> tuple[float, float]:
-        """Bounds [s] on tf for a plan whose initial guess lasts ``guess_tf`` [s]: up to
-        ``max_rk4_step`` N M, or ``factor`` times the guess where that is longer, but at
-        most HORIZON_STRETCH times that default and never beyond ``tf_max`` (docs/nlp.md,
-        "Variables and scaling")."""
+        """Bounds [s] on tf for a plan whose initial guess lasts ``guess_tf`` [s]: the
+        options' ``horizon`` when set; else up to ``max_rk4_step`` N M, or ``factor`` times
+        the guess where that is longer, but at most HORIZON_STRETCH times that default; never
+        beyond ``tf_max`` (docs/nlp.md, "Variables and scaling")."""
         o = self.options
-        default = o.max_rk4_step * o.n_segments * o.rk4_substeps
+        default = o.default_horizon
+        if o.horizon is not None:
+            return o.tf_min, min(o.tf_max, default)
         hi = min(max(default, factor * guess_tf), HORIZON_STRETCH * default)
         return o.tf_min, min(o.tf_max, hi)
 

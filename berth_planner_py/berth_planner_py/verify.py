@@ -21,7 +21,14 @@ from .acceptance import (
 from .actuators import ActuatorLimits, plan_command
 from .domain import DomainParams
 from .port import Port
-from .problem import GoalTolerance, PlanRequest, SpeedBand, band_allowance, domain_allowance
+from .problem import (
+    GoalTolerance,
+    PlanRequest,
+    SpeedBand,
+    band_allowance,
+    domain_allowance,
+    turns_round,
+)
 from .ships.model import IU, IX, IY, ShipModel
 from .simulate import knot_steps, replay, simulate
 
@@ -188,13 +195,11 @@ def verify(
         # a start outside the band (data) may recover over BAND_RECOVERY_TIME (problem/bounds.py)
         s0 = req.start
         lo0, hi0 = band.limits(np.hypot(s0[IX] - req.goal.x, s0[IY] - req.goal.y), L)
-        viol = float(
-            max(
-                np.max(G[:, IU] - hi - band_allowance(s0[IU] - hi0, tg)),
-                np.max(lo - G[:, IU] - band_allowance(lo0 - s0[IU], tg)),
-                0.0,
-            )
-        )
+        above = np.max(G[:, IU] - hi - band_allowance(s0[IU] - hi0, tg))
+        below = np.max(lo - G[:, IU] - band_allowance(lo0 - s0[IU], tg))
+        if turns_round(s0, req.goal):  # no lower limit (docs/nlp.md, "Speed band")
+            below = 0.0
+        viol = float(max(above, below, 0.0))
     else:
         viol = 0.0
     polys = domain_polygons(dom, G)

@@ -1,9 +1,10 @@
-"""The planner node takes its port and berth as parameters; a bad port file leaves it
-unconfigured with one line naming the field."""
+"""The planner node takes its port, berth, actuator envelope and horizon as parameters; a
+bad port file or profile leaves it unconfigured with one line naming the field."""
 
 from __future__ import annotations
 
 import json
+import math
 
 import pytest
 import rclpy
@@ -82,3 +83,28 @@ def test_a_full_scale_ship_in_the_model_scale_pond_is_refused(capfd):
         rclpy.shutdown()
     err = [line for line in capfd.readouterr().err.splitlines() if "configure failed" in line]
     assert len(err) == 1 and "ship lengths" in err[0], err
+
+
+def test_the_node_plans_with_the_full_envelope_and_a_set_horizon():
+    try:
+        ret, node = configure("ship:=B", "saturation_profile:=full", "horizon:=600.0")
+        assert ret == TransitionCallbackReturn.SUCCESS
+        lim = node.planner.limits
+        i = lim.names.index("delta")
+        assert lim.hi[i] == pytest.approx(math.radians(35.0))
+        assert lim.lo[lim.names.index("n_prop")] == -20.0
+        assert node.planner.horizon(100.0, 1.2) == (node.planner.options.tf_min, 600.0)
+        node.destroy_node()
+    finally:
+        rclpy.shutdown()
+
+
+def test_an_unknown_profile_leaves_the_node_unconfigured(capfd):
+    try:
+        ret, node = configure("ship:=B", "saturation_profile:=fast")
+        assert ret == TransitionCallbackReturn.FAILURE and node.planner is None
+        node.destroy_node()
+    finally:
+        rclpy.shutdown()
+    err = [line for line in capfd.readouterr().err.splitlines() if "configure failed" in line]
+    assert len(err) == 1 and "saturation_profile: unknown profile 'fast'" in err[0], err

@@ -204,3 +204,59 @@ def test_feasibility_cli_checks_the_port_and_berth_first(tmp_path, capsys, args,
     assert code == 2
     assert f"error: {field}:" in capsys.readouterr().err
     assert not (tmp_path / "report.json").exists()
+
+
+@pytest.mark.parametrize("port", [None, "slip"])
+def test_hard_starts_are_next_to_the_water_edge_bow_away_and_reproducible(port):
+    """Hard starts (docs/studies.md): the hull in the water within 0.1-1 beam of its edge,
+    at rest or slow, the bow within 60 degrees of straight away from the berth along the
+    route, 2-10 ship lengths along the water, wind up to 1.5 m/s."""
+    from berth_planner_py.frames import wrap_angle
+    from berth_planner_py.port import ship_outline
+    from berth_planner_py.route import shortest_route
+    from berth_planner_py.studies.feasibility import study_port
+
+    cfg = StudyConfig(ship="B", port=port, starts="hard")
+    water, goal = study_port(cfg)
+    p = build_model("B").params["principal"]
+    L, B = p["L"], p["B"]
+    cases = [random_case(i, seed=5, cfg=cfg) for i in range(8)]
+    assert random_case(3, seed=5, cfg=cfg) == cases[3]
+    for c in cases:
+        x = np.array(c["start"])
+        hull = shapely.Polygon(ship_outline(x[0], x[2], x[4], L, B))
+        assert water.water.contains(hull)
+        assert 0.1 * B <= hull.distance(water.water.boundary) <= 1.0 * B
+        assert 0.0 <= x[1] <= 0.1 and x[3] == 0.0 and x[5] == 0.0
+        route = shortest_route(water, (x[0], x[2]), (goal.x, goal.y), margin=0.0)
+        length = float(np.sum(np.hypot(*np.diff(route, axis=0).T)))
+        assert 2 * L <= length <= 10 * L
+        toward = np.arctan2(*(route[1] - route[0])[::-1])
+        assert abs(wrap_angle(x[4] - toward - np.pi)) <= np.radians(60.0) + 1e-9
+        assert 0.0 <= c["wind_speed"] <= 1.5
+
+
+def test_the_fixed_hard_starts_are_the_ponds_eight():
+    from berth_planner_py.studies.starts import POND_HARD_STARTS
+
+    cfg = StudyConfig(ship="B", starts="hard_fixed")
+    c = random_case(5, seed=0, cfg=cfg)
+    x0, y0, psi, ws, wd = POND_HARD_STARTS[5]
+    assert c["start"] == [x0, 0.0, y0, 0.0, pytest.approx(np.radians(psi)), 0.0]
+    assert (c["wind_speed"], c["wind_direction_deg"]) == (ws, wd)
+    assert random_case(5, seed=99, cfg=cfg) == c
+
+
+@pytest.mark.parametrize(("args", "field"), [
+    (["--starts", "hard_fixed", "--n", "9"], "n"),
+    (["--starts", "hard_fixed", "--port", "slip"], "starts"),
+    (["--saturation-profile", "fast"], "saturation_profile"),
+    (["--horizon", "1"], "options.horizon"),
+])  # fmt: skip
+def test_feasibility_cli_checks_starts_profile_and_horizon_first(tmp_path, capsys, args, field):
+    from berth_planner_py.cli import main
+
+    code = main(["feasibility", "--ship", "B", *args, "--out", str(tmp_path)])
+    assert code == 2
+    assert f"error: {field}:" in capsys.readouterr().err
+    assert not (tmp_path / "report.json").exists()

@@ -9,9 +9,10 @@ import math
 import numpy as np
 import pytest
 
+from berth_planner_py.errors import InputError
 from berth_planner_py.planner import Planner, domain_params
 from berth_planner_py.port_geojson import builtin_ports, load_port
-from berth_planner_py.problem import check_goal
+from berth_planner_py.problem import PlannerOptions, check_goal
 from berth_planner_py.ships.model import build_model
 from berth_planner_py.studies.harbour_cases import HARBOUR_STARTS, run_harbour_cases
 
@@ -52,3 +53,10 @@ def test_a_route_longer_than_the_default_horizon_gets_a_longer_one():
     assert again.tf == pytest.approx(res.tf - 10.0, rel=0.05)
     assert pl.horizon(0.25 * default, 2.0) == (o.tf_min, default)  # short: the default
     assert pl.horizon(1e4, 2.0) == (o.tf_min, 2.0 * default)  # steps at most doubled
+
+
+def test_a_horizon_set_directly_bounds_every_solve():
+    pl = Planner("B", options=PlannerOptions(n_segments=40, horizon=600.0))
+    assert pl.horizon(50.0, 2.0) == pl.horizon(1e4, 2.0) == (pl.options.tf_min, 600.0)
+    with pytest.raises(InputError, match=r"options\.horizon"):
+        PlannerOptions(horizon=5.0).validated()

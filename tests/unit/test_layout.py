@@ -107,3 +107,9 @@ def test_request_bounds_change_only_the_band_and_collision_rows():
         ubg[band.start : band.stop : 2][late], -BAND_SCALE * BAND_MARGIN * hi
     )
     assert np.all(ubg[coll.rows][: tr.m] > 0.2)  # the start's excess allowed near the start
+    assert np.all(np.isfinite(ubg[band.start + 1 : band.stop : 2]))  # lower-limit rows on
+    # a start whose bow points away from the berth turns round first: no lower limit
+    away = PlanRequest((10.0, 0.0, 0.0, 0.0, 0.0, 0.0), default_goal())
+    ubg = constraint_upper_bounds(tr.constraints, tr.S, tr.m, away, opts.speed_band, 3.0, 40, X)
+    assert np.all(np.isinf(ubg[band.start + 1 : band.stop : 2]))
+    assert np.all(np.isfinite(ubg[band.start : band.stop : 2]))  # the upper limit holds

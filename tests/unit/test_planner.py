@@ -195,6 +195,17 @@ def test_band_allowance_recovers_linearly_to_the_margin():
     np.testing.assert_allclose(band_allowance(-0.2, t, 0.01), -0.01)
 
 
+def test_a_ship_turns_round_when_the_berth_is_behind_its_beam():
+    from berth_planner_py.port import DockingPose
+    from berth_planner_py.problem import turns_round
+
+    goal = DockingPose(0.0, 0.0, 0.0)
+    assert not turns_round((10.0, 0.2, 0.0, 0.0, np.pi, 0.0), goal)  # bow toward it
+    assert not turns_round((10.0, 0.2, 0.0, 0.0, np.radians(-95.0), 0.0), goal)
+    assert turns_round((10.0, 0.0, 0.0, 0.0, np.radians(80.0), 0.0), goal)
+    assert turns_round((0.0, 0.0, 10.0, 0.0, np.radians(90.0) + 4 * np.pi, 0.0), goal)  # wound
+
+
 def test_max_solve_time_bounds_the_whole_call():
     """The budget covers the corridor re-assignment too: a call that runs out of time
     reports it and does not start a second solve."""

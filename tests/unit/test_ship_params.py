@@ -34,6 +34,24 @@ def test_literal_profile_caps_vectwin_at_45_deg():
     assert math.degrees(a["delta_port"].lo) == pytest.approx(-45.15)
 
 
+@pytest.mark.parametrize("ship", ["A", "B", "A_full", "B_full"])
+def test_paper_and_full_profiles(ship):
+    """'paper' is the default envelope; 'full' the hardware ranges (docs/ship_model.md,
+    "Actuators")."""
+    paper = load_ship(ship, "paper").actuators
+    assert [(s.lo, s.hi) for s in paper] == [(s.lo, s.hi) for s in load_ship(ship).actuators]
+    for s in load_ship(ship, "full").actuators:
+        assert (s.lo, s.hi) == (s.phys_lo, s.phys_hi), s.name
+    b = {s.name: s for s in load_ship("B", "full").actuators}
+    assert math.degrees(b["delta"].hi) == pytest.approx(35.0) and b["n_prop"].lo == -20.0
+
+
+def test_an_unknown_profile_names_the_profiles_there_are():
+    with pytest.raises(InputError) as exc:
+        load_ship("B", "fast")
+    assert exc.value.field == "saturation_profile" and "paper, full" in exc.value.reason
+
+
 def test_user_file_path(tmp_path):
     p = tmp_path / "myship.yaml"
     d = raw("B")
@@ -62,6 +80,10 @@ def test_user_file_path(tmp_path):
             "saturation.profiles.braking.n_bt[0]",
         ),
         (lambda d: d["propeller"].__setitem__("model", "kort"), "propeller.model"),
+        (
+            lambda d: d["saturation"]["profiles"].__setitem__("braking", "nope"),
+            "saturation.profiles.braking",
+        ),
     ],
 )
 def test_bad_ship_files_name_the_field(mutate, field):

@@ -200,3 +200,30 @@ def test_16_ship_A_turn(A):
     assert s[5] / DEG == pytest.approx(3.9, rel=0.05)
     assert s[1] == pytest.approx(0.27, rel=0.05)
     assert s[3] == pytest.approx(-0.079, rel=0.05)
+
+
+@pytest.mark.parametrize(
+    "u, expected",
+    [
+        (0.0, {"X_P": -0.8695, "Y_P": -0.1186, "N_P": 0.1434}),
+        (0.1, {"X_P": -1.065, "Y_P": -0.2189, "N_P": 0.2628}),
+        (0.3, {"X_P": -1.247, "Y_P": -0.602, "N_P": 0.7189, "Y_R": 0.01116, "N_R": -0.01626}),
+    ],
+)
+def test_17_ship_B_astern(B, u, expected):
+    """Propeller at -10 rps, rudder +10 deg: Hachii's thrust and side force, Kitagawa's
+    rudder inflow."""
+    f = forces(B, state(u=u), [10 * DEG, -10.0])
+    for k, v in expected.items():
+        assert f[k] == pytest.approx(v, rel=0.02), k
+
+
+@pytest.mark.parametrize(
+    "n, Y, N", [(1.0, -0.0788, 0.1149), (2.0, -0.0740, 0.1079), (3.0, -0.1603, 0.2336)]
+)
+def test_18_ship_B_low_ahead_rate_at_speed(B, n, Y, N):
+    """u = 0.4 m/s, rudder +10 deg: below about 2.5 rps K_T <= 0 and the rudder sees
+    Kitagawa's inflow (with C_PR), above it the propeller's jet."""
+    f = forces(B, state(u=0.4), [10 * DEG, n])
+    assert f["Y_R"] == pytest.approx(Y, rel=0.02)
+    assert f["N_R"] == pytest.approx(N, rel=0.02)

@@ -11,6 +11,7 @@ from .bounds import (
     constraint_upper_bounds,
     domain_allowance,
     start_domain_excess,
+    turns_round,
     variable_bounds,
 )
 from .layout import (
@@ -75,6 +76,7 @@ __all__ = [
     "domain_allowance",
     "start_actuators",
     "start_domain_excess",
+    "turns_round",
     "uses_terminal_hold",
     "variable_bounds",
 ]

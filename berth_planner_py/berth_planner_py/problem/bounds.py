@@ -33,6 +33,22 @@ def band_allowance(excess0: float, t, margin=0.0):
     return np.maximum(excess0 + margin, 0.0) * ramp - margin
 
 
+#: A ship whose bow points more than this [rad] away from the bearing of its berth point
+#: turns round before its approach (docs/nlp.md, "Speed band").
+TURN_ROUND_ANGLE = math.radians(90.0)
+
+
+def turns_round(start, goal) -> bool:
+    """Whether a plan from ``start`` (lab order) to ``goal`` (DockingPose) begins by turning
+    round: the bow points more than TURN_ROUND_ANGLE away from the bearing of the berth
+    point. The band's lower limit (keep way on) does not hold for such a plan: it describes
+    an approach, and a ship turning round in the basin is not on one yet. The upper limit
+    still does."""
+    bearing = math.atan2(goal.y - start[IY], goal.x - start[IX])
+    off = math.remainder(start[IPSI] - bearing, 2.0 * math.pi)
+    return abs(off) > TURN_ROUND_ANGLE
+
+
 #: A start whose ship domain reaches over land (a gust or a tracking error near the quay;
 #: the hull itself must be in the water) may exceed by that much plus
 #: DOMAIN_RECOVERY_SLACK [m] (a ship drifting toward the quay needs time to stop) for the
@@ -134,7 +150,10 @@ def constraint_upper_bounds(
     D = np.hypot(np.interp(t, tk, X[IX]) - g.x, np.interp(t, tk, X[IY]) - g.y)
     margin = BAND_MARGIN * band.limits(D, L)[1]
     ubg[a : a + 2 * (S - 1) : 2] = BAND_SCALE * band_allowance(s[IU] - hi0, t, margin)
-    ubg[a + 1 : a + 2 * (S - 1) : 2] = BAND_SCALE * band_allowance(lo0 - s[IU], t)
+    if turns_round(s, g):
+        ubg[a + 1 : a + 2 * (S - 1) : 2] = np.inf
+    else:
+        ubg[a + 1 : a + 2 * (S - 1) : 2] = BAND_SCALE * band_allowance(lo0 - s[IU], t)
     return ubg
 
 

@@ -10,6 +10,7 @@ from .bounds import (
     DOMAIN_RECOVERY_HOLD,
     DOMAIN_RECOVERY_SLACK,
     DOMAIN_RECOVERY_TIME,
+    turns_round,
 )
 from .options import PlannerOptions
 from .request import PlanRequest
@@ -53,6 +54,9 @@ def describe_problem(
             "planning_margin_fraction": BAND_MARGIN,
             "recovery_time": BAND_RECOVERY_TIME,
             "recovery": "a start outside the band may return to it linearly over recovery_time [s]",
+            "lower_limit": not turns_round(req.start, g),
+            "lower_limit_rule": "off when the start's bow points more than 90 deg away from "
+            "the bearing of the berth point (the ship turns round first)",
         },
         "ship_domain": {
             "lambda": dom.lam,

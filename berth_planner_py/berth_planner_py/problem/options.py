@@ -77,6 +77,10 @@ class PlannerOptions:
     tf_min: float = 10.0
     tf_max: float = 2000.0
     max_rk4_step: float = 2.5
+    #: The longest plan [s], set directly (the tf bound of every solve); None: the
+    #: default max_rk4_step N M, stretched for long routes (docs/nlp.md, "Variables and
+    #: scaling").
+    horizon: float | None = None
     goal_tolerance: GoalTolerance = field(default_factory=GoalTolerance)
     terminal_hold: bool | None = None  # None: on for ships with a bow thruster
     halfplanes: int = 8  # faces per convex free region (decisions.md, "Collision avoidance")
@@ -133,9 +137,19 @@ class PlannerOptions:
                 raise bad(name, "expected a positive number")
         if self.tf_min >= self.tf_max:
             raise bad("tf_min", "must be below tf_max")
+        h = self.horizon
+        if h is not None and not (_finite(h) and self.tf_min < h <= self.tf_max):
+            raise bad("horizon", f"expected seconds in ({self.tf_min:g}, {self.tf_max:g}]")
         if not self.speed_band.u_sN > 0:
             raise bad("speed_band.u_sN", "expected a positive speed [m/s]")
         return self
+
+    @property
+    def default_horizon(self) -> float:
+        """The base bound on tf [s]: ``horizon``, else max_rk4_step N M."""
+        if self.horizon is not None:
+            return float(self.horizon)
+        return self.max_rk4_step * self.n_segments * self.rk4_substeps
 
     def to_dict(self) -> dict:
         return asdict(self)

@@ -337,6 +337,10 @@ def _actuators(data: dict, rudder: str, profile: str | None) -> tuple[tuple, str
             f"unknown profile {chosen!r} (have {', '.join(profiles)})",
         )
     fracs = profiles[chosen]
+    if isinstance(fracs, str):  # another name of a profile of this file
+        if fracs not in profiles or isinstance(profiles[fracs], str):
+            raise InputError(f"saturation.profiles.{chosen}", f"names no profile: {fracs!r}")
+        chosen, fracs = fracs, profiles[fracs]
     out = []
     for name in expected:
         if name not in acts:

@@ -6,7 +6,7 @@ model is a polynomial in J, so they stay finite and smooth through n = 0.
 
 from __future__ import annotations
 
-from .smooth import EPS_CLIP, W_REV, W_SURGE, blend, sabs, sclip, sigmoid, smax, smin
+from .smooth import EPS_CLIP, W_JS, W_REV, W_SURGE, blend, sabs, sclip, sigmoid, smax, smin
 
 #: Regularisation of J_s = u n / (D (n² + EPS_N²)) near n = 0 [rps].
 EPS_N = 0.1
@@ -56,6 +56,12 @@ def propeller_takaoki(p, u, v, r, U, n) -> PropOut:
     )
 
 
+def _corner(n2, slope_change: float):
+    """Corner width of a smooth min/max of two pieces of an n^2-scaled coefficient, linear
+    in J_s, whose slopes differ by ``slope_change``: a ramp W_JS wide in J_s."""
+    return W_JS * abs(float(slope_change)) * (n2 + EPS_N**2)
+
+
 def propeller_esso(p, u, v, r, U, n) -> PropOut:
     """Ship B (Esso Osaka): constant t_P, sway-dependent wake, 2nd-quadrant side force
     (n >= 0, u < 0) and the n < 0 (Hachii) thrust and side-force fits."""
@@ -86,12 +92,13 @@ def propeller_esso(p, u, v, r, U, n) -> PropOut:
     N_fwd = astern_flow * 0.5 * rho * L * L * d * r2
     # n < 0 (Hachii): K_T = C6 + C7 J_s for J_s >= C10 else C3 (continuous: a max).
     n2 = n * n
-    scale = 1e-3 * (1.0 + n2)
-    KTn2_rev = smax(pp["C3"] * n2, pp["C6"] * n2 + pp["C7"] * n * Jsn, scale)
+    KTn2_rev = smax(pp["C3"] * n2, pp["C6"] * n2 + pp["C7"] * n * Jsn, _corner(n2, pp["C7"]))
     X_rev = rho * D**4 * KTn2_rev
     # c_Y, c_N piecewise linear and continuous in J_s: max(lower, min(middle, upper)).
-    cY = smax(A[2] * n2 + A[3] * n * Jsn, smin(A[0] * n2 + A[1] * n * Jsn, A[4] * n2, scale), scale)
-    cN = smin(B[2] * n2 + B[3] * n * Jsn, smax(B[0] * n2 + B[1] * n * Jsn, B[4] * n2, scale), scale)
+    cY_mid = smin(A[0] * n2 + A[1] * n * Jsn, A[4] * n2, _corner(n2, A[1]))
+    cY = smax(A[2] * n2 + A[3] * n * Jsn, cY_mid, _corner(n2, A[3] - A[1]))
+    cN_mid = smax(B[0] * n2 + B[1] * n * Jsn, B[4] * n2, _corner(n2, B[1]))
+    cN = smin(B[2] * n2 + B[3] * n * Jsn, cN_mid, _corner(n2, B[3] - B[1]))
     Y_rev = 0.5 * rho * L * d * D * D * cY
     N_rev = 0.5 * rho * L * L * d * D * D * cN
     fwd = sigmoid(n, W_REV)

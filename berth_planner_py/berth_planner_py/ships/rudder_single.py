@@ -5,13 +5,33 @@ See docs/ship_model.md, "Rudders".
 
 from __future__ import annotations
 
+import math
+
 import casadi as ca
 
-from .smooth import W_REV, W_SWAY, blend, sabs, smax
+from .smooth import W_KT, W_REV, W_SWAY, blend, sabs, smax, spos
 
 #: Floor of squared inflow speeds [m^2/s^2] (0.01 m/s): keeps the square roots smooth
 #: (curvature bounded) where the inflow vanishes, e.g. as the propeller reverses.
 EPS_U2 = 1e-4
+#: Floor [rps] of n^2 in K_T = K_T n^2 / (n^2 + N_KT^2), the switch of the inflow branch.
+N_KT = 0.5
+#: Width [rps^2] of the smooth |K_T n^2| under Kitagawa's square root.
+EPS_KTN2 = 1e-3
+
+
+def _kitagawa_inflow(rr, eta: float, u, omw, KTn2, D: float, sign: float):
+    """Rudder inflow u_R [m/s] of Kitagawa's fit, where the propeller does not push water
+    aft: ``sign`` is the sign of n (-1 astern; +1 ahead with K_T <= 0). u_R = u going
+    astern, else sgn(S) sqrt(|S|) with S = eta u1 |u1| + (1 - eta) u2^2 + C_PR u^2,
+    u1 = eps u (1 - w_P)* + n D k_xrev sqrt(8 |K_T| / pi), u2 = eps u (1 - w_P)*."""
+    eps = rr["epsilon"]
+    root_KTn2 = ca.sqrt(spos(KTn2, EPS_KTN2))  # sqrt(|K_T| n^2), smooth through 0
+    u1 = eps * u * omw + sign * D * rr["k_xrev"] * math.sqrt(8.0 / math.pi) * root_KTn2
+    u2 = eps * u * omw
+    S = eta * u1 * sabs(u1) + (1.0 - eta) * u2 * u2 + rr["C_PR"] * u * u
+    ahead = S / ca.sqrt(sabs(S, EPS_U2) + EPS_U2)  # sgn(S) sqrt|S|, smoothed
+    return blend(u, W_SWAY, ahead, u)
 
 
 def single_rudder_forces(p, u, v, r, delta, n, prop):
@@ -29,16 +49,13 @@ def single_rudder_forces(p, u, v, r, delta, n, prop):
     uP = prop["uP"]
     omw = prop["one_minus_w"]
     KTn2 = prop["KTn2"]
-    # n >= 0: propeller-accelerated inflow (finite at u = 0, also used for u < 0).
+    # The propeller pushes water aft (n >= 0, K_T > 0): Yoshimura's accelerated inflow.
     jet = ca.sqrt(uP * uP + 8.0 * smax(KTn2, 0.0, 1e-2) * D * D / ca.pi + EPS_U2)
-    uR_fwd = eps * ca.sqrt(eta * (uP + kappa * (jet - uP)) ** 2 + (1.0 - eta) * uP * uP + EPS_U2)
-    # n < 0 (Kitagawa fit): u_R = u when going astern, else the signed-square form.
-    u1 = eps * u * omw - D * rr["k_xrev"] * ca.sqrt(8.0 * sabs(KTn2) / ca.pi)  # n<0: nD = -|n|D
-    u2 = eps * u * omw
-    S = eta * u1 * sabs(u1) + (1.0 - eta) * u2 * u2 + rr["C_PR"] * u * u
-    uR_rev_ahead = S / ca.sqrt(sabs(S, EPS_U2) + EPS_U2)  # sgn(S) sqrt|S|, smoothed
-    uR_rev = blend(u, W_SWAY, uR_rev_ahead, u)
-    uR = blend(n, W_REV, uR_fwd, uR_rev)
+    uR_jet = eps * ca.sqrt(eta * (uP + kappa * (jet - uP)) ** 2 + (1.0 - eta) * uP * uP + EPS_U2)
+    # Otherwise Kitagawa's fit: ahead with K_T <= 0, and astern revolutions.
+    KT = KTn2 / (n * n + N_KT**2)
+    uR_ahead = blend(KT, W_KT, uR_jet, _kitagawa_inflow(rr, eta, u, omw, KTn2, D, +1.0))
+    uR = blend(n, W_REV, uR_ahead, _kitagawa_inflow(rr, eta, u, omw, KTn2, D, -1.0))
     xR = rr["x_R"]
     gamma = blend(v + xR * r, W_SWAY, rr["gamma_P"], rr["gamma_N"])
     vR = -gamma * (v + rr["lR_nd"] * L * r)

@@ -26,6 +26,13 @@ W_SWAY = 0.01
 W_YAW = 0.005
 #: Width of sigmoid blends on propeller/thruster revolutions [rps].
 W_REV = 0.2
+#: Width in the advance ratio J_s of the corners of ship B's reverse-thrust and
+#: side-force pieces (docs/ship_model.md, "Propeller"; chosen by the fidelity report,
+#: docs/fidelity.md).
+W_JS = 0.01
+#: Width in K_T of ship B's switch between Yoshimura's and Kitagawa's rudder inflow at
+#: K_T = 0 (chosen by the fidelity report, docs/fidelity.md).
+W_KT = 0.006
 #: Corner width of smooth min/max clips of dimensionless coefficients.
 EPS_CLIP = 1e-3
 

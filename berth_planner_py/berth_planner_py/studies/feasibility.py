@@ -45,7 +45,7 @@ from ..problem import PlannerOptions, SpeedBand, default_actuators
 from ..ships.model import IPSI, IU, IV, IX, IY, build_model
 from ..simulate import simulate
 from ..trajectory import WarmStart
-from .starts import route_start
+from .starts import HARD_WIND, POND_HARD_STARTS, hard_start, route_start
 
 #: The paper's base state x (its order x0, u, y0, v_m, psi, r equals our lab order).
 BASE_STATE = np.array([24.0, 0.29, -5.0, 0.0, 3.14, 0.0])
@@ -70,6 +70,7 @@ STRATEGIES = (
 #: whose 10-15 s segments are too coarse to turn through a channel (docs/decisions.md).
 FINER_N = 60
 DEFAULT_STRATEGIES = STRATEGIES[:3]
+START_KINDS = ("approach", "hard", "hard_fixed")
 STRETCHED_ASPECT = 3.0  # about the ship domain's length/width (docs/decisions.md, "Studies")
 MAX_DRAWS = 10_000  # rejection-sampling bound per case (Algorithm 2)
 
@@ -86,9 +87,18 @@ class StudyConfig:
     max_iter: int = 800
     retries: int = 3
     strategies: tuple[str, ...] = DEFAULT_STRATEGIES  # recomputations, in order
+    #: "approach" (the paper's starts, or route-based ones in a port), "hard" (random hard
+    #: starts) or "hard_fixed" (the pond's eight; docs/studies.md, "Hard starts").
+    starts: str = "approach"
+    saturation_profile: str | None = None  # actuator envelope: "paper", "full", ...
+    horizon: float | None = None  # longest plan [s]; None: the planner's default
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "strategies", tuple(self.strategies))  # from JSON: a list
+        if self.starts not in START_KINDS:
+            raise InputError("starts", f"expected one of {', '.join(START_KINDS)}")
+        if self.starts == "hard_fixed" and self.port is not None:
+            raise InputError("starts", "the fixed hard starts are the pond's; give no --port")
         unknown = [s for s in self.strategies if s not in STRATEGIES]
         if unknown or len(set(self.strategies)) < len(self.strategies):
             raise InputError(
@@ -103,6 +113,8 @@ class StudyConfig:
             n_segments=self.n_segments,
             max_solve_time=self.max_solve_time,
             max_iter=self.max_iter,
+            saturation_profile=self.saturation_profile,
+            horizon=self.horizon,
             **kw,
         ).validated()
 
@@ -143,6 +155,8 @@ def random_case(index: int, seed: int, cfg: StudyConfig | None = None) -> dict:
     cfg = cfg or StudyConfig()
     rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(index + 1)[index])
     model = build_model(cfg.ship)
+    if cfg.starts != "approach":
+        return _hard_case(index, rng, model, cfg)
     dom = domain_params(model)
     L = model.params["principal"]["L"]
     k = math.sqrt(model.params.froude_ratio)  # speeds of a scaled ship (docs/scaling.md)
@@ -174,6 +188,24 @@ def random_case(index: int, seed: int, cfg: StudyConfig | None = None) -> dict:
         if port.water.contains(shape) and lo <= x[IU] <= hi:
             break
     return _record(index, x, draws, D, _wind(rng))
+
+
+def _hard_case(index: int, rng: np.random.Generator, model, cfg: StudyConfig) -> dict:
+    """Case ``index`` of a hard-start study: one of POND_HARD_STARTS (``hard_fixed``; the
+    seed does not matter) or a random ``hard_start`` with wind up to HARD_WIND."""
+    k = math.sqrt(model.params.froude_ratio)
+    p = model.params["principal"]
+    port, goal = study_port(cfg)
+    if cfg.starts == "hard_fixed":
+        if index >= len(POND_HARD_STARTS):
+            raise InputError("n", f"there are {len(POND_HARD_STARTS)} fixed hard starts")
+        x0, y0, psi_deg, ws, wd = POND_HARD_STARTS[index]  # places in the pond
+        x = np.array([x0, 0.0, y0, 0.0, math.radians(psi_deg), 0.0])
+        D = float(np.hypot(x[IX] - goal.x, x[IY] - goal.y))
+        return _record(index, x, 0, D, (ws, wd))
+    wind = (float(rng.uniform(0.0, HARD_WIND)) * k, float(rng.uniform(0.0, 360.0)))
+    x, draws, D = hard_start(rng, port, goal, p["L"], p["B"], k)
+    return _record(index, x, draws, D, wind)
 
 
 def _wind(rng: np.random.Generator, scale: float = 1.0) -> tuple[float, float]:
@@ -208,6 +240,8 @@ def _planner(cfg: StudyConfig, **kw) -> Planner:
         cfg.n_segments,
         cfg.max_solve_time,
         cfg.max_iter,
+        cfg.saturation_profile,
+        cfg.horizon,
         tuple(sorted(kw.items(), key=lambda i: i[0])),
     )
     if key not in _PLANNERS:

@@ -344,9 +344,19 @@ def _markdown(rep: dict) -> str:
 
 
 def _where(cfg: dict) -> str:
+    """Where the study ran, which starts, and the actuator envelope when not the default."""
+    hard = {"hard": "random hard starts", "hard_fixed": "the fixed hard starts"}
+    kind = hard.get(cfg.get("starts", "approach"))
     if cfg.get("port") is None:
-        return "Inukai pond (paper's starts)"
-    return f"port {cfg['port']}, berth {cfg.get('berth') or '(its only one)'}"
+        where = "Inukai pond (" + (kind or "paper's starts") + ")"
+    else:
+        where = f"port {cfg['port']}, berth {cfg.get('berth') or '(its only one)'}"
+        where += f" ({kind})" if kind else ""
+    if cfg.get("saturation_profile"):
+        where += f", actuator profile {cfg['saturation_profile']}"
+    if cfg.get("horizon"):
+        where += f", horizon {cfg['horizon']:g} s"
+    return where
 
 
 def _plots(rep: dict, results: list[dict], out: Path) -> None:

@@ -111,8 +111,15 @@ saturation:
   # (steering) side of each VecTwin blade but 85 % (89.25 deg) to the outboard side, so that
   # the blades can pass the hover angle (77.9 deg at 10 rps) and brake; "literal" applies 43 %
   # to both sides (blade limits 15.05 / 45.15 deg), under which ship A cannot brake.
+  # "paper" is another name of "braking"; "full" is the hardware ranges of "actuators".
   default: braking
   profiles:
+    paper: braking
+    full:
+      delta_port: [1.0, 1.0]
+      delta_stbd: [1.0, 1.0]
+      n_prop: [1.0, 1.0]
+      n_bt: [1.0, 1.0]
     braking:
       delta_port: [0.85, 0.43]
       delta_stbd: [0.43, 0.85]

@@ -81,6 +81,9 @@ saturation:
     paper:          # 43 % rudder (+-15.05 deg), 50 % propeller (+-10 rps)
       delta: [0.43, 0.43]
       n_prop: [0.5, 0.5]
+    full:           # the hardware ranges of "actuators": +-35 deg, +-20 rps
+      delta: [1.0, 1.0]
+      n_prop: [1.0, 1.0]
 domain:
   lambda: 0.0092308   # 3 / 325 (Esso Osaka full scale L_pp = 325 m)
   W: 7.5

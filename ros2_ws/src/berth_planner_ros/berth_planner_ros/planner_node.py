@@ -141,6 +141,20 @@ class PlannerNode(LifecycleNode):
         )
         self.berth = p("berth", "", "name of the port's berth to go to; '' = its only berth")
         self.n_segments = p("n_segments", 30, "number of shooting segments of the NLP", (2, 400))
+        self.saturation_profile = p(
+            "saturation_profile",
+            "",
+            "actuator envelope the planner may use: 'paper' (the paper's artificial "
+            "saturation), 'full' (the hardware ranges) or another profile of the ship file; "
+            "'' = the ship file's default",
+        )
+        self.horizon = p(
+            "horizon",
+            0.0,
+            "longest plan, s (the tf bound of every solve); 0 = 2.5 s x n_segments x 4, "
+            "stretched for long routes",
+            (0.0, 2000.0),
+        )
         self.max_solve_time = p(
             "max_solve_time",
             60.0,
@@ -278,8 +292,11 @@ class PlannerNode(LifecycleNode):
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
         try:
             options = PlannerOptions(
-                n_segments=int(self.n_segments), max_solve_time=float(self.max_solve_time)
-            )
+                n_segments=int(self.n_segments),
+                max_solve_time=float(self.max_solve_time),
+                saturation_profile=self.saturation_profile or None,
+                horizon=float(self.horizon) or None,
+            ).validated()
             port = load_port(self.port_file) if self.port_file else default_port()
             goal = port.berth(self.berth or None).pose
             signer = load_signer(self.signing_key) if self.signing_key else None

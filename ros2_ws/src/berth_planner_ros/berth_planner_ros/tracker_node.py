@@ -61,6 +61,13 @@ class PlanTrackerNode(Node):
             return declare(self, name, default, description, bounds)
 
         ship = p("ship", "A", "ship: 'A', 'B', 'A_full', 'B_full' or a ship YAML file")
+        profile = p(
+            "saturation_profile",
+            "",
+            "the planner's actuator envelope ('paper', 'full', ...; the planner node's "
+            "parameter of the same name): rudder angles are clipped to it; '' = the ship "
+            "file's default",
+        )
         self.map_frame = p("map_frame", "map", "ENU frame of the odom it takes")
         step = p(
             "law_step",
@@ -76,7 +83,7 @@ class PlanTrackerNode(Node):
             "(docs/ros_interface.md, 'Signed plans'); '' = any plan",
         )
         self.verifier: PlanVerifier | None = load_verifier(trusted) if trusted else None
-        model = build_model(ship)
+        model = build_model(ship, profile or None)
         self.lim = limits(model)
         self.tracker = PlanTracker(model, self.lim, step or None)
         self.ship = model.name

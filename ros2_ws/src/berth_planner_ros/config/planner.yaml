@@ -7,6 +7,8 @@ berth_planner:
     port: ""                  # port GeoJSON (docs/port_format.md); "" = the built-in pond
     berth: ""                 # the port's berth to go to; "" = its only berth
     n_segments: 30
+    saturation_profile: ""      # "paper" (artificial saturation), "full" (hardware); "" = default
+    horizon: 0.0              # s, longest plan; 0 = 2.5 s x n_segments x 4, stretched
     max_solve_time: 60.0      # s, bound of the first plan (nothing to follow yet)
     replan_solve_time: 15.0   # s, bound of a replan while the ship follows a valid plan
     replan_period: 0.0        # s; 0 = plan only when `replan` is called
@@ -20,6 +22,7 @@ berth_planner:
 plan_tracker:
   ros__parameters:
     ship: "A"
+    saturation_profile: ""      # the planner's saturation_profile (rudder angles clipped to it)
     map_frame: "map"
     law_step: 0.0             # s between the tracking law's gains; 0 = 0.5 s x sqrt(scale)
     trusted_keys: ""          # PEM file of the public keys whose signed plans are tracked
