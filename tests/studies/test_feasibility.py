@@ -208,9 +208,10 @@ def test_feasibility_cli_checks_the_port_and_berth_first(tmp_path, capsys, args,
 
 @pytest.mark.parametrize("port", [None, "slip"])
 def test_hard_starts_are_next_to_the_water_edge_bow_away_and_reproducible(port):
-    """Hard starts (docs/studies.md): the hull in the water within 0.1-1 beam of its edge,
-    at rest or slow, the bow within 60 degrees of straight away from the berth along the
-    route, 2-10 ship lengths along the water, wind up to 1.5 m/s."""
+    """Hard starts (docs/studies.md): the hull in the water within 0.1-1 beam of its edge
+    with a ship length of water ahead, at rest or slow, the bow within 60 degrees of
+    straight away from the berth along the route, 2-10 ship lengths along the water, wind
+    up to 1.5 m/s."""
     from berth_planner_py.frames import wrap_angle
     from berth_planner_py.port import ship_outline
     from berth_planner_py.route import shortest_route
@@ -227,6 +228,8 @@ def test_hard_starts_are_next_to_the_water_edge_bow_away_and_reproducible(port):
         hull = shapely.Polygon(ship_outline(x[0], x[2], x[4], L, B))
         assert water.water.contains(hull)
         assert 0.1 * B <= hull.distance(water.water.boundary) <= 1.0 * B
+        ahead = (x[0] + L * np.cos(x[4]), x[2] + L * np.sin(x[4]))
+        assert water.water.contains(shapely.Polygon(ship_outline(*ahead, x[4], L, B)))
         assert 0.0 <= x[1] <= 0.1 and x[3] == 0.0 and x[5] == 0.0
         route = shortest_route(water, (x[0], x[2]), (goal.x, goal.y), margin=0.0)
         length = float(np.sum(np.hypot(*np.diff(route, axis=0).T)))

@@ -30,8 +30,8 @@ def _kitagawa_inflow(rr, eta: float, u, omw, KTn2, D: float, sign: float):
     u1 = eps * u * omw + sign * D * rr["k_xrev"] * math.sqrt(8.0 / math.pi) * root_KTn2
     u2 = eps * u * omw
     S = eta * u1 * sabs(u1) + (1.0 - eta) * u2 * u2 + rr["C_PR"] * u * u
-    ahead = S / ca.sqrt(sabs(S, EPS_U2) + EPS_U2)  # sgn(S) sqrt|S|, smoothed
-    return blend(u, W_SWAY, ahead, u)
+    making_way = S / ca.sqrt(sabs(S, EPS_U2) + EPS_U2)  # sgn(S) sqrt|S|, smoothed
+    return blend(u, W_SWAY, making_way, u)
 
 
 def single_rudder_forces(p, u, v, r, delta, n, prop):

@@ -103,6 +103,9 @@ HARD_AWAY = math.radians(60.0)
 HARD_DISTANCE = (2.0, 10.0)
 #: Largest wind speed of a hard start [m/s at the ship's own scale].
 HARD_WIND = 1.5
+#: Water a hard start has ahead [ship lengths]: the hull swept this far along its heading
+#: stays in the water (alongside a quay, not bow-on to a wall: the ship can get under way).
+HARD_ROOM_AHEAD = 1.0
 
 
 def hard_start(
@@ -116,10 +119,11 @@ def hard_start(
 ) -> tuple[np.ndarray, int, float]:
     """One random hard start (lab order) for ``goal`` in ``port``: at rest or slow
     (HARD_SPEED x ``speed_scale``), the hull (``L`` x ``B`` [m]) in the water within
-    HARD_CLEARANCE beams of its edge, the bow within HARD_AWAY of pointing straight away
-    from the berth along the shortest water route, whose length is within ``distance``
-    ship lengths. Returns the start, the draws it took and its route length [m];
-    RuntimeError after MAX_DRAWS draws."""
+    HARD_CLEARANCE beams of its edge and HARD_ROOM_AHEAD ship lengths of water ahead of
+    it, the bow within HARD_AWAY of pointing straight away from the berth along the
+    shortest water route, whose length is within ``distance`` ship lengths. Returns the
+    start, the draws it took and its route length [m]; RuntimeError after MAX_DRAWS
+    draws."""
     d_lo, d_hi = distance[0] * L, distance[1] * L
     x_min, y_min, x_max, y_max = port.bounds
     lo = np.array([max(x_min, goal.x - d_hi), max(y_min, goal.y - d_hi)])
@@ -145,7 +149,11 @@ def hard_start(
         hull = shapely.Polygon(ship_outline(p[0], p[1], psi, L, B))
         if not water.contains(hull):
             continue
-        if HARD_CLEARANCE[0] * B <= hull.distance(edge) <= HARD_CLEARANCE[1] * B:
+        if not HARD_CLEARANCE[0] * B <= hull.distance(edge) <= HARD_CLEARANCE[1] * B:
+            continue
+        ahead = p + HARD_ROOM_AHEAD * L * np.array([math.cos(psi), math.sin(psi)])
+        moved = shapely.Polygon(ship_outline(ahead[0], ahead[1], psi, L, B))
+        if water.contains(hull.union(moved).convex_hull):
             return np.array([p[0], u, p[1], 0.0, psi, 0.0]), draw, length
     raise RuntimeError(f"no hard start in {MAX_DRAWS} draws")
 

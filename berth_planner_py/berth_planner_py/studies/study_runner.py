@@ -196,7 +196,11 @@ def build_report(
         "solve_time": _stats(first),
         "cases": cases,
         "feasible_share_after_attempt": shares,
-        "paper_share_after_attempt": [] if cfg.port else list(PAPER_SHARES[: cfg.retries + 1]),
+        "paper_share_after_attempt": (
+            list(PAPER_SHARES[: cfg.retries + 1])
+            if cfg.port is None and cfg.starts == "approach"
+            else []  # the paper's shares are of its own starts in the pond
+        ),
         "feasible_by_strategy": by_strategy,
         "quality": plan_quality_summary(results),
         "outcomes": outcomes,
