@@ -572,6 +572,7 @@ def _add_hessian(p: argparse.ArgumentParser) -> None:
 
 
 def cmd_feasibility(args) -> int:
+    from .ships.params import load_ship
     from .studies.feasibility import DEFAULT_STRATEGIES, StudyConfig, study_port
     from .studies.starts import POND_HARD_STARTS
     from .studies.study_runner import run_study
@@ -593,7 +594,8 @@ def cmd_feasibility(args) -> int:
         saturation_profile=args.saturation_profile,
         horizon=args.horizon,
     )
-    cfg.options()  # a bad profile or horizon: exit 2 before any worker starts
+    cfg.options()  # a bad horizon, and below a bad profile: exit 2 before any worker starts
+    load_ship(cfg.ship, cfg.saturation_profile)
     if args.starts == "hard_fixed" and args.n > len(POND_HARD_STARTS):
         raise InputError("n", f"there are {len(POND_HARD_STARTS)} fixed hard starts")
     if len(strategies) < args.retries:
