@@ -19,7 +19,7 @@ from scipy.stats import qmc
 
 from ..errors import InputError
 from ..ships import hull, propeller, rudder_single, rudder_vectwin, smooth, thruster
-from ..ships.model import FORCE_NAMES, IPSI, IR, IU, IV, ShipModel, environment
+from ..ships.model import FORCE_NAMES, IR, IU, IV, ShipModel, environment
 from ..ships.params import load_ship
 from ..simulate import simulate
 from . import reference
@@ -205,7 +205,7 @@ def _reference_run(model: ShipModel, a: np.ndarray, duration: float, dt: float) 
     def f(x):
         F, _ = reference.forces(model, x, a, (0.0, 0.0))
         du, dv, dr = model._accelerations(F, x[IU], x[IV], x[IR])
-        return np.array([*_kinematics(x), du, dv, dr])[[0, 3, 1, 4, 2, 5]]
+        return np.asarray(model._xdot(x, du, dv, dr), float).ravel()
 
     x = np.zeros(6)
     for _ in range(round(duration / dt)):
@@ -215,11 +215,6 @@ def _reference_run(model: ShipModel, a: np.ndarray, duration: float, dt: float) 
         k4 = f(x + dt * k3)
         x = x + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
     return x
-
-
-def _kinematics(x) -> tuple[float, float, float]:
-    u, v, psi, r = x[IU], x[IV], x[IPSI], x[IR]
-    return u * math.cos(psi) - v * math.sin(psi), u * math.sin(psi) + v * math.cos(psi), r
 
 
 def steady_runs(model: ShipModel, dt: float = 0.1) -> list[dict]:

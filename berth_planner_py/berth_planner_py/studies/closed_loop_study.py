@@ -32,7 +32,7 @@ from ..errors import InputError
 from ..problem import PlannerOptions
 from ..ships.model import ERROR_GROUPS, STATE_NAMES, build_model
 from .feasibility import StudyConfig, random_case
-from .study_runner import progress_bar, run_tasks
+from .study_runner import distribution, progress_bar, run_tasks
 
 #: The kinds of feedback compared: (tracking, replan period [s] at the 3 m scale).
 FEEDBACK = {
@@ -247,20 +247,6 @@ def run_closed_loop_study(
     return report
 
 
-def _stats(values) -> dict:
-    v = np.array([x for x in values if x is not None], float)
-    if v.size == 0:
-        return {"n": 0}
-    return {
-        "n": int(v.size),
-        "min": float(v.min()),
-        "p5": float(np.percentile(v, 5)),
-        "median": float(np.median(v)),
-        "p95": float(np.percentile(v, 95)),
-        "max": float(v.max()),
-    }
-
-
 def _summary(rows: list[dict]) -> dict:
     """Berthed share, contacts, times and costs of one feedback's rows."""
     ratio = [r["time_to_berth"] / r["first_plan_tf"] for r in rows if r["berthed"]]
@@ -270,12 +256,12 @@ def _summary(rows: list[dict]) -> dict:
         "berthed": sum(r["berthed"] for r in rows),
         "berthed_share": sum(r["berthed"] for r in rows) / max(1, len(rows)),
         "hull_contacts": sum(r["contact"] for r in rows),
-        "time_to_berth": _stats(r["time_to_berth"] for r in rows),
-        "time_to_berth_over_first_tf": _stats(ratio),
-        "min_clearance": _stats(r["min_clearance"] for r in rows),
-        "replans": _stats(r["replans"] for r in rows),
-        "solve_time_median": _stats(r["solve_time"]["median"] for r in rows),
-        "solve_time_max": _stats(r["solve_time"]["max"] for r in rows),
+        "time_to_berth": distribution(r["time_to_berth"] for r in rows),
+        "time_to_berth_over_first_tf": distribution(ratio),
+        "min_clearance": distribution(r["min_clearance"] for r in rows),
+        "replans": distribution(r["replans"] for r in rows),
+        "solve_time_median": distribution(r["solve_time"]["median"] for r in rows),
+        "solve_time_max": distribution(r["solve_time"]["max"] for r in rows),
         "cpu_per_simulated_second": sum(r["cpu_time"] for r in rows) / max(sim, 1e-9),
         "outcomes": {o: sum(r["outcome"] == o for r in rows) for o in {r["outcome"] for r in rows}},
         "faults_detected": sum(bool(r["actuator_faults"]) for r in rows),

@@ -193,7 +193,7 @@ def build_report(
         "attempts": attempts,
         "final_share": shares[-1],
         "wall_time": round(wall, 2),
-        "solve_time": _stats(first),
+        "solve_time": distribution(first),
         "cases": cases,
         "feasible_share_after_attempt": shares,
         "paper_share_after_attempt": (
@@ -208,8 +208,8 @@ def build_report(
             "executor": executor,
             "wall": round(wall, 2),
             "cpus": os.cpu_count(),
-            "first_attempt": _stats(first),
-            "all_attempts": _stats(total),
+            "first_attempt": distribution(first),
+            "all_attempts": distribution(total),
             "per_case": [
                 {"case": r["case"], "solve_times": [a["solve_time"] for a in r["attempts"]]}
                 for r in results
@@ -252,12 +252,16 @@ def _explanation(r: dict) -> dict | None:
     }
 
 
-def _stats(t: Iterable[float]) -> dict:
-    a = np.asarray(list(t), float)
+def distribution(values: Iterable[float | None]) -> dict:
+    """n, min, p5, median, p95, max and mean of ``values`` (None entries left out; only
+    ``n`` when none is left)."""
+    a = np.array([v for v in values if v is not None], float)
     if a.size == 0:
         return {"n": 0}
     return {
         "n": int(a.size),
+        "min": float(a.min()),
+        "p5": float(np.percentile(a, 5)),
         "median": float(np.median(a)),
         "p95": float(np.percentile(a, 95)),
         "max": float(a.max()),
