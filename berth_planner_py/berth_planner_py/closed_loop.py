@@ -41,6 +41,11 @@ from .trajectory import Trajectory
 #: Bound [s, wall] of a replan once there is a plan (the planner node's
 #: ``replan_solve_time`` default, which it applies while its ship follows a valid plan).
 REPLAN_SOLVE_TIME = 15.0
+#: Bound on the iterations of each solve of a replan once there is a plan (the planner
+#: node's ``replan_iterations`` default and the closed-loop study's): warm replans
+#: converge in 5-60 iterations; one that does not in 60 needed up to 490 (10-15 s) and
+#: left the ship on an ageing plan meanwhile (docs/studies.md, "Replan bound").
+REPLAN_ITERATIONS = 60
 #: Period [s] of the loop's ticks: odometry read, commands recomputed (3 m model scale).
 TRACK_PERIOD = 0.1
 #: Window [s] of the planner's wind estimate at the 3 m model scale (docs/disturbances.md,

@@ -18,6 +18,7 @@ def _why(s: dict, out) -> str:
         "planner_restarted.log",
         "mock_ship.log",
         "mock_ship_restarted.log",
+        "tracker.log",
     ):
         if (logs / name).exists():
             tails += [f"--- {name}", *(logs / name).read_text().splitlines()[-12:]]

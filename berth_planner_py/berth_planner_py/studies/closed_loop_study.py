@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..closed_loop import run_closed_loop
+from ..closed_loop import REPLAN_ITERATIONS, run_closed_loop
 from ..disturbances import ACTUATOR_FAULTS, Disturbances, from_parameters, sample_errors
 from ..errors import InputError
 from ..problem import PlannerOptions
@@ -69,7 +69,7 @@ class ClosedLoopConfig:
     replan_solve_time: float = 3.0  # [s, wall] bound of every replan after the first plan
     #: bound on the iterations of each solve of those replans: the same runs on any
     #: machine and load (warm replans converge in 5-60 iterations; docs/studies.md)
-    replan_iterations: int = 60
+    replan_iterations: int = REPLAN_ITERATIONS
     n_segments: int = 30  # the planner's N (ship B needs 40: docs/decisions.md)
 
     def __post_init__(self) -> None:

@@ -44,7 +44,7 @@ from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
 from berth_msgs_json import MessageError, Plan, PlanStatus, decode, encode
-from berth_planner_py.closed_loop import CURRENT_WINDOW, WIND_WINDOW
+from berth_planner_py.closed_loop import CURRENT_WINDOW, REPLAN_ITERATIONS, WIND_WINDOW
 from berth_planner_py.disturbances import CurrentEstimator, WindEstimator
 from berth_planner_py.domain import domain_vertices
 from berth_planner_py.errors import InputError
@@ -166,6 +166,14 @@ class PlannerNode(LifecycleNode):
             15.0,
             "wall-time bound of a replan while the ship follows a valid plan, s",
             (0.1, 3600.0),
+        )
+        self.replan_iterations = p(
+            "replan_iterations",
+            REPLAN_ITERATIONS,
+            "bound on the iterations of each solve of a replan while the ship follows a "
+            "valid plan (one that does not converge in it leaves the ship on its plan and "
+            "is retried); 0 = no bound",
+            (0, 10000),
         )
         self.replan_period = p(
             "replan_period",
@@ -642,8 +650,12 @@ class PlannerNode(LifecycleNode):
             # while the ship follows a valid plan a replan gets the shorter budget: a long
             # solve leaves the ship on an old plan in open loop
             budget = float(self.replan_solve_time) if following else None
+            bounded = following and self.replan_iterations > 0
+            iterations = int(self.replan_iterations) if bounded else None
             tracked = self._tracker is not None
-            res = self.planner.plan(req, warm_start=warm, time_budget=budget, tracked=tracked)
+            res = self.planner.plan(
+                req, warm, time_budget=budget, tracked=tracked, iteration_budget=iterations
+            )
         except Exception as exc:  # the node must survive any solver failure
             self.get_logger().error(f"planner raised: {exc!r}")
             res = PlanResult("failed", f"planner error: {exc}", solve_time=time.perf_counter() - t0)
