@@ -374,7 +374,7 @@ class Planner:
         t = np.linspace(0.0, tf, o.n_segments + 1)
         X = np.tile(at_rest, (1, t.size))
         A = np.tile(a[:, None], (1, t.size))
-        checks = self._verify(req, t, X, A, hold=True)
+        checks = self._verify(req, t, X, A, drifts=o.drifts != "never", hold=True)
         status = "feasible" if checks.passed else "infeasible"
         reason = f"holding at the berth: the equilibrium there for {tf:.0f} s (tracked ship)"
         if not checks.passed:
@@ -473,7 +473,10 @@ class Planner:
             rule = first_verified_rule(accept, tr.variables.tf)
         elif o.early_stop and stage.band:
             tf_ref = guess.tf if guess.init.startswith("previous") else math.inf
-            rule = early_stop_rule(accept, tr.variables.tf, guess.warm, tf_bounds[1], tf_ref)
+            rule = early_stop_rule(
+                accept, tr.variables.tf, guess.warm, tf_bounds[1], tf_ref,
+                first_verified=o.warm_stop == "verified", dual_tol=o.early_stop_dual,
+            )  # fmt: skip
         # leave the time the verification after it takes (measured on earlier calls)
         reserve = max(self._finish_costs, default=0.0)
         return self._backend.solve(instance, deadline - reserve, rule)
@@ -487,7 +490,7 @@ class Planner:
         speed_band = replace(o.speed_band, enabled=False) if hold else o.speed_band
         return verify(
             self.model, self.limits, self.port, self.dom, speed_band, o.goal_tolerance,
-            req, t, X, A, o.collision_avoidance, excess, drifts,
+            req, t, X, A, o.collision_avoidance, excess, drifts, o.verify_step,
         )  # fmt: skip
 
     def _finish(
@@ -497,11 +500,12 @@ class Planner:
         X, A, tf = tr.variables.unpack(outcome.x)
         t = np.linspace(0.0, tf, o.n_segments + 1)
         checks = outcome.verified
+        drifts = o.drifts == "always" or (o.drifts == "cold" and not guess.warm)
         if checks is None:
-            checks = self._verify(req, t, X, A, excess, hold=stage.hold)
-        else:  # verified during the solve, without the (reported-only) drifts
+            checks = self._verify(req, t, X, A, excess, drifts, hold=stage.hold)
+        elif drifts:  # verified during the solve, without the (reported-only) drifts
             checks.open_loop_drift, checks.open_loop_drift_lagged = open_loop_drifts(
-                self.model, self.limits, req, t, X, A
+                self.model, self.limits, req, t, X, A, o.verify_step
             )
         g = np.asarray(tr.g_fn(outcome.x, P)).ravel()
         viol = tr.constraints.violations(g, tr.lbg, self._upper_bounds(req, tf, X, excess, stage))
@@ -594,6 +598,13 @@ def plan_status(outcome: SolveOutcome, checks: Checks, worst: str) -> tuple[str,
     kind, ret = outcome.kind, outcome.status
     if checks.passed and kind is SolveKind.CONVERGED:
         return "optimal", "converged; verification passed"
+    if checks.passed and ret == "Stopped_Early_First_Verified":
+        return "feasible", (
+            "stopped early: the first verified iterate no longer than the plan it "
+            "continues; verification passed"
+        )
+    if checks.passed and ret == "Stopped_Early_Stationary":
+        return "feasible", "stopped early: verified iterate, nearly stationary; verification passed"
     if checks.passed and kind is SolveKind.SETTLED:
         return "feasible", (
             "stopped early: verified iterate, objective settled; verification passed"

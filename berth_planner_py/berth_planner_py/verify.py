@@ -40,10 +40,11 @@ BAND_TOL = 2e-3
 DEFECT_TOL = 0.01
 #: Tolerance of the ship-domain recovery check [m] (domain_allowance).
 RECOVERY_TOL = 1e-3
-#: Steps of the re-simulations [s]: exact ramps (knot-aligned; 16x finer than the NLP's RK4
-#: sub-steps: halving it changes the defects by < 1e-7 m), lagged physical actuators (the
-#: 0.1 s actuator lag needs the finer step).
-SIM_DT = 0.1
+#: Step [s] of the re-simulation with the lagged physical actuators (the 0.1 s actuator lag
+#: needs it). The exact-ramp re-simulations take ``PlannerOptions.verify_step`` (default
+#: 0.25 s, knot-aligned, about 6x finer than the NLP's RK4 sub-steps: on the six paper
+#: cases 0.05 s changed the defects by < 2e-6 m and the clearance by < 0.4 mm,
+#: docs/decisions.md "Verification").
 LAG_DT = 0.05
 
 
@@ -134,13 +135,15 @@ def verify(
     collision: bool = True,
     domain_excess: float = 0.0,
     drifts: bool = True,
+    step: float = FINE_DT,
 ) -> Checks:
     """Check a plan (knot times t (N+1,), states X (6, N+1), actuators A (n_act, N+1)).
     ``domain_excess`` [m]: the plan's recovery allowance (a start whose domain reaches past
     the water may keep doing so, less and less, for ``DOMAIN_RECOVERY_TIME``); a domain
     polygon then passes when none of its vertices is farther than the allowance from the
     water. ``drifts``: also the open-loop drifts (:func:`open_loop_drifts`, reported, not
-    pass criteria; NaN when skipped)."""
+    pass criteria; NaN when skipped). ``step`` [s]: of the segment re-simulation (at most
+    FINE_DT)."""
     finite = bool(np.all(np.isfinite(X)) and np.all(np.isfinite(A)) and np.isfinite(t[-1]))
     if not finite:
         return Checks(
@@ -160,9 +163,9 @@ def verify(
     env = req.environment
     # 1. the plan against the simulator, segment by segment: each segment re-integrated
     #    from its knot with a fine step (the multiple-shooting continuity defect)
-    n_k = knot_steps(t, SIM_DT)
+    n_k = knot_steps(t, step)
     ends = np.cumsum(n_k)  # index of each segment's last step in the replay
-    tt, Xs = replay(model, X[:, 0], t, A.T, SIM_DT, env, restarts=X)
+    tt, Xs = replay(model, X[:, 0], t, A.T, step, env, restarts=X)
     max_defect = float(np.max(np.hypot(Xs[ends, IX] - X[IX, 1:], Xs[ends, IY] - X[IY, 1:])))
     # fine grid: every few steps inside each segment and its end, the start (data) skipped
     local = np.arange(1, ends[-1] + 1) - np.repeat(ends - n_k, n_k)  # 1..n_k per segment
@@ -185,7 +188,7 @@ def verify(
             collision,
         )
     drift, drift_lagged = (
-        open_loop_drifts(model, limits, req, t, X, A) if drifts else (np.nan, np.nan)
+        open_loop_drifts(model, limits, req, t, X, A, step) if drifts else (np.nan, np.nan)
     )
     L = model.params["principal"]["L"]
     B = model.params["principal"]["B"]
@@ -239,14 +242,16 @@ def open_loop_drifts(
     t: np.ndarray,
     X: np.ndarray,
     A: np.ndarray,
+    step: float = FINE_DT,
 ) -> tuple[float, float]:
     """Largest distance [m] of the knots from the plan's actuators integrated open loop from
     the start over the whole horizon: with the exact ramps, and with the physical (lagged)
     actuators driven by the lead command. Reported, not pass criteria: the ship's weak yaw
-    stability amplifies tiny differences over minutes."""
+    stability amplifies tiny differences over minutes. ``step`` [s]: of the exact-ramp
+    re-simulation."""
     env = req.environment
-    _, Xf = replay(model, X[:, 0], t, A.T, SIM_DT, env)
-    Xk = Xf[np.concatenate([[0], np.cumsum(knot_steps(t, SIM_DT))])].T
+    _, Xf = replay(model, X[:, 0], t, A.T, step, env)
+    Xk = Xf[np.concatenate([[0], np.cumsum(knot_steps(t, step))])].T
     drift = float(np.max(np.hypot(Xk[IX] - X[IX], Xk[IY] - X[IY])))
     n = max(1, int(np.ceil(t[-1] / LAG_DT)))
     C = plan_command(t, A.T, limits.lag, LAG_DT * np.arange(n))

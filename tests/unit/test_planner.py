@@ -99,17 +99,19 @@ def test_warm_start_replans_from_the_previous_plan(planner, solved):
 def test_an_iteration_budget_bounds_a_warm_replan(planner, solved):
     """``iteration_budget`` (the node's ``replan_iterations``) stops a warm replan whose
     start moved far off the plan after that many iterations, whatever the wall-time bound;
-    the answer is then not a plan the ship may follow, and the call does not throw."""
+    the answer is a plan only if that iterate passes verification, and the call does not
+    throw."""
     req, res = solved
     p = res.trajectory
     s = [np.interp(2.0, p.t, p.state(n)) for n in ("x", "u", "y", "v", "psi", "r")]
     a = [np.interp(2.0, p.t, p.actuator(n)) for n in planner.limits.names]
-    s[2] += 0.6  # 0.6 m to port: the warm start is no longer near a solution
+    s[2] += 1.0  # 1 m to port: the warm start is no longer near a solution
     req2 = planner.request(s, req.wind_speed, req.wind_direction, stamp=2.0, start_actuators=a)
-    bounded = planner.plan(req2, warm_start=res.warm_start, iteration_budget=2)
-    assert bounded.iterations <= 2 and not bounded.ok, bounded.reason
+    bounded = planner.plan(req2, warm_start=res.warm_start, iteration_budget=1)
+    assert bounded.iterations <= 1 and not bounded.ok, bounded.reason
+    assert "Maximum_Iterations_Exceeded" in bounded.reason
     free = planner.plan(req2, warm_start=res.warm_start)
-    assert free.ok and free.iterations > 2, free.reason
+    assert free.ok and free.iterations > 1, free.reason
 
 
 def test_verification_catches_a_broken_plan(planner, solved):

@@ -23,6 +23,18 @@ COLLISION_FORMULATIONS = ("support", "winding")
 #: IPOPT's Hessian of the Lagrangian: L-BFGS (default, measured faster and more robust,
 #: decisions.md "Hessian") or the exact one through CasADi's second-order AD.
 HESSIANS = ("limited-memory", "exact")
+#: When a warm solve (a replan from the planner's own plan) stops early (docs/nlp.md,
+#: "Warm start"): "verified", at its first iterate, from the shifted plan on, that passes
+#: verification and is no longer than the plan it continues (else as "settled"); or
+#: "settled", once the objective settled (the cold solves' rule with a shorter window).
+WARM_STOPS = ("verified", "settled")
+#: Which plans report the open-loop drifts (``verify.open_loop_drifts``: reported, never
+#: judged; ~35 ms a plan): "cold" plans only (a replan from the planner's own plan reports
+#: them as unknown), "always", or "never".
+DRIFT_REPORTS = ("cold", "always", "never")
+#: Longest step [s] of the verification's re-simulation: the spacing of its fine grid
+#: (``verify.FINE_DT``).
+MAX_VERIFY_STEP = 0.25
 
 
 @dataclass(frozen=True)
@@ -94,6 +106,14 @@ class PlannerOptions:
     #: A cold solve not ok after this many iterations goes on through the band-free
     #: problem (docs/nlp.md, "Staged cold solve"); 0 or >= max_iter: one solve.
     cold_stage_iter: int = 300
+    #: A feasible iterate whose scaled dual infeasibility (``solvers.monitor``) is at
+    #: most this goes to the verification without waiting for the objective to settle
+    #: (docs/nlp.md, "Early stop"); 0: the settled test only.
+    early_stop_dual: float = 0.2
+    warm_stop: str = "verified"  # WARM_STOPS
+    drifts: str = "cold"  # DRIFT_REPORTS
+    #: Step [s] of the verification's re-simulation (at most ``verify.FINE_DT``).
+    verify_step: float = 0.25
 
     def validated(self) -> PlannerOptions:
         def bad(name: str, why: str) -> InputError:
@@ -129,6 +149,15 @@ class PlannerOptions:
             )
         if self.hessian not in HESSIANS:
             raise bad("hessian", f"expected one of {', '.join(HESSIANS)}")
+        d = self.early_stop_dual
+        if not (_finite(d) and d >= 0):
+            raise bad("early_stop_dual", "expected a number >= 0 (0: no stationarity test)")
+        if not (_finite(self.verify_step) and 0 < self.verify_step <= MAX_VERIFY_STEP):
+            raise bad("verify_step", f"expected seconds in (0, {MAX_VERIFY_STEP:g}]")
+        if self.warm_stop not in WARM_STOPS:
+            raise bad("warm_stop", f"expected one of {', '.join(WARM_STOPS)}")
+        if self.drifts not in DRIFT_REPORTS:
+            raise bad("drifts", f"expected one of {', '.join(DRIFT_REPORTS)}")
         if self.solver not in SOLVERS:
             raise bad("solver", f"expected one of {', '.join(SOLVERS)}")
         for name in ("max_solve_time", "tf_min", "tf_max", "max_rk4_step"):

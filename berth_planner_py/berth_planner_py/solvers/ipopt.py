@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 
 import casadi as ca
 import numpy as np
@@ -13,13 +14,15 @@ from ..compiled import oracle_library
 from ..problem import PlannerOptions
 from ..transcription import Transcription
 from .base import NlpInstance, SolveKind, SolveOutcome
-from .monitor import EarlyStop, StopMonitor
+from .monitor import EarlyStop, StopMonitor, dual_infeasibility
 
 #: IPOPT's return status (renamed where the monitor stopped it) -> how the solve ended.
 STATUS_KINDS = {
     "Solve_Succeeded": SolveKind.CONVERGED,
     "Solved_To_Acceptable_Level": SolveKind.ACCEPTABLE,
     "Stopped_Early_Objective_Settled": SolveKind.SETTLED,
+    "Stopped_Early_First_Verified": SolveKind.SETTLED,
+    "Stopped_Early_Stationary": SolveKind.SETTLED,
     "Maximum_Wall_Time_Exceeded": SolveKind.LIMIT,
     "Maximum_WallTime_Exceeded": SolveKind.LIMIT,  # IPOPT's own max_wall_time
     "Maximum_Iterations_Exceeded": SolveKind.LIMIT,
@@ -31,18 +34,22 @@ STATUS_KINDS = {
 STOP_STATUS = {
     "deadline": "Maximum_Wall_Time_Exceeded",  # the deadline of the whole plan call
     "settled": "Stopped_Early_Objective_Settled",
+    "verified": "Stopped_Early_First_Verified",  # a warm solve's first verified iterate
+    "stationary": "Stopped_Early_Stationary",  # nearly stationary (dual infeasibility)
     "iterations": "Maximum_Iterations_Exceeded",  # the instance's own iteration limit
 }
 
 
 class _Callback(ca.Callback):
     """IPOPT's iteration callback: asks the current :class:`StopMonitor` (IPOPT then
-    returns ``User_Requested_Stop``)."""
+    returns ``User_Requested_Stop``); ``gradient(x, lam_g)`` is grad_x of the Lagrangian
+    of the current solve (None: the monitor gets no dual infeasibility)."""
 
     def __init__(self, nx: int, ng: int, n_p: int) -> None:
         ca.Callback.__init__(self)
         self._n = {"x": nx, "lam_x": nx, "g": ng, "lam_g": ng, "lam_p": n_p, "f": 1}
         self.monitor = StopMonitor()
+        self.gradient: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
         self.construct("solve_monitor", {})
 
     def get_n_in(self) -> int:
@@ -61,12 +68,23 @@ class _Callback(ca.Callback):
         return ca.Sparsity.dense(self._n.get(ca.nlpsol_out(i), 0), 1)
 
     def eval(self, arg):
-        stop = self.monitor.step(
-            float(arg[1]),
-            lambda: np.asarray(arg[0]).ravel(),
-            lambda: np.asarray(arg[2]).ravel(),
-        )
+        x, lam_x, lam_g = (lambda i=i: np.asarray(arg[i]).ravel() for i in (0, 3, 4))
+        dual = None
+        if self.gradient is not None:
+            grad = self.gradient
+
+            def dual() -> float:
+                return dual_infeasibility(grad(x(), lam_g()), lam_x(), lam_g())
+
+        stop = self.monitor.step(float(arg[1]), x, lambda: np.asarray(arg[2]).ravel(), dual)
         return [1 if stop else 0]
+
+
+#: Bound push and fraction of a warm solve that stops at its first verified iterate
+#: (``PlannerOptions.warm_stop``): with 1e-5 the first 3-5 steps were cut to 0.4-5 % by the
+#: fraction-to-the-boundary rule; with 1e-2 the start is feasible after 3 (docs/decisions.md,
+#: "Warm start").
+WARM_BOUND_PUSH = 1e-2
 
 
 def ipopt_options(options: PlannerOptions, warm: bool) -> dict:
@@ -90,14 +108,16 @@ def ipopt_options(options: PlannerOptions, warm: bool) -> dict:
         "ipopt.limited_memory_aug_solver": "extended",
     }
     if warm:
-        # primal warm start: a small fixed barrier, the guess kept close to its active
-        # bounds; no multipliers (measured: 3x fewer iterations than IPOPT's primal-dual
-        # warm start, docs/decisions.md "Warm start")
+        # primal warm start: a small fixed barrier, no multipliers (measured: 3x fewer
+        # iterations than IPOPT's primal-dual warm start, docs/decisions.md "Warm start");
+        # the guess pushed off its active bounds by WARM_BOUND_PUSH, or kept close to them
+        # when the solve runs until the objective settled
+        push = WARM_BOUND_PUSH if options.warm_stop == "verified" else 1e-5
         return opts | {
             "ipopt.mu_strategy": "monotone",
             "ipopt.mu_init": 1e-4,
-            "ipopt.bound_push": 1e-5,
-            "ipopt.bound_frac": 1e-5,
+            "ipopt.bound_push": push,
+            "ipopt.bound_frac": push,
         }
     opts["ipopt.mu_init"] = 1e-2
     if options.hessian == "limited-memory":
@@ -144,6 +164,13 @@ class IpoptBackend:
         solver = self._solver(instance.warm)
         monitor = StopMonitor(deadline, early_stop, instance.lbg, instance.ubg, instance.max_iter)
         self._callback.monitor = monitor
+        lagrangian = solver.get_function("nlp_grad")  # (x, p, lam_f, lam_g) -> grad_x at 2
+        p = instance.p
+
+        def gradient(x: np.ndarray, lam_g: np.ndarray) -> np.ndarray:
+            return np.asarray(lagrangian(x, p, 1.0, lam_g)[2]).ravel()
+
+        self._callback.gradient = gradient
         t0 = time.perf_counter()
         sol = solver(
             x0=instance.x0,

@@ -2,8 +2,10 @@
 (docs/nlp.md, "Early stop").
 
 Minimum-time solves spend most of their iterations creeping the last few per cent of tf.
-Once the constraints hold, the objective has settled and tf is below its cap, the iterate
-is handed to a verifier; the solve stops when it passes.
+Once the constraints hold and tf is below its cap, an iterate that is nearly stationary
+(scaled dual infeasibility, :func:`dual_infeasibility`) or whose objective has settled is
+handed to a verifier; the solve stops when it passes. A warm solve may also stop at its
+first verified iterate that is no longer than the plan it continues.
 """
 
 from __future__ import annotations
@@ -24,6 +26,13 @@ EARLY_STOP_WARM = (5, 1e-3, 3)
 EARLY_STOP_VIOLATION = 1e-3
 #: Iterations between two verifications.
 EARLY_STOP_SPACING = 5
+#: Scaled dual infeasibility (:func:`dual_infeasibility`) below which an iterate counts as
+#: nearly stationary. On the six paper cases (cold) the verified iterates of the plateau
+#: after feasibility is restored (tf still 40-50 % above its optimum) had 0.67-7000, those
+#: within 0.1 % of the optimum 0.003-0.13 (docs/decisions.md, "Early stop").
+EARLY_STOP_DUAL = 0.2
+#: IPOPT's scaling of the dual infeasibility (Waechter and Biegler 2006, eq. 5: s_max).
+DUAL_SCALE_MAX = 100.0
 
 
 @dataclass(frozen=True)
@@ -40,15 +49,48 @@ class EarlyStop:
     min_iter: int
     tf_cap: float
     viol: float = EARLY_STOP_VIOLATION
+    #: Try every feasible iterate within the caps, settled or not, from iteration 0 (the
+    #: initial guess) on, every ``spacing`` iterations.
+    first_verified: bool = False
+    spacing: int = EARLY_STOP_SPACING
+    #: A feasible iterate whose scaled dual infeasibility is at most this is tried
+    #: (0: never; backends without multipliers never ask).
+    dual_tol: float = EARLY_STOP_DUAL
 
 
-def early_stop_rule(accept, tf_of, warm: bool, tf_max: float, tf_ref: float) -> EarlyStop:
+def early_stop_rule(
+    accept,
+    tf_of,
+    warm: bool,
+    tf_max: float,
+    tf_ref: float,
+    first_verified: bool = False,
+    dual_tol: float = EARLY_STOP_DUAL,
+) -> EarlyStop:
     """The rule for a cold or ``warm`` solve: tf capped at 98 % of its upper bound
     ``tf_max`` [s] and, for a warm start, 5 % above ``tf_ref`` (the previous plan's
-    remaining time; ``math.inf`` otherwise)."""
+    remaining time; ``math.inf`` otherwise). ``first_verified`` (warm only): also stop at
+    the first iterate within those caps that passes, tried at every iteration from the
+    shifted plan on: a real-time iteration that the verification guards (docs/nlp.md,
+    "Warm start"). ``dual_tol``: the stationarity test's threshold (0: none)."""
     window, tol, min_iter = EARLY_STOP_WARM if warm else EARLY_STOP_COLD
     cap = min(0.98 * tf_max, 1.05 * tf_ref)
-    return EarlyStop(accept, tf_of, window, tol, min_iter, cap)
+    quick = warm and first_verified
+    spacing = 1 if quick else EARLY_STOP_SPACING
+    return EarlyStop(
+        accept, tf_of, window, tol, min_iter, cap,
+        first_verified=quick, spacing=spacing, dual_tol=dual_tol,
+    )  # fmt: skip
+
+
+def dual_infeasibility(grad_lagrangian: np.ndarray, lam_x: np.ndarray, lam_g: np.ndarray) -> float:
+    """Scaled dual infeasibility of an iterate as IPOPT measures it: the largest entry of
+    grad_x(f + lam_g' g) + lam_x, over max(1, mean |multiplier| / DUAL_SCALE_MAX)
+    (CasADi's sign convention: lam_x are the bound multipliers)."""
+    lam = np.concatenate([np.ravel(lam_x), np.ravel(lam_g)])
+    scale = max(DUAL_SCALE_MAX, float(np.abs(lam).sum()) / max(lam.size, 1)) / DUAL_SCALE_MAX
+    r = np.ravel(grad_lagrangian) + np.ravel(lam_x)
+    return float(np.max(np.abs(r))) / scale
 
 
 def first_verified_rule(accept, tf_of) -> EarlyStop:
@@ -56,13 +98,19 @@ def first_verified_rule(accept, tf_of) -> EarlyStop:
     iterations once the constraints hold), whatever the objective does: for a
     station-keeping plan, whose objective (the rate regulariser, tf being fixed) says
     nothing about the plan's use."""
-    return EarlyStop(accept, tf_of, window=1, tol=math.inf, min_iter=1, tf_cap=math.inf)
+    return EarlyStop(accept, tf_of, window=1, tol=math.inf, min_iter=1, tf_cap=math.inf, dual_tol=0)
+
+
+#: How a solve stopped early on a verified iterate (``StopMonitor.reason``).
+EARLY_REASONS = ("settled", "verified", "stationary")
 
 
 class StopMonitor:
     """Decides, at each iteration, whether a solve stops: ``reason`` becomes "deadline",
-    "iterations" (after ``max_iter`` iterations; None: the backend's own limit only) or
-    "settled"; ``verified`` is the last (x, accept(x)) tried."""
+    "iterations" (after ``max_iter`` iterations; None: the backend's own limit only),
+    or one of EARLY_REASONS (objective settled, a first verified iterate under
+    ``EarlyStop.first_verified``, nearly stationary); ``verified`` is the last
+    (x, accept(x)) tried."""
 
     def __init__(
         self,
@@ -80,9 +128,16 @@ class StopMonitor:
         self._tried = -math.inf
         self._steps = 0
 
-    def step(self, f: float, x: Callable[[], np.ndarray], g: Callable[[], np.ndarray]) -> bool:
+    def step(
+        self,
+        f: float,
+        x: Callable[[], np.ndarray],
+        g: Callable[[], np.ndarray],
+        dual: Callable[[], float] | None = None,
+    ) -> bool:
         """True: stop now. ``f`` the objective of this iterate; ``x()``, ``g()`` its
-        variables and constraint values (called only when needed)."""
+        variables and constraint values, ``dual()`` its scaled dual infeasibility (None:
+        the backend has no multipliers); each called only when needed."""
         if time.perf_counter() > self.deadline:
             self.reason = "deadline"
             return True
@@ -95,28 +150,40 @@ class StopMonitor:
             return False
         self._f.append(f)
         k = len(self._f) - 1
-        if (
-            k < max(rule.min_iter, rule.window)
-            or k - self._tried < EARLY_STOP_SPACING
-            or self._f[k - rule.window] - f > rule.tol * abs(f)
-        ):
+        if k - self._tried < rule.spacing:
+            return False
+        settled = k >= max(rule.min_iter, rule.window) and (
+            self._f[k - rule.window] - f <= rule.tol * abs(f)
+        )
+        stationary_test = dual is not None and rule.dual_tol > 0
+        if not (settled or stationary_test or rule.first_verified):
             return False
         xk = x()
-        if rule.tf_of(xk) > rule.tf_cap:
+        tf = rule.tf_of(xk)
+        if tf > rule.tf_cap:
             return False
         gk = g()
         if max(np.max(gk - self.ubg), np.max(self.lbg - gk)) > rule.viol:
+            return False
+        if settled:
+            how = "settled"
+        elif rule.first_verified:
+            how = "verified"
+        elif stationary_test and dual() <= rule.dual_tol:
+            how = "stationary"
+        else:
             return False
         self._tried = k
         result = rule.accept(xk)
         self.verified = (xk.copy(), result)
         if result.passed:
-            self.reason = "settled"
+            self.reason = how
             return True
         return False
 
     def verified_for(self, x: np.ndarray) -> Any:
-        """accept's result for ``x`` when the solve stopped on it as settled, else None."""
-        if self.reason == "settled" and self.verified and np.array_equal(self.verified[0], x):
+        """accept's result for ``x`` when the solve stopped early on it, else None."""
+        early = self.reason in EARLY_REASONS
+        if early and self.verified and np.array_equal(self.verified[0], x):
             return self.verified[1]
         return None

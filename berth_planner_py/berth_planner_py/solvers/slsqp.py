@@ -105,6 +105,7 @@ class SlsqpBackend:
             status, kind = {
                 "deadline": ("Maximum_Wall_Time_Exceeded", SolveKind.LIMIT),
                 "iterations": ("Maximum_Iterations_Exceeded", SolveKind.LIMIT),
+                "verified": ("Stopped_Early_First_Verified", SolveKind.SETTLED),
             }.get(monitor.reason, ("Stopped_Early_Objective_Settled", SolveKind.SETTLED))
             x = np.asarray(last["x"], float)
             wall = time.perf_counter() - t0
