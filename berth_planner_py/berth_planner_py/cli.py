@@ -491,7 +491,7 @@ def cmd_keygen(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    from .problem import PlannerOptions
+    from .problem import PlannerOptions, settings_options
     from .studies.bench import run_bench
 
     try:
@@ -505,25 +505,57 @@ def cmd_bench(args) -> int:
         raise InputError("cases", "expected case numbers like 1,6") from None
     if not set(cases) | set(bcases) <= set(range(1, 7)) or not set(bcases) <= set(cases):
         raise InputError("baseline_cases", "expected paper cases 1-6, a subset of --cases")
+    names = tuple(v.strip() for v in args.settings.split(",") if v.strip())
+    for name in names:
+        settings_options(name)  # an unknown name: exit 2 naming --settings
+    if not names:
+        raise InputError("settings", "expected names like baseline,default")
+    if args.study < 0 or args.warm_draws < 0:
+        raise InputError("study", "expected counts >= 0 (--study, --warm-draws)")
     doc = run_bench(
         args.ship,
         cases=cases,
         scaling=scaling,
+        settings=names,
+        warm_draws=args.warm_draws,
+        study_n=args.study,
+        study_seed=args.study_seed,
         baseline_cases=bcases,
         baseline_cap=args.baseline_cap,
         hessian=args.hessian or PlannerOptions.hessian,
         exact_reference=not args.no_exact_reference,
     )
     _write_json(args.out, doc)
-    c, w = doc["planner"]["cold"], doc["planner"]["warm"]
-    print(f"{'':7} {'n':>3} {'success':>8} {'median':>8} {'p95':>8} {'max':>8}")
-    rows = [("cold", c), ("warm", w)]
+    head = f"{'':17} {'n':>3} {'success':>8} {'median':>8} {'p95':>8} {'max':>8} {'it':>5}"
+    print(head + f" {'ms/it':>6} {'verify':>7}")
+    for name, per in doc["per_settings"].items():
+        for kind in ("cold", "warm"):
+            s = per["summary"][kind]
+            it = s["iterations"].get("median", float("nan"))
+            per_it = 1e3 * s["time_per_iteration"].get("median", float("nan"))
+            ver = 1e3 * s["verification_time"].get("median", float("nan"))
+            print(
+                f"{name + ' ' + kind:17} {s['n']:3d} {s['success']:8.2f} {s['median']:8.3f} "
+                f"{s['p95']:8.3f} {s['max']:8.3f} {it:5.0f} {per_it:6.1f} {ver:5.1f}ms"
+            )
+        if "cold_tf_vs_first_max_abs_percent" in per["summary"]:
+            d = per["summary"]["cold_tf_vs_first_max_abs_percent"]
+            print(f"{'':17} cold tf within {d:.2f} % of {names[0]}'s")
+        if "study" in per:
+            st = per["study"]
+            f = st["first_attempt"]
+            print(
+                f"{'':17} study: {st['feasible_share_after_attempt'][0]:.1f} % first "
+                f"attempt; first-attempt median {f['median']:.2f} s, p95 {f['p95']:.2f} s, "
+                f"max {f['max']:.2f} s"
+            )
+    rows = []
     if "cold_exact_hessian" in doc["planner"]:
         rows.append(("exact-H", doc["planner"]["cold_exact_hessian"]))
     rows += [(k, v) for k, v in doc["baselines"].items()]
     for name, s in rows:
         print(
-            f"{name:7} {s['n']:3d} {s['success']:8.2f} {s['median']:8.2f} {s['p95']:8.2f} "
+            f"{name:17} {s['n']:3d} {s['success']:8.2f} {s['median']:8.2f} {s['p95']:8.2f} "
             f"{s['max']:8.2f}"
         )
     for r in doc["scaling"]:
@@ -593,6 +625,7 @@ def cmd_feasibility(args) -> int:
         starts=args.starts,
         saturation_profile=args.saturation_profile,
         horizon=args.horizon,
+        settings=args.settings,
     )
     cfg.options()  # a bad horizon, and below a bad profile: exit 2 before any worker starts
     load_ship(cfg.ship, cfg.saturation_profile)
@@ -901,6 +934,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--saturation-profile", help="actuator envelope: paper (default), full, or another"
     )
     p.add_argument("--horizon", type=float, help="longest plan [s] (default: the planner's)")
+    p.add_argument(
+        "--settings",
+        default="default",
+        help="solver settings: default, or baseline (before the speed work; docs/studies.md)",
+    )
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_feasibility)
 
@@ -1014,7 +1052,17 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("bench", help="planner timings (cold, warm, against N)")
     p.add_argument("--ship", default="A")
-    p.add_argument("--scaling", default="25,50", help="N values, e.g. 25,50,100,200")
+    p.add_argument("--scaling", default="25,50,100,200", help="N values, e.g. 25,50")
+    p.add_argument(
+        "--settings",
+        default="baseline,default,fast_replan",
+        help="solver settings to compare, the first the tf reference (docs/studies.md)",
+    )
+    p.add_argument("--warm-draws", type=int, default=3, help="warm replans per case")
+    p.add_argument(
+        "--study", type=int, default=200, help="feasibility cases per settings (0: none)"
+    )
+    p.add_argument("--study-seed", type=int, default=2026)
     p.add_argument("--cases", default="1,2,3,4,5,6", help="paper cases to time")
     p.add_argument(
         "--baseline-cases",

@@ -481,6 +481,18 @@ class Planner:
         reserve = max(self._finish_costs, default=0.0)
         return self._backend.solve(instance, deadline - reserve, rule)
 
+    def verify(self, req: PlanRequest, trajectory: Trajectory) -> Checks:
+        """The verification of a plan of this ship for ``req`` as this planner runs it
+        (without the reported-only drifts and recovery allowances); a scaled ship's plan
+        is verified as its reference copy (docs/scaling.md)."""
+        if self._reference is not None:
+            sim = self._similar
+            t = sim.time(trajectory.t, up=False)
+            X, A = sim.states(trajectory.X, up=False), sim.actuators(trajectory.A, up=False)
+            checks = self._reference._verify(sim.request(req, up=False), t, X, A, drifts=False)
+            return sim.checks(checks, up=True)
+        return self._verify(req, trajectory.t, trajectory.X, trajectory.A, drifts=False)
+
     def _verify(
         self, req, t, X, A, excess: float = 0.0, drifts: bool = True, hold: bool = False
     ) -> Checks:
@@ -507,7 +519,7 @@ class Planner:
             checks.open_loop_drift, checks.open_loop_drift_lagged = open_loop_drifts(
                 self.model, self.limits, req, t, X, A, o.verify_step
             )
-        g = np.asarray(tr.g_fn(outcome.x, P)).ravel()
+        g = self._backend.constraint_values(outcome.x, P)
         viol = tr.constraints.violations(g, tr.lbg, self._upper_bounds(req, tf, X, excess, stage))
         worst = max(viol, key=viol.get)
         status, reason = plan_status(outcome, checks, f"{worst} ({viol[worst]:.3g})")
@@ -599,10 +611,7 @@ def plan_status(outcome: SolveOutcome, checks: Checks, worst: str) -> tuple[str,
     if checks.passed and kind is SolveKind.CONVERGED:
         return "optimal", "converged; verification passed"
     if checks.passed and ret == "Stopped_Early_First_Verified":
-        return "feasible", (
-            "stopped early: the first verified iterate no longer than the plan it "
-            "continues; verification passed"
-        )
+        return "feasible", "stopped early: the replan's first verified iterate; verification passed"
     if checks.passed and ret == "Stopped_Early_Stationary":
         return "feasible", "stopped early: verified iterate, nearly stationary; verification passed"
     if checks.passed and kind is SolveKind.SETTLED:

@@ -17,9 +17,12 @@ from .actuators import ActuatorLimits, lag_rate
 from .compiled import compiled_functions
 from .ships.model import ERROR_GROUPS, N_DISTURBANCE, N_ENVIRONMENT, ShipModel, environment
 
-#: Steps per integrator call: a run is cut into calls of the largest size; the remainder
-#: goes to the smallest size that holds it (the extra steps are computed and dropped).
+#: Steps per integrator call: a run is cut into calls of the largest size that fits, except
+#: that a remainder goes to the next larger size (the extra steps computed and dropped)
+#: when that wastes at most PAD_WASTE of it (a 780-step replay: 512 + 64 x 4 + 8 + 2 x 2
+#: steps in 8 calls instead of 2 x 512).
 CHUNKS = (1, 2, 8, 64, 512)
+PAD_WASTE = 0.25
 
 
 @dataclass
@@ -123,6 +126,8 @@ def _run(model: ShipModel, kind: str, z0: np.ndarray, per_step: list[np.ndarray]
     while k < n:
         m = min(CHUNKS[-1], n - k)
         K = next(c for c in CHUNKS if c >= m)
+        if K > (1.0 + PAD_WASTE) * m:
+            K = m = max(c for c in CHUNKS if c <= m)
         args = [a[:, k : k + m] for a in per_step]
         if K > m:  # pad by repeating the last step; the extra columns are dropped
             args = [np.hstack([a, np.repeat(a[:, -1:], K - m, axis=1)]) for a in args]

@@ -37,12 +37,11 @@ from .ships.model import IPSI, IR, IU, IV, IX, IY, N_ENVIRONMENT, ShipModel
 #: Weight of the actuator-rate regulariser of the minimum-time objective (docs/nlp.md,
 #: "Objective").
 W_RATE = 1e-2
-#: How the segment function is mapped over the segments (2 cores): in threads, by the
-#: virtual machine and by the generated C code alike (POSIX threads; the Jacobian of the
-#: segments is a threaded map too: 7.1 -> 4.2 ms per Jacobian on this machine,
-#: docs/decisions.md "Evaluation back-end").
+#: How the segment function is mapped over the segments with ``PlannerOptions.threads``
+#: > 1: in threads, by the virtual machine and by the generated C code alike (POSIX
+#: threads; the Jacobian of the segments is a threaded map too: 7.1 -> 4.2 ms per Jacobian
+#: with 2 threads on this machine, docs/decisions.md "Evaluation back-end").
 MAP_MODE = "thread"
-MAP_THREADS = 2
 
 
 def stage_function(model: ShipModel, M: int, expand: bool = True) -> ca.Function:
@@ -112,7 +111,7 @@ class Transcription:
         X, A, tf = self.variables.symbolic(V)
         goal, env, normals, offsets = self.params.symbolic(P)
         F = stage_function(model, M, expand=not self.compiled)
-        Fm = F.map(N, MAP_MODE, MAP_THREADS)
+        Fm = F.map(N, MAP_MODE, options.threads) if options.threads > 1 else F.map(N)
         h = tf / N
         Xend, Xsub = Fm(X[:, :N], A[:, :N], A[:, 1:], h, env)
         rows: dict[str, ca.MX] = {}

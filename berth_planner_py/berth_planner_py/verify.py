@@ -29,12 +29,13 @@ from .problem import (
     domain_allowance,
     turns_round,
 )
+from .problem.options import MAX_VERIFY_STEP
 from .ships.model import IU, IX, IY, ShipModel
 from .simulate import knot_steps, replay, simulate
 
-#: Largest spacing of the checks' fine time grid [s] and the tolerance of the band check
-#: [m/s].
-FINE_DT = 0.25
+#: Largest spacing of the checks' fine time grid [s] (also the longest ``verify_step``) and
+#: the tolerance of the band check [m/s].
+FINE_DT = MAX_VERIFY_STEP
 BAND_TOL = 2e-3
 #: A plan passes when each re-simulated segment ends within this of the next knot [m].
 DEFECT_TOL = 0.01

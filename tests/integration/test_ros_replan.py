@@ -26,6 +26,8 @@ from berth_planner_py.signing import load_signer, write_key_pair
 CLOSE_START = [14.0, 0.2, -2.0, 0.0, 3.14159, 0.0]  # ~17 m from the default goal
 N_SEGMENTS = 20
 SOLVE_TIMEOUT = 90.0
+#: How much longer [s] than the running solve a busy 'replan' call may wait for its answer.
+BUSY_SLACK = 3.0
 
 
 @pytest.fixture(scope="module")
@@ -223,8 +225,11 @@ def test_a_replan_storm_gets_every_call_answered_at_once(graph):
     busy = [k for k, s in enumerate(statuses) if "busy" in s.reason]
     assert solves and busy, [s.reason for s in statuses]
     assert all(statuses[k].status == "rejected" for k in busy)
-    # a busy call waits for nothing but the one solve that was running when it arrived
-    assert max(answered[k] - sent[k] for k in busy) < max(solves) + 1.0
+    # a busy call waits for nothing but the one replan that was running when it arrived:
+    # its solve and the work around it (prediction, messages, DDS) that holds the
+    # interpreter, up to 1.8 s in the full suite next to a 0.11 s solve; queued behind
+    # every solve, calls waited over 60 s
+    assert max(answered[k] - sent[k] for k in busy) < max(solves) + BUSY_SLACK
     assert graph.procs["planner"].alive()
 
 

@@ -29,6 +29,9 @@ from berth_planner_py.cli import main
     (["demo", "--no-ros", "--study-case", "2026:1", "--gusts", "0.2"], "study_case"),
     (["deadlines", "--budgets", "0.1,0"], "budgets"),
     (["deadlines", "--budgets", "fast"], "budgets"),
+    (["bench", "--settings", "baseline,fastest"], "settings"),
+    (["bench", "--study", "-1"], "study"),
+    (["feasibility", "--n", "2", "--settings", "fastest"], "settings"),
 ])  # fmt: skip
 def test_bad_option_exits_2_naming_the_field(tmp_path, capsys, args, field):
     code = main([*args, "--out", str(tmp_path / "out.json")])

@@ -53,6 +53,7 @@ def test_plan_is_valid_and_decodes(solved):
 
 def test_plan_satisfies_constraints_independently(planner, solved):
     req, res = solved
+    assert planner.verify(req, res.trajectory).passed  # the planner's check, once more
     t, X, A = arrays(res.trajectory, planner.limits.names)
     lim = planner.limits
     # actuator bounds and slew rates
@@ -92,8 +93,13 @@ def test_warm_start_replans_from_the_previous_plan(planner, solved):
     assert r2.trajectory.solver.init.startswith("previous") and r2.stats["warm"] is True
     assert r2.trajectory.problem["start"]["x"] == pytest.approx(s[0])
     assert r2.warm_start is not None and r2.warm_start.stamp == 2.0
+    # drifts = "cold" (default): the cold plan reports its open-loop drifts, the replan not
+    assert res.trajectory.checks["open_loop_drift"] >= 0.0
+    assert math.isnan(r2.trajectory.checks["open_loop_drift"])
     # the planner keeps no solution of its own: without a warm start it starts cold
-    assert planner.plan(req2).trajectory.solver.init in ("linear", "route")
+    cold = planner.plan(req2)
+    assert cold.trajectory.solver.init in ("linear", "route")
+    assert cold.trajectory.checks["open_loop_drift"] >= 0.0
 
 
 def test_an_iteration_budget_bounds_a_warm_replan(planner, solved):
@@ -201,6 +207,17 @@ def test_bad_options_name_the_field():
     for aspect in (0.5, float("nan"), 11.0, "3"):
         with pytest.raises(InputError, match=r"options\.corridor_aspect"):
             PlannerOptions(corridor_aspect=aspect).validated()
+    bad = {
+        "early_stop_dual": (-0.1, float("inf")),
+        "verify_step": (0.0, 0.5),
+        "threads": (0, 2.0, True),
+        "warm_stop": ("first",),
+        "drifts": ("sometimes",),
+    }
+    for name, values in bad.items():
+        for v in values:
+            with pytest.raises(InputError, match=rf"options\.{name}"):
+                PlannerOptions(**{name: v}).validated()
 
 
 def test_band_allowance_recovers_linearly_to_the_margin():

@@ -127,6 +127,11 @@ def test_scaled_plan_is_the_model_plan_scaled_up():
     np.testing.assert_allclose(revs_up(full.model.params, tf.A, 1.0 / lam), tm.A, atol=0.02)
     assert tf.checks["min_clearance"] == pytest.approx(lam * tm.checks["min_clearance"], rel=0.02)
     assert res_f.checks.passed and res_f.warm_start is not None
+    # the full-scale plan verified again through the planner: at its reference scale
+    req_f = full.request(state_up(start, lam), wind_speed * math.sqrt(lam), math.radians(wind_deg))
+    again_checked = full.verify(req_f, tf)
+    assert again_checked.passed and again_checked.length_unit == pytest.approx(lam)
+    assert again_checked.min_clearance == pytest.approx(tf.checks["min_clearance"], rel=0.02)
     problem = to_message(tf).problem  # the message validates
     assert problem["froude_scale"]["ratio"] == pytest.approx(lam)
     assert problem["ship"]["name"] == "A_full" and problem["ship"]["L"] == pytest.approx(

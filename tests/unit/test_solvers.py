@@ -99,6 +99,59 @@ def test_early_stop_verifies_only_a_settled_feasible_iterate():
     assert m.verified_for(x).passed and m.verified_for(x + 1.0) is None
 
 
+def test_a_nearly_stationary_feasible_iterate_is_verified_before_the_objective_settles():
+    """The stationarity test (docs/nlp.md, "Early stop"): while the objective still falls,
+    an iterate is verified only when its scaled dual infeasibility is at most the
+    threshold; 0 turns the test off."""
+    tried = []
+
+    def accept(x):
+        tried.append(x.copy())
+        return SimpleNamespace(passed=True)
+
+    lbg, ubg = np.zeros(1), np.zeros(1)
+    x = np.array([0.5])
+
+    def run(dual_tol: float, duals: list[float]) -> tuple[list[bool], StopMonitor]:
+        rule = early_stop_rule(
+            accept, lambda v: 100 * v[-1], False, 300, math.inf, dual_tol=dual_tol
+        )
+        m = StopMonitor(math.inf, rule, lbg, ubg)
+        stops = [
+            m.step(10.0 - k, lambda: x, lambda: np.zeros(1), lambda d=d: d)
+            for k, d in enumerate(duals)
+        ]
+        return stops, m
+
+    stops, m = run(0.2, [50.0, 3.0, 0.7, 0.15])
+    assert stops == [False, False, False, True] and m.reason == "stationary" and len(tried) == 1
+    tried.clear()
+    stops, m = run(0.0, [50.0, 3.0, 0.7, 0.15])
+    assert not any(stops) and not tried and m.reason == ""
+
+
+def test_a_warm_solve_in_verified_mode_stops_at_its_first_feasible_verified_iterate():
+    """``warm_stop = "verified"``: from iteration 0 on, every feasible iterate within the
+    tf caps is verified, the first that passes ends the solve ("verified"); one longer
+    than 1.05 x the previous plan's remaining time is not tried."""
+    tried = []
+
+    def accept(x):
+        tried.append(float(x[-1]))
+        return SimpleNamespace(passed=len(tried) >= 2)
+
+    rule = early_stop_rule(accept, lambda v: 100 * v[-1], True, 300, 90.0, first_verified=True)
+    m = StopMonitor(math.inf, rule, np.zeros(1), np.zeros(1))
+    iterates = [(0.9, 0.5), (0.99, 0.0), (0.9, 0.0), (0.91, 0.0)]  # (tf / 100 s, g)
+    stops = [
+        m.step(10.0 - k, lambda v=v: np.array([v]), lambda g=g: np.array([g]))
+        for k, (v, g) in enumerate(iterates)
+    ]
+    # 0: infeasible; 1: tf 99 s > 94.5 s; 2: tried, fails; 3: tried, passes
+    assert stops == [False, False, False, True] and tried == [0.9, 0.91]
+    assert m.reason == "verified" and m.verified_for(np.array([0.91])).passed
+
+
 def test_ipopt_statuses_map_to_kinds():
     assert STATUS_KINDS["Solve_Succeeded"] is SolveKind.CONVERGED
     assert STATUS_KINDS["Maximum_WallTime_Exceeded"] is SolveKind.LIMIT

@@ -26,10 +26,12 @@ from .options import (
     COLLISION_FORMULATIONS,
     HESSIANS,
     OBJECTIVES,
+    SETTINGS,
     SOLVERS,
     GoalTolerance,
     PlannerOptions,
     SpeedBand,
+    settings_options,
 )
 from .request import (
     PORT_SIZE_RANGE,
@@ -55,6 +57,7 @@ __all__ = [
     "HESSIANS",
     "OBJECTIVES",
     "PORT_SIZE_RANGE",
+    "SETTINGS",
     "SOLVERS",
     "START_SPEED_RANGE",
     "ConstraintLayout",
@@ -74,6 +77,7 @@ __all__ = [
     "constraint_upper_bounds",
     "default_actuators",
     "domain_allowance",
+    "settings_options",
     "start_actuators",
     "start_domain_excess",
     "turns_round",

@@ -25,15 +25,16 @@ COLLISION_FORMULATIONS = ("support", "winding")
 HESSIANS = ("limited-memory", "exact")
 #: When a warm solve (a replan from the planner's own plan) stops early (docs/nlp.md,
 #: "Warm start"): "verified", at its first iterate, from the shifted plan on, that passes
-#: verification and is no longer than the plan it continues (else as "settled"); or
-#: "settled", once the objective settled (the cold solves' rule with a shorter window).
+#: verification within the early stop's tf caps, settled or not; or "settled", once the
+#: objective settled or the iterate is nearly stationary (the cold solves' tests, with a
+#: shorter window).
 WARM_STOPS = ("verified", "settled")
 #: Which plans report the open-loop drifts (``verify.open_loop_drifts``: reported, never
 #: judged; ~35 ms a plan): "cold" plans only (a replan from the planner's own plan reports
 #: them as unknown), "always", or "never".
 DRIFT_REPORTS = ("cold", "always", "never")
-#: Longest step [s] of the verification's re-simulation: the spacing of its fine grid
-#: (``verify.FINE_DT``).
+#: Longest step [s] of the verification's re-simulation: the largest spacing of its fine
+#: grid (``verify.FINE_DT`` is this value).
 MAX_VERIFY_STEP = 0.25
 
 
@@ -110,10 +111,12 @@ class PlannerOptions:
     #: most this goes to the verification without waiting for the objective to settle
     #: (docs/nlp.md, "Early stop"); 0: the settled test only.
     early_stop_dual: float = 0.2
-    warm_stop: str = "verified"  # WARM_STOPS
+    warm_stop: str = "settled"  # WARM_STOPS
     drifts: str = "cold"  # DRIFT_REPORTS
     #: Step [s] of the verification's re-simulation (at most ``verify.FINE_DT``).
     verify_step: float = 0.25
+    #: Threads that evaluate the segments (and their Jacobian) in parallel; 1: serially.
+    threads: int = 2
 
     def validated(self) -> PlannerOptions:
         def bad(name: str, why: str) -> InputError:
@@ -154,6 +157,9 @@ class PlannerOptions:
             raise bad("early_stop_dual", "expected a number >= 0 (0: no stationarity test)")
         if not (_finite(self.verify_step) and 0 < self.verify_step <= MAX_VERIFY_STEP):
             raise bad("verify_step", f"expected seconds in (0, {MAX_VERIFY_STEP:g}]")
+        th = self.threads
+        if isinstance(th, bool) or not isinstance(th, int) or not 1 <= th <= 64:
+            raise bad("threads", "expected an integer in [1, 64]")
         if self.warm_stop not in WARM_STOPS:
             raise bad("warm_stop", f"expected one of {', '.join(WARM_STOPS)}")
         if self.drifts not in DRIFT_REPORTS:
@@ -182,6 +188,31 @@ class PlannerOptions:
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+
+#: Named sets of solver settings (fields of PlannerOptions) that ``bench`` and the
+#: feasibility study compare: "default" is PlannerOptions' own; "baseline" the settings
+#: before the solver-speed work (docs/decisions.md, "Benchmark"): early stop on a
+#: settled objective only, verification at 0.1 s with the drifts for every plan,
+#: segments serially; "fast_replan" the defaults with warm solves stopped at their first
+#: verified iterate.
+SETTINGS = {
+    "default": {},
+    "baseline": {
+        "early_stop_dual": 0.0,
+        "verify_step": 0.1,
+        "drifts": "always",
+        "threads": 1,
+    },
+    "fast_replan": {"warm_stop": "verified"},
+}
+
+
+def settings_options(name: str, **kw) -> PlannerOptions:
+    """PlannerOptions(**kw) with the named SETTINGS (InputError naming ``settings``)."""
+    if name not in SETTINGS:
+        raise InputError("settings", f"expected one of {', '.join(SETTINGS)}")
+    return PlannerOptions(**{**SETTINGS[name], **kw}).validated()
 
 
 def _finite(v) -> bool:

@@ -71,3 +71,6 @@ class Backend(Protocol):
         self, instance: NlpInstance, deadline: float, early_stop: EarlyStop | None = None
     ) -> SolveOutcome:
         """Solve until converged, stopped early, or ``time.perf_counter()`` > deadline."""
+
+    def constraint_values(self, x: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """The NLP's constraint rows g(x, p), as fast as the backend can evaluate them."""

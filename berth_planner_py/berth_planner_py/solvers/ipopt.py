@@ -112,13 +112,20 @@ def ipopt_options(options: PlannerOptions, warm: bool) -> dict:
         # iterations than IPOPT's primal-dual warm start, docs/decisions.md "Warm start");
         # the guess pushed off its active bounds by WARM_BOUND_PUSH, or kept close to them
         # when the solve runs until the objective settled
-        push = WARM_BOUND_PUSH if options.warm_stop == "verified" else 1e-5
-        return opts | {
-            "ipopt.mu_strategy": "monotone",
-            "ipopt.mu_init": 1e-4,
-            "ipopt.bound_push": push,
-            "ipopt.bound_frac": push,
-        }
+        warm = {"ipopt.mu_strategy": "monotone", "ipopt.mu_init": 1e-4}
+        if options.warm_stop == "settled":
+            return opts | warm | {"ipopt.bound_push": 1e-5, "ipopt.bound_frac": 1e-5}
+        # no least-squares estimate of the constraint multipliers at the start (a KKT
+        # solve of its own, ~14 ms of a ~90 ms replan; docs/decisions.md "Warm start")
+        return (
+            opts
+            | warm
+            | {
+                "ipopt.bound_push": WARM_BOUND_PUSH,
+                "ipopt.bound_frac": WARM_BOUND_PUSH,
+                "ipopt.constr_mult_init_max": 0.0,
+            }
+        )
     opts["ipopt.mu_init"] = 1e-2
     if options.hessian == "limited-memory":
         # LOQO's barrier rule: ~10 % fewer L-BFGS iterations than the quality function
@@ -157,6 +164,12 @@ class IpoptBackend:
             nlp = self._library or self.tr.nlp
             self._solvers[warm] = ca.nlpsol(f"berth_{key}", "ipopt", nlp, opts)
         return self._solvers[warm]
+
+    def constraint_values(self, x: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """g(x, p) by the solver's own oracle (compiled when the NLP is; the transcription's
+        ``g_fn`` runs on CasADi's virtual machine, ~5 ms at N = 30)."""
+        g = self._solver(False).get_function("nlp_g")
+        return np.asarray(g(x, p)).ravel()
 
     def solve(
         self, instance: NlpInstance, deadline: float = math.inf, early_stop: EarlyStop | None = None

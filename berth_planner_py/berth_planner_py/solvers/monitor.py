@@ -5,7 +5,7 @@ Minimum-time solves spend most of their iterations creeping the last few per cen
 Once the constraints hold and tf is below its cap, an iterate that is nearly stationary
 (scaled dual infeasibility, :func:`dual_infeasibility`) or whose objective has settled is
 handed to a verifier; the solve stops when it passes. A warm solve may also stop at its
-first verified iterate that is no longer than the plan it continues.
+first verified iterate within the tf caps, settled or not.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ EARLY_STOP_VIOLATION = 1e-3
 EARLY_STOP_SPACING = 5
 #: Scaled dual infeasibility (:func:`dual_infeasibility`) below which an iterate counts as
 #: nearly stationary. On the six paper cases (cold) the verified iterates of the plateau
-#: after feasibility is restored (tf still 40-50 % above its optimum) had 0.67-7000, those
+#: after feasibility is restored (tf still 40-56 % above its optimum) had 0.67-7000, those
 #: within 0.1 % of the optimum 0.003-0.13 (docs/decisions.md, "Early stop").
 EARLY_STOP_DUAL = 0.2
 #: IPOPT's scaling of the dual infeasibility (Waechter and Biegler 2006, eq. 5: s_max).

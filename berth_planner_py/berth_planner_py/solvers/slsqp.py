@@ -48,6 +48,9 @@ class SlsqpBackend:
             )
         return self._fns
 
+    def constraint_values(self, x: np.ndarray, p: np.ndarray) -> np.ndarray:
+        return np.asarray(self.tr.g_fn(x, p)).ravel()
+
     def solve(
         self, instance: NlpInstance, deadline: float = math.inf, early_stop: EarlyStop | None = None
     ) -> SolveOutcome:

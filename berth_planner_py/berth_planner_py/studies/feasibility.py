@@ -41,7 +41,7 @@ from ..plan_message import to_plan_dict
 from ..planner import Planner, domain_params
 from ..port import DockingPose, Port, default_goal, default_port, ship_outline
 from ..port_geojson import load_port
-from ..problem import PlannerOptions, SpeedBand, default_actuators
+from ..problem import SETTINGS, PlannerOptions, SpeedBand, default_actuators, settings_options
 from ..ships.model import IPSI, IU, IV, IX, IY, build_model
 from ..simulate import simulate
 from ..trajectory import WarmStart
@@ -92,9 +92,12 @@ class StudyConfig:
     starts: str = "approach"
     saturation_profile: str | None = None  # actuator envelope: "paper", "full", ...
     horizon: float | None = None  # longest plan [s]; None: the planner's default
+    settings: str = "default"  # solver settings (``problem.SETTINGS``)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "strategies", tuple(self.strategies))  # from JSON: a list
+        if self.settings not in SETTINGS:
+            raise InputError("settings", f"expected one of {', '.join(SETTINGS)}")
         if self.starts not in START_KINDS:
             raise InputError("starts", f"expected one of {', '.join(START_KINDS)}")
         if self.starts == "hard_fixed" and self.port is not None:
@@ -109,14 +112,15 @@ class StudyConfig:
             )
 
     def options(self, **kw) -> PlannerOptions:
-        return PlannerOptions(
+        return settings_options(
+            self.settings,
             n_segments=self.n_segments,
             max_solve_time=self.max_solve_time,
             max_iter=self.max_iter,
             saturation_profile=self.saturation_profile,
             horizon=self.horizon,
             **kw,
-        ).validated()
+        )
 
 
 def multiplier(rng: np.random.Generator) -> np.ndarray:
@@ -242,6 +246,7 @@ def _planner(cfg: StudyConfig, **kw) -> Planner:
         cfg.max_iter,
         cfg.saturation_profile,
         cfg.horizon,
+        cfg.settings,
         tuple(sorted(kw.items(), key=lambda i: i[0])),
     )
     if key not in _PLANNERS:
