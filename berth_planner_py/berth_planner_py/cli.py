@@ -510,8 +510,9 @@ def cmd_bench(args) -> int:
         settings_options(name)  # an unknown name: exit 2 naming --settings
     if not names:
         raise InputError("settings", "expected names like baseline,default")
-    if args.study < 0 or args.warm_draws < 0:
-        raise InputError("study", "expected counts >= 0 (--study, --warm-draws)")
+    for field, count in (("study", args.study), ("warm_draws", args.warm_draws)):
+        if count < 0:
+            raise InputError(field, "expected a count >= 0")
     doc = run_bench(
         args.ship,
         cases=cases,

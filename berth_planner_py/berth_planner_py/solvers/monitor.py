@@ -50,9 +50,8 @@ class EarlyStop:
     tf_cap: float
     viol: float = EARLY_STOP_VIOLATION
     #: Try every feasible iterate within the caps, settled or not, from iteration 0 (the
-    #: initial guess) on, every ``spacing`` iterations.
+    #: initial guess) on, at every iteration (otherwise every EARLY_STOP_SPACING).
     first_verified: bool = False
-    spacing: int = EARLY_STOP_SPACING
     #: A feasible iterate whose scaled dual infeasibility is at most this is tried
     #: (0: never; backends without multipliers never ask).
     dual_tol: float = EARLY_STOP_DUAL
@@ -75,11 +74,9 @@ def early_stop_rule(
     "Warm start"). ``dual_tol``: the stationarity test's threshold (0: none)."""
     window, tol, min_iter = EARLY_STOP_WARM if warm else EARLY_STOP_COLD
     cap = min(0.98 * tf_max, 1.05 * tf_ref)
-    quick = warm and first_verified
-    spacing = 1 if quick else EARLY_STOP_SPACING
     return EarlyStop(
         accept, tf_of, window, tol, min_iter, cap,
-        first_verified=quick, spacing=spacing, dual_tol=dual_tol,
+        first_verified=warm and first_verified, dual_tol=dual_tol,
     )  # fmt: skip
 
 
@@ -150,7 +147,7 @@ class StopMonitor:
             return False
         self._f.append(f)
         k = len(self._f) - 1
-        if k - self._tried < rule.spacing:
+        if k - self._tried < (1 if rule.first_verified else EARLY_STOP_SPACING):
             return False
         settled = k >= max(rule.min_iter, rule.window) and (
             self._f[k - rule.window] - f <= rule.tol * abs(f)
@@ -159,8 +156,7 @@ class StopMonitor:
         if not (settled or stationary_test or rule.first_verified):
             return False
         xk = x()
-        tf = rule.tf_of(xk)
-        if tf > rule.tf_cap:
+        if rule.tf_of(xk) > rule.tf_cap:
             return False
         gk = g()
         if max(np.max(gk - self.ubg), np.max(self.lbg - gk)) > rule.viol:
