@@ -169,12 +169,14 @@ def cmd_plan(args) -> int:
         w = _wind(args)
         req = planner.request(sio.parse_start(args.start), w[0], w[1])
     warm = None
+    if args.warm_start and args.cold_guess is not None:
+        raise InputError("cold_guess", "a --warm-start replaces the cold guess: give one of them")
     if args.warm_start:
         warm = _read_warm_start(args.warm_start, planner)
         req = planner.request(req.start, req.wind_speed, req.wind_direction, stamp=warm.stamp)
     if args.current is not None:
         req = dataclasses.replace(req, current=_current_vector(args.current))
-    res = planner.plan(req, warm_start=warm)
+    res = planner.plan(req, warm_start=warm, cold_guess=args.cold_guess or "route")
     if res.status == "rejected":
         raise InputError("request", res.reason)
     _write_json(args.out, to_plan_dict(res.trajectory))
@@ -606,7 +608,7 @@ def _add_hessian(p: argparse.ArgumentParser) -> None:
 
 def cmd_feasibility(args) -> int:
     from .ships.params import load_ship
-    from .studies.feasibility import DEFAULT_STRATEGIES, StudyConfig, study_port
+    from .studies.feasibility import StudyConfig, study_port
     from .studies.starts import POND_HARD_STARTS
     from .studies.study_runner import run_study
 
@@ -614,8 +616,9 @@ def cmd_feasibility(args) -> int:
         raise InputError("n", "expected at least one case")
     if not 0 <= args.retries <= 3:
         raise InputError("retries", "expected 0 to 3 recomputations")
-    names = args.strategies if args.strategies is not None else ",".join(DEFAULT_STRATEGIES)
-    strategies = tuple(s.strip() for s in names.split(",") if s.strip())
+    strategies = None  # the study's default for its kind of starts
+    if args.strategies is not None:
+        strategies = tuple(s.strip() for s in args.strategies.split(",") if s.strip())
     cfg = StudyConfig(
         ship=args.ship,
         port=args.port,
@@ -632,10 +635,10 @@ def cmd_feasibility(args) -> int:
     load_ship(cfg.ship, cfg.saturation_profile)
     if args.starts == "hard_fixed" and args.n > len(POND_HARD_STARTS):
         raise InputError("n", f"there are {len(POND_HARD_STARTS)} fixed hard starts")
-    if len(strategies) < args.retries:
+    if len(cfg.strategies) < args.retries:
         raise InputError(
             "strategies",
-            f"{args.retries} recomputations need as many strategies, got {len(strategies)}",
+            f"{args.retries} recomputations need as many strategies, got {len(cfg.strategies)}",
         )
     if args.workers < 1:
         raise InputError("workers", "expected at least one worker")
@@ -798,6 +801,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-speed-limit", action="store_true", help="no speed-reduction band")
     p.add_argument("--no-collision", action="store_true", help="no collision avoidance")
     p.add_argument("--warm-start", help="previous Plan JSON to start from")
+    p.add_argument(
+        "--cold-guess",
+        choices=["route", "astern"],
+        help="the guess without --warm-start: route (default, the linear guess) or astern "
+        "(stern first out of a slip, then ahead; docs/nlp.md, 'Initial guess and route')",
+    )
     p.add_argument("--out", required=True)
     p.add_argument("--plot")
     p.set_defaults(func=cmd_plan)
@@ -913,8 +922,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--strategies",
         help="recomputation strategies in order, comma-separated, from "
-        "relaxed_then_full, stretched_corridor, other_n, margin_homotopy, finer_n "
-        "(default: the first three)",
+        "relaxed_then_full, stretched_corridor, other_n, margin_homotopy, finer_n, "
+        "astern_first (default: the first three; for --starts hard or hard_fixed: "
+        "relaxed_then_full, stretched_corridor, astern_first)",
     )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument(

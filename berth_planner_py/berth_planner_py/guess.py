@@ -3,9 +3,10 @@ line crosses land) and the warm start from a previous plan shifted to the reques
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
+import shapely
 
 from .frames import mmg_earth_velocity_to_ship, wrap_angle
 from .problem import PlanRequest, SpeedBand
@@ -92,6 +93,95 @@ def linear_guess(
     A = np.tile(neutral[:, None], (1, N + 1))
     init = "linear" if len(route) == 2 else "route"  # straight line, or a polyline around
     return Guess(X, A, tf, init)
+
+
+#: Room [ship lengths] a ship backing out needs before it turns: the radius of a circle
+#: tangent to the route that must lie in the water. Ship B's steady turn at full rudder
+#: (35 deg, 10 rps: 0.187 m/s at 2.33 deg/s, docs/results/fidelity_shipB.md) has a radius
+#: of 4.6 m = 1.5 L.
+TURN_ROOM_L = 1.5
+#: Speed astern of the astern-first guess, as a Froude number u / sqrt(g L) (0.08 m/s for
+#: a 3 m model).
+ASTERN_FROUDE = 0.015
+
+
+def room_to_turn(water, route: np.ndarray, radius: float, step: float) -> float:
+    """Arc length [m] along ``route`` (k, 2) of the first point, sampled every ``step`` [m],
+    at which a circle of ``radius`` [m] tangent to the route lies in the ``water``
+    (shapely polygon), on either side; the route's length when there is none."""
+    seg = np.diff(route, axis=0)
+    ds = np.hypot(seg[:, 0], seg[:, 1])
+    arc = np.concatenate([[0.0], np.cumsum(ds)])
+    s = np.arange(0.0, arc[-1], step)
+    i = np.clip(np.searchsorted(arc, s, side="right") - 1, 0, len(ds) - 1)
+    t = seg[i] / np.maximum(ds[i], 1e-12)[:, None]
+    p = np.stack([np.interp(s, arc, route[:, 0]), np.interp(s, arc, route[:, 1])], axis=1)
+    normal = np.stack([-t[:, 1], t[:, 0]], axis=1)
+    ok = np.zeros(len(s), bool)
+    for side in (1.0, -1.0):
+        c = shapely.points(p + side * radius * normal)
+        ok |= shapely.contains(water, c) & (shapely.distance(water.boundary, c) >= radius)
+    return float(s[np.argmax(ok)]) if ok.any() else float(arc[-1])
+
+
+def astern_guess(
+    req: PlanRequest,
+    water,
+    route: np.ndarray,
+    N: int,
+    neutral: np.ndarray,
+    band: SpeedBand,
+    L: float,
+    tf_bounds: tuple[float, float],
+    stop_distance: float,
+    route_from,
+) -> Guess:
+    """For a start whose bow points away from its route (a ship in a slip, bow in): stern
+    first along ``route`` to the first point with room to turn (``room_to_turn``, radius
+    TURN_ROOM_L ship lengths; at most 60 % of the route), at ASTERN_FROUDE and at rest at
+    the turn, the heading blended from the start's to the route's reversed tangent over a
+    ship length; from there the linear guess along ``route_from(state)`` (the guide route
+    from the turning point). Knots are uniform in time; actuators neutral."""
+    x0 = np.asarray(req.start, float)
+    seg = np.diff(route, axis=0)
+    ds = np.hypot(seg[:, 0], seg[:, 1])
+    keep = ds > 1e-9
+    route = np.vstack([route[:1], route[1:][keep]])
+    seg, ds = seg[keep], ds[keep]
+    arc = np.concatenate([[0.0], np.cumsum(ds)])
+    turn = room_to_turn(water, route, TURN_ROOM_L * L, 0.1 * L)
+    turn = float(np.clip(turn, 0.5 * L, 0.6 * arc[-1]))
+    s = np.linspace(0.0, turn, 100)
+    i = np.clip(np.searchsorted(arc, s, side="right") - 1, 0, len(ds) - 1)
+    back = np.arctan2(seg[i, 1], seg[i, 0]) + np.pi  # stern first: reversed tangent
+    psi = back + np.exp(-s / L) * wrap_angle(x0[IPSI] - back)
+    psi = np.unwrap(psi)
+    psi += x0[IPSI] - psi[0]
+    u_back = ASTERN_FROUDE * np.sqrt(9.81 * L)
+    ramp = np.minimum(1.0, np.minimum(s, turn - s) / (0.5 * L))
+    u = -np.maximum(u_back * ramp, 0.1 * u_back)
+    first = np.zeros((6, len(s)))
+    first[IX], first[IY] = np.interp(s, arc, route[:, 0]), np.interp(s, arc, route[:, 1])
+    first[IPSI], first[IU] = psi, u
+    first[IU, 0] = x0[IU]
+    mean = np.maximum(0.5 * (np.abs(first[IU, 1:]) + np.abs(first[IU, :-1])), 1e-3)
+    t = np.concatenate([[0.0], np.cumsum(np.diff(s) / mean)])
+    turned = first[:, -1].copy()
+    turned[IU] = 0.0
+    rest_req = replace(req, start=tuple(turned))
+    fine = 200
+    rest = linear_guess(
+        rest_req, route_from(turned), fine, neutral, band, L, tf_bounds, stop_distance
+    )
+    T = np.concatenate([t, t[-1] + np.linspace(0.0, rest.tf, fine + 1)[1:]])
+    states = np.concatenate([first, rest.X[:, 1:]], axis=1)
+    tf = float(np.clip(T[-1], *tf_bounds))
+    tk = np.linspace(0.0, tf, N + 1)
+    X = np.stack([np.interp(tk * (T[-1] / tf), T, states[k]) for k in range(6)])
+    X[IR] = np.gradient(X[IPSI], tk)
+    X[:, 0] = x0
+    A = np.tile(neutral[:, None], (1, N + 1))
+    return Guess(X, A, tf, "astern")
 
 
 def hold_guess(req: PlanRequest, N: int, tf: float, neutral: np.ndarray) -> Guess:

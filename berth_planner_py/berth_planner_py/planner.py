@@ -22,7 +22,14 @@ from .actuators import ActuatorLimits
 from .corridor import plan_corridor, sample_assignment, sample_halfplanes
 from .domain import DomainParams
 from .errors import InputError
-from .guess import Guess, hold_guess, linear_guess, shifted_guess, surge_balanced_actuators
+from .guess import (
+    Guess,
+    astern_guess,
+    hold_guess,
+    linear_guess,
+    shifted_guess,
+    surge_balanced_actuators,
+)
 from .port import DockingPose, Port, default_port
 from .problem import (
     PlannerOptions,
@@ -39,8 +46,8 @@ from .problem import (
     variable_bounds,
 )
 from .problem.describe import describe_problem
-from .route import guide_route
-from .ships.model import IPSI, build_model
+from .route import ROUTE_MARGIN, guide_route, shortest_route
+from .ships.model import IPSI, IX, IY, build_model
 from .similarity import Similarity
 from .solvers import (
     NlpInstance,
@@ -187,13 +194,17 @@ class Planner:
         time_budget: float | None = None,
         tracked: bool = False,
         iteration_budget: int | None = None,
+        cold_guess: str = "route",
     ) -> PlanResult:
         """Plan from ``req``, from ``warm_start`` (e.g. the previous result's) when given;
         ``time_budget`` [s]: a tighter wall-time bound than ``max_solve_time`` for this
         call (e.g. an online replan while the ship follows its current plan);
         ``iteration_budget``: a bound on the iterations of each solve of a plan from a
         warm start or for station keeping, which unlike a wall-time bound gives the same
-        plan on any machine and under any load (the studies' replans). ``tracked``:
+        plan on any machine and under any load (the studies' replans). ``cold_guess``:
+        the guess of a plan without a warm start, one of COLD_GUESSES: "route" (the linear
+        guess along the guide route) or "astern" (stern first out of a confined start,
+        ``guess.astern_guess``; docs/nlp.md, "Initial guess"). ``tracked``:
         the ship tracks its plans with feedback (docs/tracking.md), so that at rest at its
         berth (``acceptance.at_berth``) the plan is the equilibrium there
         (:meth:`equilibrium_plan`) rather than a station-keeping solve."""
@@ -205,8 +216,11 @@ class Planner:
                 time_budget,
                 tracked,
                 iteration_budget,
+                cold_guess,
             )
             return sim.result(res, self.model.name, req.stamp)
+        if cold_guess not in COLD_GUESSES:
+            return PlanResult("rejected", f"cold_guess: expected one of {', '.join(COLD_GUESSES)}")
         try:
             check_request(req, self.model.n_act)
             check_lost_actuators(req, self.limits)
@@ -231,14 +245,17 @@ class Planner:
             tf_bounds = self.hold_horizon()
             guess = self._hold_guess(req, a0, tf_bounds)
         else:
-            guess = self._guess(req, route, a0, (o.tf_min, o.tf_max), warm_start)
-            tf_bounds = self.horizon(guess.tf, HORIZON_WARM if warm_start is not None else 0.0)
+            guess = self._guess(req, route, a0, (o.tf_min, o.tf_max), warm_start, cold_guess)
+            # a warm start's or an astern-first guess's duration is a measure of its plan's
+            long_guess = warm_start is not None or guess.init == "astern"
+            tf_bounds = self.horizon(guess.tf, HORIZON_WARM if long_guess else 0.0)
         regions = assignment = None
         if "collision" in tr.constraints and o.collision_formulation == "support":
-            shifted = guess.init == "previous"
+            # a previous plan and an astern-first guess leave the route: a corridor along them
+            own_path = guess.init in ("previous", "astern")
             previous = warm_start.regions if warm_start is not None else None
             regions, assignment = plan_corridor(
-                self.port, route, guess.X, guess.tf, tr.S, self.dom, o, shifted, previous
+                self.port, route, guess.X, guess.tf, tr.S, self.dom, o, own_path, previous
             )
         # one bound for the whole call, the corridor re-assignment included
         budget = o.max_solve_time
@@ -413,7 +430,9 @@ class Planner:
         hi = min(max(default, factor * guess_tf), HORIZON_STRETCH * default)
         return o.tf_min, min(o.tf_max, hi)
 
-    def _guess(self, req, route, a0, tf_bounds, warm_start: WarmStart | None) -> Guess:
+    def _guess(
+        self, req, route, a0, tf_bounds, warm_start: WarmStart | None, cold: str = "route"
+    ) -> Guess:
         o = self.options
         if warm_start is not None:
             w = warm_start
@@ -421,9 +440,19 @@ class Planner:
             guess.warm = w.own  # a plan handed in may be far from this problem's solution
             return guess
         tol = 0.5 * o.goal_tolerance.position
-        guess = linear_guess(
-            req, route, o.n_segments, self.default_actuators(), o.speed_band, self.L, tf_bounds, tol
-        )
+        args = (o.n_segments, self.default_actuators(), o.speed_band, self.L, tf_bounds, tol)
+        if cold == "astern":
+            goal_xy = (req.goal.x, req.goal.y)
+
+            def route_from(x):
+                return guide_route(self.port, x, goal_xy, self.B)
+
+            water_route = shortest_route(
+                self.port, np.array([req.start[IX], req.start[IY]]), goal_xy, ROUTE_MARGIN
+            )
+            guess = astern_guess(req, self.port.water, water_route, *args, route_from)
+        else:
+            guess = linear_guess(req, route, *args)
         env = req.environment
         guess.A = surge_balanced_actuators(self.model, self.limits, guess.X, guess.tf, env)
         guess.A[:, 0] = a0
@@ -565,6 +594,8 @@ class Stage:
 #: a replan may last this many times the rest of the plan it continues ...
 HORIZON_WARM = 1.2
 #: ... and a cold solve that ended with tf at its bound (HORIZON_PRESSED of it) is solved
+#: The cold guesses of ``Planner.plan`` (its ``cold_guess``).
+COLD_GUESSES = ("route", "astern")
 #: once more with tf up to this many times its linear guess's duration (harbour plans
 #: took up to 1.5 times theirs).
 HORIZON_LONGER = 2.0

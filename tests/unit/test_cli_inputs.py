@@ -32,6 +32,7 @@ from berth_planner_py.cli import main
     (["bench", "--settings", "baseline,fastest"], "settings"),
     (["bench", "--study", "-1"], "study"),
     (["feasibility", "--n", "2", "--settings", "fastest"], "settings"),
+    (["plan", "--case", "1", "--warm-start", "p.json", "--cold-guess", "astern"], "cold_guess"),
 ])  # fmt: skip
 def test_bad_option_exits_2_naming_the_field(tmp_path, capsys, args, field):
     code = main([*args, "--out", str(tmp_path / "out.json")])

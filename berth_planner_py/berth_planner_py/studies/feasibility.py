@@ -23,7 +23,9 @@ metric of an ellipse STRETCHED_ASPECT times longer along the route: they reach p
 shoreline corners a region grown with circles stops at), ``other_n`` (a coarser
 discretisation, N = 20), ``margin_homotopy`` (solve with the ship domain allowed 0.3 m
 outside the water, warm-start the full problem from it; not in the default three: it
-saved no case of the 200-case studies, docs/decisions.md "Feasibility").
+saved no case of the 200-case studies, docs/decisions.md "Feasibility"), ``finer_n``
+(N = FINER_N) and ``astern_first`` (the cold plan from ``guess.astern_guess``: stern first
+out of a slip before turning; in HARD_STRATEGIES, the hard starts' default).
 """
 
 from __future__ import annotations
@@ -65,11 +67,15 @@ STRATEGIES = (
     "other_n",
     "margin_homotopy",
     "finer_n",
+    "astern_first",
 )
 #: N of the ``finer_n`` recomputation: twice the default's segments, for long harbour routes
 #: whose 10-15 s segments are too coarse to turn through a channel (docs/decisions.md).
 FINER_N = 60
 DEFAULT_STRATEGIES = STRATEGIES[:3]
+#: The recomputations of hard starts (``StudyConfig.starts`` "hard" or "hard_fixed"): the
+#: coarser N saved none of them (docs/studies.md, "Hard starts"); backing out first does.
+HARD_STRATEGIES = ("relaxed_then_full", "stretched_corridor", "astern_first")
 START_KINDS = ("approach", "hard", "hard_fixed")
 STRETCHED_ASPECT = 3.0  # about the ship domain's length/width (docs/decisions.md, "Studies")
 MAX_DRAWS = 10_000  # rejection-sampling bound per case (Algorithm 2)
@@ -86,7 +92,8 @@ class StudyConfig:
     max_solve_time: float = 60.0
     max_iter: int = 800
     retries: int = 3
-    strategies: tuple[str, ...] = DEFAULT_STRATEGIES  # recomputations, in order
+    #: recomputations, in order (None: DEFAULT_STRATEGIES, or HARD_STRATEGIES for hard starts)
+    strategies: tuple[str, ...] | None = None
     #: "approach" (the paper's starts, or route-based ones in a port), "hard" (random hard
     #: starts) or "hard_fixed" (the pond's eight; docs/studies.md, "Hard starts").
     starts: str = "approach"
@@ -95,6 +102,9 @@ class StudyConfig:
     settings: str = "default"  # solver settings (``problem.SETTINGS``)
 
     def __post_init__(self) -> None:
+        if self.strategies is None:
+            hard = self.starts != "approach"
+            object.__setattr__(self, "strategies", HARD_STRATEGIES if hard else DEFAULT_STRATEGIES)
         object.__setattr__(self, "strategies", tuple(self.strategies))  # from JSON: a list
         if self.settings not in SETTINGS:
             raise InputError("settings", f"expected one of {', '.join(SETTINGS)}")
@@ -328,10 +338,11 @@ def hard_braking(model, limits, port: Port, start, wind, duration: float = 120.0
     }
 
 
-def _cold(cfg: StudyConfig, case: dict, **kw):
-    """A cold plan (linear guess) with the study's options changed by ``kw``."""
+def _cold(cfg: StudyConfig, case: dict, cold_guess: str = "route", **kw):
+    """A cold plan (the linear guess, or ``cold_guess``) with the study's options changed
+    by ``kw``."""
     pl = _planner(cfg, **kw)
-    return pl.plan(_request(pl, case))
+    return pl.plan(_request(pl, case), cold_guess=cold_guess)
 
 
 def _attempt(cfg: StudyConfig, strategy: str | None, case: dict):
@@ -346,6 +357,8 @@ def _attempt(cfg: StudyConfig, strategy: str | None, case: dict):
         return _cold(cfg, case, n_segments=20)
     if strategy == "finer_n":
         return _cold(cfg, case, n_segments=FINER_N)
+    if strategy == "astern_first":
+        return _cold(cfg, case, cold_guess="astern")
     if strategy == "margin_homotopy":
         return _homotopy(cfg, {"collision_margin": -0.3}, case)
     raise ValueError(f"unknown recomputation strategy {strategy!r}")
