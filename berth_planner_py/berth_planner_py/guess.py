@@ -1,8 +1,10 @@
 """Initial guesses: the paper's linear guess (along the shortest water route when the straight
-line crosses land) and the warm start from a previous plan shifted to the request time."""
+line crosses land), the astern-first guess for a start that must back out before it turns,
+and the warm start from a previous plan shifted to the request time."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -105,7 +107,7 @@ TURN_ROOM_L = 1.5
 ASTERN_FROUDE = 0.015
 
 
-def room_to_turn(water, route: np.ndarray, radius: float, step: float) -> float:
+def room_to_turn(water: shapely.Polygon, route: np.ndarray, radius: float, step: float) -> float:
     """Arc length [m] along ``route`` (k, 2) of the first point, sampled every ``step`` [m],
     at which a circle of ``radius`` [m] tangent to the route lies in the ``water``
     (shapely polygon), on either side; the route's length when there is none."""
@@ -126,7 +128,7 @@ def room_to_turn(water, route: np.ndarray, radius: float, step: float) -> float:
 
 def astern_guess(
     req: PlanRequest,
-    water,
+    water: shapely.Polygon,
     route: np.ndarray,
     N: int,
     neutral: np.ndarray,
@@ -134,7 +136,7 @@ def astern_guess(
     L: float,
     tf_bounds: tuple[float, float],
     stop_distance: float,
-    route_from,
+    route_from: Callable[[np.ndarray], np.ndarray],
 ) -> Guess:
     """For a start whose bow points away from its route (a ship in a slip, bow in): stern
     first along ``route`` to the first point with room to turn (``room_to_turn``, radius

@@ -204,7 +204,8 @@ class Planner:
         plan on any machine and under any load (the studies' replans). ``cold_guess``:
         the guess of a plan without a warm start, one of COLD_GUESSES: "route" (the linear
         guess along the guide route) or "astern" (stern first out of a confined start,
-        ``guess.astern_guess``; docs/nlp.md, "Initial guess"). ``tracked``:
+        ``guess.astern_guess``; docs/nlp.md, "Initial guess and route"); a start in its
+        berth zone gets the station-keeping guess either way. ``tracked``:
         the ship tracks its plans with feedback (docs/tracking.md), so that at rest at its
         berth (``acceptance.at_berth``) the plan is the equilibrium there
         (:meth:`equilibrium_plan`) rather than a station-keeping solve."""
@@ -591,11 +592,11 @@ class Stage:
 
 
 #: Horizons beyond the default max_rk4_step N M (docs/nlp.md, "Variables and scaling"):
+#: The cold guesses of ``Planner.plan`` (its ``cold_guess``).
+COLD_GUESSES = ("route", "astern")
 #: a replan may last this many times the rest of the plan it continues ...
 HORIZON_WARM = 1.2
 #: ... and a cold solve that ended with tf at its bound (HORIZON_PRESSED of it) is solved
-#: The cold guesses of ``Planner.plan`` (its ``cold_guess``).
-COLD_GUESSES = ("route", "astern")
 #: once more with tf up to this many times its linear guess's duration (harbour plans
 #: took up to 1.5 times theirs).
 HORIZON_LONGER = 2.0
