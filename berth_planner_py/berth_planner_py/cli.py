@@ -614,8 +614,6 @@ def cmd_feasibility(args) -> int:
 
     if args.n < 1:
         raise InputError("n", "expected at least one case")
-    if not 0 <= args.retries <= 3:
-        raise InputError("retries", "expected 0 to 3 recomputations")
     strategies = None  # the study's default for its kind of starts
     if args.strategies is not None:
         strategies = tuple(s.strip() for s in args.strategies.split(",") if s.strip())
@@ -625,6 +623,7 @@ def cmd_feasibility(args) -> int:
         berth=args.berth,
         n_segments=args.n_segments,  # checks the names
         max_solve_time=args.max_solve_time,
+        retries=args.retries,  # checked against the strategies
         strategies=strategies,
         starts=args.starts,
         saturation_profile=args.saturation_profile,
@@ -635,11 +634,6 @@ def cmd_feasibility(args) -> int:
     load_ship(cfg.ship, cfg.saturation_profile)
     if args.starts == "hard_fixed" and args.n > len(POND_HARD_STARTS):
         raise InputError("n", f"there are {len(POND_HARD_STARTS)} fixed hard starts")
-    if len(cfg.strategies) < args.retries:
-        raise InputError(
-            "strategies",
-            f"{args.retries} recomputations need as many strategies, got {len(cfg.strategies)}",
-        )
     if args.workers < 1:
         raise InputError("workers", "expected at least one worker")
     if args.scheduler is not None and not args.scheduler.startswith(
@@ -651,7 +645,7 @@ def cmd_feasibility(args) -> int:
     if args.port is not None:
         study_port(cfg)  # a bad port or berth: exit 2 before any worker starts
     out = Path(args.out)
-    rep = run_study(args.n, args.retries, args.seed, args.workers, args.scheduler, cfg, out)
+    rep = run_study(args.n, cfg.retries, args.seed, args.workers, args.scheduler, cfg, out)
     shares = ", ".join(f"{s:.1f} %" for s in rep["feasible_share_after_attempt"])
     paper = (
         " (paper: 50, 62.5, 71, 75 %)" if args.port is None and args.starts == "approach" else ""
@@ -918,13 +912,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--berth", help="berth of --port (default: its only berth)")
     p.add_argument("--n", type=int, default=200, help="number of random cases")
-    p.add_argument("--retries", type=int, default=3, help="recomputations (0-3)")
+    p.add_argument(
+        "--retries",
+        type=int,
+        help="recomputations after the first attempt, at most as many as strategies "
+        "(default: 3 as in the paper; for --starts hard or hard_fixed: all four)",
+    )
     p.add_argument(
         "--strategies",
         help="recomputation strategies in order, comma-separated, from "
         "relaxed_then_full, stretched_corridor, other_n, margin_homotopy, finer_n, "
-        "astern_first (default: the first three; for --starts hard or hard_fixed: "
-        "relaxed_then_full, stretched_corridor, astern_first)",
+        "astern_first, exact_hessian (default: the first three; for --starts hard or "
+        "hard_fixed: relaxed_then_full, stretched_corridor, astern_first, exact_hessian)",
     )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument(

@@ -201,7 +201,7 @@ def verify(
         lo0, hi0 = band.limits(np.hypot(s0[IX] - req.goal.x, s0[IY] - req.goal.y), L)
         above = np.max(G[:, IU] - hi - band_allowance(s0[IU] - hi0, tg))
         below = np.max(lo - G[:, IU] - band_allowance(lo0 - s0[IU], tg))
-        if turns_round(s0, req.goal):  # no lower limit (docs/nlp.md, "Speed band")
+        if turns_round(s0, req.goal, band, L):  # no lower limit (docs/nlp.md, "Speed band")
             below = 0.0
         viol = float(max(above, below, 0.0))
     else:

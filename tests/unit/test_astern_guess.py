@@ -4,8 +4,10 @@ in backs out to where it has room to turn, then follows the route to its berth."
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import shapely
 
+from berth_planner_py.errors import InputError
 from berth_planner_py.guess import TURN_ROOM_L, astern_guess, room_to_turn
 from berth_planner_py.port import DockingPose, Port
 from berth_planner_py.problem import PlanRequest, SpeedBand
@@ -72,6 +74,32 @@ def test_hard_start_studies_recompute_by_backing_out():
     assert StudyConfig(ship="B", starts="hard").strategies == HARD_STRATEGIES
     assert "astern_first" in HARD_STRATEGIES
     assert StudyConfig(starts="hard", strategies=["other_n"]).strategies == ("other_n",)
+    # approach studies recompute three times, as the paper's; hard ones with every strategy
+    assert StudyConfig().retries == 3
+    assert StudyConfig(ship="B", starts="hard_fixed").retries == len(HARD_STRATEGIES)
+    assert StudyConfig(starts="hard", strategies=["other_n"]).retries == 1
+    with pytest.raises(InputError, match=r"^retries: "):
+        StudyConfig(retries=-1)
+    with pytest.raises(InputError, match=r"^strategies: 4 recomputations need"):
+        StudyConfig(retries=4)
+
+
+def test_the_exact_hessian_recomputation_solves_with_it_in_a_longer_bound(monkeypatch):
+    from berth_planner_py.studies import feasibility
+
+    seen = {}
+
+    def cold(cfg, case, cold_guess="route", **kw):
+        seen.update(kw)
+        return "result"
+
+    monkeypatch.setattr(feasibility, "_cold", cold)
+    cfg = feasibility.StudyConfig(ship="B", starts="hard_fixed", max_solve_time=20.0)
+    assert feasibility._attempt(cfg, "exact_hessian", {}) == "result"
+    assert seen == {"hessian": "exact", "max_solve_time": feasibility.EXACT_HESSIAN_TIME * 20.0}
+    # and the study's planner gets those options in place of its own
+    opts = cfg.options(**seen)
+    assert opts.hessian == "exact" and opts.max_solve_time == seen["max_solve_time"]
 
 
 def test_ship_b_bow_in_a_slip_backs_out_and_berths():

@@ -232,13 +232,31 @@ def test_band_allowance_recovers_linearly_to_the_margin():
 
 def test_a_ship_turns_round_when_the_berth_is_behind_its_beam():
     from berth_planner_py.port import DockingPose
-    from berth_planner_py.problem import turns_round
+    from berth_planner_py.problem import SpeedBand, turns_round
 
-    goal = DockingPose(0.0, 0.0, 0.0)
-    assert not turns_round((10.0, 0.2, 0.0, 0.0, np.pi, 0.0), goal)  # bow toward it
-    assert not turns_round((10.0, 0.2, 0.0, 0.0, np.radians(-95.0), 0.0), goal)
-    assert turns_round((10.0, 0.0, 0.0, 0.0, np.radians(80.0), 0.0), goal)
-    assert turns_round((0.0, 0.0, 10.0, 0.0, np.radians(90.0) + 4 * np.pi, 0.0), goal)  # wound
+    goal, band, L = DockingPose(0.0, 0.0, 0.0), SpeedBand(), 3.0
+    assert not turns_round((10.0, 0.2, 0.0, 0.0, np.pi, 0.0), goal, band, L)  # bow toward it
+    assert not turns_round((10.0, 0.2, 0.0, 0.0, np.radians(-95.0), 0.0), goal, band, L)
+    assert turns_round((10.0, 0.0, 0.0, 0.0, np.radians(80.0), 0.0), goal, band, L)
+    wound = np.radians(90.0) + 4 * np.pi
+    assert turns_round((0.0, 0.0, 10.0, 0.0, wound, 0.0), goal, band, L)
+
+
+def test_a_ship_at_rest_far_off_its_docking_heading_turns_round():
+    """Bow toward the berth point (5 deg off its bearing) but 95 deg off the docking
+    heading: at rest (below the band) the ship gets under way and turns round, so no lower
+    limit; under way inside the band it is on an approach and keeps it."""
+    from berth_planner_py.port import DockingPose
+    from berth_planner_py.problem import SpeedBand, turns_round
+
+    goal, band, L = DockingPose(0.0, 0.0, 0.0), SpeedBand(), 3.0
+    lo, hi = band.limits(10.0, L)
+    at_rest = (0.0, 0.0, 10.0, 0.0, np.radians(-95.0), 0.0)  # berth point dead ahead
+    under_way = (0.0, 0.5 * (lo + hi), 10.0, 0.0, np.radians(-95.0), 0.0)
+    assert turns_round(at_rest, goal, band, L)
+    assert not turns_round(under_way, goal, band, L)
+    near = (0.0, 0.0, 10.0, 0.0, np.radians(-85.0), 0.0)  # 85 deg off the docking heading
+    assert not turns_round(near, goal, band, L)
 
 
 def test_max_solve_time_bounds_the_whole_call():

@@ -33,20 +33,27 @@ def band_allowance(excess0: float, t, margin=0.0):
     return np.maximum(excess0 + margin, 0.0) * ramp - margin
 
 
-#: A ship whose bow points more than this [rad] away from the bearing of its berth point
-#: turns round before its approach (docs/nlp.md, "Speed band").
+#: A ship whose bow points more than this [rad] away from the bearing of its berth point,
+#: or a ship below the band that must turn more than this to its docking heading, turns
+#: round before its approach (docs/nlp.md, "Speed band").
 TURN_ROUND_ANGLE = math.radians(90.0)
 
 
-def turns_round(start, goal) -> bool:
+def turns_round(start, goal, band, L: float) -> bool:
     """Whether a plan from ``start`` (lab order) to ``goal`` (DockingPose) begins by turning
     round: the bow points more than TURN_ROUND_ANGLE away from the bearing of the berth
-    point. The band's lower limit (keep way on) does not hold for such a plan: it describes
-    an approach, and a ship turning round in the basin is not on one yet. The upper limit
+    point, or the ship is below the lower limit of ``band`` (SpeedBand; ship length ``L``
+    [m]) and its heading is more than TURN_ROUND_ANGLE away from the docking heading (a
+    ship getting under way, e.g. bow out of a slip whose berth lies behind the pier). The
+    band's lower limit (keep way on) does not hold for such a plan: it describes an
+    approach, and a ship turning round in the basin is not on one yet. The upper limit
     still does."""
     bearing = math.atan2(goal.y - start[IY], goal.x - start[IX])
-    off = math.remainder(start[IPSI] - bearing, 2.0 * math.pi)
-    return abs(off) > TURN_ROUND_ANGLE
+    if abs(math.remainder(start[IPSI] - bearing, 2.0 * math.pi)) > TURN_ROUND_ANGLE:
+        return True
+    lo = band.limits(math.hypot(goal.x - start[IX], goal.y - start[IY]), L)[0]
+    to_dock = abs(math.remainder(start[IPSI] - goal.psi, 2.0 * math.pi))
+    return bool(start[IU] < lo and to_dock > TURN_ROUND_ANGLE)
 
 
 #: A start whose ship domain reaches over land (a gust or a tracking error near the quay;
@@ -150,7 +157,7 @@ def constraint_upper_bounds(
     D = np.hypot(np.interp(t, tk, X[IX]) - g.x, np.interp(t, tk, X[IY]) - g.y)
     margin = BAND_MARGIN * band.limits(D, L)[1]
     ubg[a : a + 2 * (S - 1) : 2] = BAND_SCALE * band_allowance(s[IU] - hi0, t, margin)
-    if turns_round(s, g):
+    if turns_round(s, g, band, L):
         ubg[a + 1 : a + 2 * (S - 1) : 2] = np.inf
     else:
         ubg[a + 1 : a + 2 * (S - 1) : 2] = BAND_SCALE * band_allowance(lo0 - s[IU], t)

@@ -54,9 +54,10 @@ def describe_problem(
             "planning_margin_fraction": BAND_MARGIN,
             "recovery_time": BAND_RECOVERY_TIME,
             "recovery": "a start outside the band may return to it linearly over recovery_time [s]",
-            "lower_limit": not turns_round(req.start, g),
+            "lower_limit": not turns_round(req.start, g, band, p["L"]),
             "lower_limit_rule": "off when the start's bow points more than 90 deg away from "
-            "the bearing of the berth point (the ship turns round first)",
+            "the bearing of the berth point, or the start is below the lower limit and more "
+            "than 90 deg off the docking heading (the ship turns round first)",
         },
         "ship_domain": {
             "lambda": dom.lam,

@@ -68,14 +68,21 @@ STRATEGIES = (
     "margin_homotopy",
     "finer_n",
     "astern_first",
+    "exact_hessian",
 )
 #: N of the ``finer_n`` recomputation: twice the default's segments, for long harbour routes
 #: whose 10-15 s segments are too coarse to turn through a channel (docs/decisions.md).
 FINER_N = 60
 DEFAULT_STRATEGIES = STRATEGIES[:3]
 #: The recomputations of hard starts (``StudyConfig.starts`` "hard" or "hard_fixed"): the
-#: coarser N saved none of them (docs/studies.md, "Hard starts"); backing out first does.
-HARD_STRATEGIES = ("relaxed_then_full", "stretched_corridor", "astern_first")
+#: coarser N saved none of them (docs/studies.md, "Hard starts"); backing out first and the
+#: exact Hessian do.
+HARD_STRATEGIES = ("relaxed_then_full", "stretched_corridor", "astern_first", "exact_hessian")
+#: Wall-time bound of the ``exact_hessian`` recomputation, as a multiple of the study's
+#: ``max_solve_time``: an iteration with IPOPT's exact Hessian costs ~20 times one with
+#: L-BFGS for ship B (0.3 against 0.015 s at N = 40), and the starts it is for take 300
+#: iterations (docs/decisions.md, "Hard starts").
+EXACT_HESSIAN_TIME = 3.0
 START_KINDS = ("approach", "hard", "hard_fixed")
 STRETCHED_ASPECT = 3.0  # about the ship domain's length/width (docs/decisions.md, "Studies")
 MAX_DRAWS = 10_000  # rejection-sampling bound per case (Algorithm 2)
@@ -91,7 +98,9 @@ class StudyConfig:
     n_segments: int = 30
     max_solve_time: float = 60.0
     max_iter: int = 800
-    retries: int = 3
+    #: recomputations after the first attempt (None: 3 for approach starts, as the paper's
+    #: study; every strategy for hard starts)
+    retries: int | None = None
     #: recomputations, in order (None: DEFAULT_STRATEGIES, or HARD_STRATEGIES for hard starts)
     strategies: tuple[str, ...] | None = None
     #: "approach" (the paper's starts, or route-based ones in a port), "hard" (random hard
@@ -120,17 +129,29 @@ class StudyConfig:
                 f"{', '.join(STRATEGIES)}"
                 + (f"; unknown: {', '.join(unknown)}" if unknown else ""),
             )
+        if self.retries is None:
+            hard = self.starts != "approach"
+            object.__setattr__(self, "retries", len(self.strategies) if hard else 3)
+        if isinstance(self.retries, bool) or not isinstance(self.retries, int) or self.retries < 0:
+            raise InputError("retries", "expected a whole number of recomputations >= 0")
+        if len(self.strategies) < self.retries:
+            raise InputError(
+                "strategies",
+                f"{self.retries} recomputations need as many strategies, "
+                f"got {len(self.strategies)}",
+            )
 
     def options(self, **kw) -> PlannerOptions:
-        return settings_options(
-            self.settings,
-            n_segments=self.n_segments,
-            max_solve_time=self.max_solve_time,
-            max_iter=self.max_iter,
-            saturation_profile=self.saturation_profile,
-            horizon=self.horizon,
-            **kw,
-        )
+        """The planner options of every case, with ``kw`` (a recomputation's) replacing
+        any of them."""
+        base = {
+            "n_segments": self.n_segments,
+            "max_solve_time": self.max_solve_time,
+            "max_iter": self.max_iter,
+            "saturation_profile": self.saturation_profile,
+            "horizon": self.horizon,
+        }
+        return settings_options(self.settings, **{**base, **kw})
 
 
 def multiplier(rng: np.random.Generator) -> np.ndarray:
@@ -359,6 +380,10 @@ def _attempt(cfg: StudyConfig, strategy: str | None, case: dict):
         return _cold(cfg, case, n_segments=FINER_N)
     if strategy == "astern_first":
         return _cold(cfg, case, cold_guess="astern")
+    if strategy == "exact_hessian":
+        return _cold(
+            cfg, case, hessian="exact", max_solve_time=EXACT_HESSIAN_TIME * cfg.max_solve_time
+        )
     if strategy == "margin_homotopy":
         return _homotopy(cfg, {"collision_margin": -0.3}, case)
     raise ValueError(f"unknown recomputation strategy {strategy!r}")

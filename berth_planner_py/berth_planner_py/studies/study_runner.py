@@ -89,7 +89,7 @@ def _run_dask(fn, tasks: list[tuple], scheduler, on_result: Callable[[dict], Non
 
 def run_study(
     n: int,
-    retries: int = 3,
+    retries: int | None = None,
     seed: int = 0,
     workers: int = 1,
     scheduler=None,
@@ -102,7 +102,8 @@ def run_study(
     Dask ``scheduler``), write ``out`` (report.json, report.md, plots, one plan per case)
     and return the report."""
     cfg = cfg or StudyConfig()
-    cfg = StudyConfig(**{**config_dict(cfg), "retries": retries})
+    if retries is not None:  # None: the config's own
+        cfg = StudyConfig(**{**config_dict(cfg), "retries": retries})
     for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(var, "1")  # one core per case; inherited by local workers
     cases = [random_case(i, seed, cfg) for i in range(n)]
