@@ -683,6 +683,7 @@ def cmd_closed_loop_study(args) -> int:
         n_segments=args.n_segments,
         plan_current=not args.no_current_estimate,
         replan_iterations=args.replan_iterations,
+        recomputations=tuple(s.strip() for s in args.recomputations.split(",") if s.strip()),
     )
     for f in feedback[1:]:
         ClosedLoopConfig(feedback=f)  # checks the name
@@ -761,6 +762,8 @@ def cmd_fidelity(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from .recovery import APPROACH_RECOMPUTATIONS, HARD_RECOMPUTATIONS, RECOMPUTATIONS
+
     ap = argparse.ArgumentParser(prog="berth-planner", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
     p = sub.add_parser("simulate", help="integrate the ship model (RK4, fixed step)")
@@ -921,9 +924,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--strategies",
         help="recomputation strategies in order, comma-separated, from "
-        "relaxed_then_full, stretched_corridor, other_n, margin_homotopy, finer_n, "
-        "astern_first, exact_hessian (default: the first three; for --starts hard or "
-        "hard_fixed: relaxed_then_full, stretched_corridor, astern_first, exact_hessian)",
+        f"{', '.join(RECOMPUTATIONS)} (default: {','.join(APPROACH_RECOMPUTATIONS)}; for "
+        f"--starts hard or hard_fixed: {','.join(HARD_RECOMPUTATIONS)})",
     )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument(
@@ -986,6 +988,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--scheduler", help="Dask scheduler address (tcp://HOST:PORT)")
     p.add_argument("--n-segments", type=int, default=30, help="the planner's N (ship B: 40)")
+    p.add_argument(
+        "--recomputations",
+        default=",".join(APPROACH_RECOMPUTATIONS),
+        help="tried in order while a run's first plan fails, comma-separated, from "
+        f"{', '.join(RECOMPUTATIONS)} ('' for none; default %(default)s)",
+    )
     p.add_argument(
         "--replan-iterations",
         type=int,

@@ -32,6 +32,7 @@ from .following import follow_plan, safe_command, stitched_start
 from .planner import Planner
 from .plant import Plant
 from .problem import PlannerOptions
+from .recovery import APPROACH_RECOMPUTATIONS, recompute
 from .ships.model import IU, IV, STATE_NAMES, build_model, environment
 from .simulate import limits
 from .studies.harbour_cases import scenario
@@ -90,6 +91,7 @@ def run_closed_loop(
     replan_solve_time: float = REPLAN_SOLVE_TIME,
     plan_current: bool = True,
     replan_iterations: int | None = None,
+    recomputations: tuple[str, ...] = APPROACH_RECOMPUTATIONS,
 ) -> LoopResult:
     """Berth from a paper case, or from the scenario of a built-in ``harbour``
     (docs/harbours.md), or from ``start`` (lab order) in ``wind`` (speed m/s, direction
@@ -104,8 +106,9 @@ def run_closed_loop(
     ``replan_iterations`` bounds the iterations of every solve of those replans
     (``Planner.plan(iteration_budget=...)``: the same runs on any machine and under any
     load). ``plan_current``: requests carry the current sensor's estimate (``CurrentEstimator``);
-    False plans in still water whatever the current. Stops when berthed or at
-    ``max_time`` [s]."""
+    False plans in still water whatever the current. ``recomputations``: tried in order
+    (``recovery.recompute``) while the first plan fails, as the feasibility study does.
+    Stops when berthed or at ``max_time`` [s]."""
     wall0, cpu0 = time.perf_counter(), time.process_time()
     port, start0, wind0 = scenario(case, harbour)
     start = start0 if start is None else start
@@ -137,6 +140,7 @@ def run_closed_loop(
     berthed = False
     stop_reason = "max_time"
     first_tf = None
+    first_recomputation = None  # the recomputation that gave the first plan
     while plant.t < max_time - 1e-9:
         t = plant.t
         estimator.add(t, *plant.wind_reading(t))
@@ -172,11 +176,15 @@ def run_closed_loop(
             )
             solve_times.append(res.solve_time)
             next_replan = t + replan_period
-            log(
-                f"t={t:6.1f} s replan {len(solve_times)}: {res.status} "
-                f"tf={res.tf or 0:.1f} s solve={res.solve_time:.2f} s it={res.iterations} "
-                f"({res.stats.get('init', '-')}) {'' if res.ok else res.reason}"
-            )
+            _log_replan(log, t, len(solve_times), res)
+            if not plans and not res.ok and res.status != "rejected":
+                for name in recomputations:  # no plan yet: as the feasibility study does
+                    res = recompute(planner, req, name)
+                    solve_times[-1] += res.solve_time
+                    _log_replan(log, t, len(solve_times), res, name)
+                    if res.ok:
+                        first_recomputation = name
+                        break
             if res.ok:
                 plan, warm = res.trajectory, res.warm_start
                 plans.append(plan)
@@ -237,6 +245,7 @@ def run_closed_loop(
         "hull_clearance": hull,
         "contact": bool(hull < 0.0),
         "first_plan_tf": first_tf,
+        "first_plan_recomputation": first_recomputation,
         "time_to_berth": float(plant.t) if berthed else None,
         "wall_time": time.perf_counter() - wall0,
         "cpu_time": time.process_time() - cpu0,
@@ -248,6 +257,15 @@ def run_closed_loop(
         "lost_actuators": list(lost),  # planned without from their detection on
     }
     return LoopResult(T, S, plans, summary, planner.port, planner.dom)
+
+
+def _log_replan(log, t: float, k: int, res, recomputation: str | None = None) -> None:
+    how = f" (recomputation {recomputation})" if recomputation else ""
+    log(
+        f"t={t:6.1f} s replan {k}{how}: {res.status} "
+        f"tf={res.tf or 0:.1f} s solve={res.solve_time:.2f} s it={res.iterations} "
+        f"({res.stats.get('init', '-')}) {'' if res.ok else res.reason}"
+    )
 
 
 def _commands(planner, lim, plan, law, integral, stamp, xm, plant, n, env_est) -> np.ndarray:

@@ -93,6 +93,8 @@ class Planner:
         factors on the model's coefficients. InputError for a port at another scale than
         the ship, or without a single berth and no goal."""
         self.options = (options or PlannerOptions()).validated()
+        self._ship, self._mismatch = ship, mismatch
+        self._variants: dict[tuple, Planner] = {}
         self.model = build_model(ship, self.options.saturation_profile, mismatch)
         self.limits = ActuatorLimits.from_specs(self.model.params.actuators)
         self.port = port or default_port()
@@ -121,6 +123,18 @@ class Planner:
                 goal=sim.pose(self._goal, up=False),
             )
 
+    def variant(self, **changes) -> Planner:
+        """This planner with ``changes`` to its options (``PlannerOptions`` fields, e.g.
+        ``n_segments=20``): same ship, port and goal; built at the first call, then kept
+        (a recomputation's planner, ``recovery.recompute``)."""
+        key = tuple(sorted(changes.items(), key=lambda i: i[0]))
+        if key not in self._variants:
+            opts = replace(self.options, **changes).validated()
+            self._variants[key] = Planner(
+                self._ship, self.port, opts, goal=self._goal, mismatch=self._mismatch
+            )
+        return self._variants[key]
+
     @property
     def goal(self) -> DockingPose:
         """The docking pose requests go to unless they name their own."""
@@ -130,6 +144,7 @@ class Planner:
         """A new default docking pose (InputError when its ship domain is not in the water)."""
         check_goal(goal, self.port, self.dom)
         self._goal = goal
+        self._variants.clear()  # built for the old goal
         if self._reference is not None:
             self._reference.set_goal(self._similar.pose(goal, up=False))
 

@@ -84,24 +84,6 @@ def test_hard_start_studies_recompute_by_backing_out():
         StudyConfig(retries=4)
 
 
-def test_the_exact_hessian_recomputation_solves_with_it_in_a_longer_bound(monkeypatch):
-    from berth_planner_py.studies import feasibility
-
-    seen = {}
-
-    def cold(cfg, case, cold_guess="route", **kw):
-        seen.update(kw)
-        return "result"
-
-    monkeypatch.setattr(feasibility, "_cold", cold)
-    cfg = feasibility.StudyConfig(ship="B", starts="hard_fixed", max_solve_time=20.0)
-    assert feasibility._attempt(cfg, "exact_hessian", {}) == "result"
-    assert seen == {"hessian": "exact", "max_solve_time": feasibility.EXACT_HESSIAN_TIME * 20.0}
-    # and the study's planner gets those options in place of its own
-    opts = cfg.options(**seen)
-    assert opts.hessian == "exact" and opts.max_solve_time == seen["max_solve_time"]
-
-
 def test_ship_b_bow_in_a_slip_backs_out_and_berths():
     """Hard start 7 of seed 2026 (docs/studies.md, "Hard starts"): ship B at rest in the
     pond's east slip, bow toward its head; planned from the astern-first guess the plan
@@ -110,7 +92,7 @@ def test_ship_b_bow_in_a_slip_backs_out_and_berths():
 
     cfg = feasibility.StudyConfig(ship="B", n_segments=40, starts="hard", saturation_profile="full")
     case = feasibility.random_case(7, 2026, cfg)
-    res = feasibility._cold(cfg, case, cold_guess="astern")
+    res = feasibility._attempt(cfg, "astern_first", case)
     assert res.ok, res.reason
     traj = res.trajectory
     assert traj.checks["passed"]

@@ -30,6 +30,7 @@ from ..closed_loop import REPLAN_ITERATIONS, run_closed_loop
 from ..disturbances import ACTUATOR_FAULTS, Disturbances, from_parameters, sample_errors
 from ..errors import InputError
 from ..problem import PlannerOptions
+from ..recovery import APPROACH_RECOMPUTATIONS, check_recomputations
 from ..ships.model import ERROR_GROUPS, STATE_NAMES, build_model
 from .feasibility import StudyConfig, random_case
 from .study_runner import distribution, progress_bar, run_tasks
@@ -71,8 +72,12 @@ class ClosedLoopConfig:
     #: machine and load (warm replans converge in 5-60 iterations; docs/studies.md)
     replan_iterations: int = REPLAN_ITERATIONS
     n_segments: int = 30  # the planner's N (ship B needs 40: docs/decisions.md)
+    #: tried in order while a case's first plan fails (``recovery``), as in the
+    #: feasibility study
+    recomputations: tuple[str, ...] = APPROACH_RECOMPUTATIONS
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "recomputations", check_recomputations(self.recomputations))
         if self.feedback not in FEEDBACK:
             raise InputError("feedback", f"{self.feedback!r}: expected one of {list(FEEDBACK)}")
         if self.fault is not None and self.fault not in ACTUATOR_FAULTS:
@@ -174,6 +179,7 @@ def run_case(case: dict, cfg: ClosedLoopConfig) -> dict:
         replan_solve_time=cfg.replan_solve_time,
         replan_iterations=cfg.replan_iterations,
         plan_current=cfg.plan_current,
+        recomputations=cfg.recomputations,
         options=PlannerOptions(n_segments=cfg.n_segments),
         log=lambda *_: None,
     )
@@ -188,6 +194,7 @@ def run_case(case: dict, cfg: ClosedLoopConfig) -> dict:
         "domain_clearance": s["min_clearance"],
         "time_to_berth": s["time_to_berth"],
         "first_plan_tf": s["first_plan_tf"],
+        "first_plan_recomputation": s["first_plan_recomputation"],
         "final_error": s["final_error"],
         "replans": s["replans"],
         "actuator_faults": s["actuator_faults"],
@@ -265,6 +272,7 @@ def _summary(rows: list[dict]) -> dict:
         "cpu_per_simulated_second": sum(r["cpu_time"] for r in rows) / max(sim, 1e-9),
         "outcomes": {o: sum(r["outcome"] == o for r in rows) for o in {r["outcome"] for r in rows}},
         "faults_detected": sum(bool(r["actuator_faults"]) for r in rows),
+        "first_plan_recomputed": sum(bool(r["first_plan_recomputation"]) for r in rows),
     }
 
 
@@ -311,6 +319,7 @@ def _case_row(r: dict) -> dict:
         "min_clearance": r["min_clearance"],
         "time_to_berth": r["time_to_berth"],
         "first_plan_tf": r["first_plan_tf"],
+        "first_plan_recomputation": r["first_plan_recomputation"],
         "final_error": r["final_error"],
         "replans": r["replans"],
         "actuator_faults": r["actuator_faults"],
@@ -421,7 +430,9 @@ def _markdown(rep: dict) -> str:
         if c["plan_current"]
         else "The planner plans in still water (the current meter unused).",
         f"Replans after the first plan: at most {c['replan_iterations']} iterations per "
-        f"solve, {c['replan_solve_time']:g} s wall.",
+        f"solve, {c['replan_solve_time']:g} s wall. A failed first plan is recomputed with "
+        f"{', '.join(c['recomputations']) or 'nothing'} "
+        f"({rep['summary']['first_plan_recomputed']} runs' first plans were).",
         "",
         f"Executor {rep['timing']['executor']}, wall time {rep['timing']['wall']:.0f} s on "
         f"{rep['timing']['cpus']} CPUs.",

@@ -16,16 +16,11 @@ not depend on how many workers run or in which order. A case is a pure function 
 Dask cluster. "Feasible" means converged (or acceptable) AND verified (docs/nlp.md,
 "Statuses").
 
-Recomputation strategies (the paper only changed the control guess), tried in the order
-of ``StudyConfig.strategies``: ``relaxed_then_full`` (solve without the speed band,
-warm-start the full problem from it), ``stretched_corridor`` (free regions grown in the
-metric of an ellipse STRETCHED_ASPECT times longer along the route: they reach past the
-shoreline corners a region grown with circles stops at), ``other_n`` (a coarser
-discretisation, N = 20), ``margin_homotopy`` (solve with the ship domain allowed 0.3 m
-outside the water, warm-start the full problem from it; not in the default three: it
-saved no case of the 200-case studies, docs/decisions.md "Feasibility"), ``finer_n``
-(N = FINER_N) and ``astern_first`` (the cold plan from ``guess.astern_guess``: stern first
-out of a slip before turning; in HARD_STRATEGIES, the hard starts' default).
+Recomputations (the paper only changed the control guess) are the core's
+(``recovery.recompute``, where each is described), tried in the order of
+``StudyConfig.strategies``: by default ``recovery.APPROACH_RECOMPUTATIONS`` for approach
+starts and ``recovery.HARD_RECOMPUTATIONS`` for hard starts (``margin_homotopy`` is in
+neither: it saved no case of the 200-case studies, docs/decisions.md "Feasibility").
 """
 
 from __future__ import annotations
@@ -44,9 +39,15 @@ from ..planner import Planner, domain_params
 from ..port import DockingPose, Port, default_goal, default_port, ship_outline
 from ..port_geojson import load_port
 from ..problem import SETTINGS, PlannerOptions, SpeedBand, default_actuators, settings_options
+from ..recovery import (
+    APPROACH_RECOMPUTATIONS,
+    HARD_RECOMPUTATIONS,
+    RECOMPUTATIONS,
+    check_recomputations,
+    recompute,
+)
 from ..ships.model import IPSI, IU, IV, IX, IY, build_model
 from ..simulate import simulate
-from ..trajectory import WarmStart
 from .starts import HARD_WIND, POND_HARD_STARTS, hard_start, route_start
 
 #: The paper's base state x (its order x0, u, y0, v_m, psi, r equals our lab order).
@@ -61,30 +62,11 @@ V_RANGES = {
 }
 #: Feasible share after each attempt in the paper (first try, then up to 3 recomputations).
 PAPER_SHARES = (50.0, 62.5, 71.0, 75.0)
-STRATEGIES = (
-    "relaxed_then_full",
-    "stretched_corridor",
-    "other_n",
-    "margin_homotopy",
-    "finer_n",
-    "astern_first",
-    "exact_hessian",
-)
-#: N of the ``finer_n`` recomputation: twice the default's segments, for long harbour routes
-#: whose 10-15 s segments are too coarse to turn through a channel (docs/decisions.md).
-FINER_N = 60
-DEFAULT_STRATEGIES = STRATEGIES[:3]
-#: The recomputations of hard starts (``StudyConfig.starts`` "hard" or "hard_fixed"): the
-#: coarser N saved none of them (docs/studies.md, "Hard starts"); backing out first and the
-#: exact Hessian do.
-HARD_STRATEGIES = ("relaxed_then_full", "stretched_corridor", "astern_first", "exact_hessian")
-#: Wall-time bound of the ``exact_hessian`` recomputation, as a multiple of the study's
-#: ``max_solve_time``: an iteration with IPOPT's exact Hessian costs ~20 times one with
-#: L-BFGS for ship B (0.3 against 0.015 s at N = 40), and the starts it is for take 300
-#: iterations (docs/decisions.md, "Hard starts").
-EXACT_HESSIAN_TIME = 3.0
+#: The study's recomputations are the core's (``recovery``), under the study's names.
+STRATEGIES = RECOMPUTATIONS
+DEFAULT_STRATEGIES = APPROACH_RECOMPUTATIONS
+HARD_STRATEGIES = HARD_RECOMPUTATIONS
 START_KINDS = ("approach", "hard", "hard_fixed")
-STRETCHED_ASPECT = 3.0  # about the ship domain's length/width (docs/decisions.md, "Studies")
 MAX_DRAWS = 10_000  # rejection-sampling bound per case (Algorithm 2)
 
 
@@ -121,14 +103,7 @@ class StudyConfig:
             raise InputError("starts", f"expected one of {', '.join(START_KINDS)}")
         if self.starts == "hard_fixed" and self.port is not None:
             raise InputError("starts", "the fixed hard starts are the pond's; give no --port")
-        unknown = [s for s in self.strategies if s not in STRATEGIES]
-        if unknown or len(set(self.strategies)) < len(self.strategies):
-            raise InputError(
-                "strategies",
-                f"expected distinct names from "
-                f"{', '.join(STRATEGIES)}"
-                + (f"; unknown: {', '.join(unknown)}" if unknown else ""),
-            )
+        check_recomputations(self.strategies, "strategies")
         if self.retries is None:
             hard = self.starts != "approach"
             object.__setattr__(self, "retries", len(self.strategies) if hard else 3)
@@ -267,7 +242,9 @@ def _record(index: int, x, draws: int, D: float, wind: tuple[float, float]) -> d
 _PLANNERS: dict[tuple, Planner] = {}
 
 
-def _planner(cfg: StudyConfig, **kw) -> Planner:
+def _planner(cfg: StudyConfig) -> Planner:
+    """The study's planner (built once per worker; its recomputations' planners are its
+    ``variant`` s)."""
     key = (
         cfg.ship,
         cfg.port,
@@ -278,14 +255,10 @@ def _planner(cfg: StudyConfig, **kw) -> Planner:
         cfg.saturation_profile,
         cfg.horizon,
         cfg.settings,
-        tuple(sorted(kw.items(), key=lambda i: i[0])),
     )
     if key not in _PLANNERS:
-        kw = dict(kw)
-        n = kw.pop("n_segments", cfg.n_segments)
-        opts = replace(cfg.options(**kw), n_segments=n).validated()
         port, goal = study_port(cfg)
-        _PLANNERS[key] = Planner(cfg.ship, port=port, options=opts, goal=goal)
+        _PLANNERS[key] = Planner(cfg.ship, port=port, options=cfg.options(), goal=goal)
     return _PLANNERS[key]
 
 
@@ -299,18 +272,6 @@ def _attempt_record(strategy: str, res, elapsed: float) -> dict:
         "tf": res.tf,
         "reason": res.reason,
     }
-
-
-def _homotopy(cfg: StudyConfig, relaxed_kw: dict, case: dict):
-    """Solve a relaxed problem, then the full one warm-started from its plan."""
-    relaxed = _planner(cfg, **relaxed_kw)
-    full = _planner(cfg)
-    req = _request(full, case)
-    first = relaxed.plan(_request(relaxed, case))
-    if first.trajectory is None or first.status in ("failed", "rejected"):
-        return first
-    # another problem's solution: handed in, it starts the cold solver
-    return full.plan(req, warm_start=WarmStart.from_trajectory(first.trajectory, full.limits.names))
 
 
 def _request(planner: Planner, case: dict):
@@ -359,34 +320,12 @@ def hard_braking(model, limits, port: Port, start, wind, duration: float = 120.0
     }
 
 
-def _cold(cfg: StudyConfig, case: dict, cold_guess: str = "route", **kw):
-    """A cold plan (the linear guess, or ``cold_guess``) with the study's options changed
-    by ``kw``."""
-    pl = _planner(cfg, **kw)
-    return pl.plan(_request(pl, case), cold_guess=cold_guess)
-
-
 def _attempt(cfg: StudyConfig, strategy: str | None, case: dict):
-    """One attempt: the cold plan (strategy None) or a recomputation strategy."""
-    if strategy is None:
-        return _cold(cfg, case)
-    if strategy == "relaxed_then_full":
-        return _homotopy(cfg, {"speed_band": SpeedBand(enabled=False)}, case)
-    if strategy == "stretched_corridor":
-        return _cold(cfg, case, corridor_aspect=STRETCHED_ASPECT)
-    if strategy == "other_n":
-        return _cold(cfg, case, n_segments=20)
-    if strategy == "finer_n":
-        return _cold(cfg, case, n_segments=FINER_N)
-    if strategy == "astern_first":
-        return _cold(cfg, case, cold_guess="astern")
-    if strategy == "exact_hessian":
-        return _cold(
-            cfg, case, hessian="exact", max_solve_time=EXACT_HESSIAN_TIME * cfg.max_solve_time
-        )
-    if strategy == "margin_homotopy":
-        return _homotopy(cfg, {"collision_margin": -0.3}, case)
-    raise ValueError(f"unknown recomputation strategy {strategy!r}")
+    """One attempt: the cold plan (strategy None) or the recomputation ``strategy``
+    (``recovery.recompute``)."""
+    pl = _planner(cfg)
+    req = _request(pl, case)
+    return pl.plan(req) if strategy is None else recompute(pl, req, strategy)
 
 
 def solve_case(case: dict, cfg: StudyConfig) -> dict:
