@@ -63,6 +63,12 @@ from berth_planner_py.port import DockingPose, default_port
 from berth_planner_py.port_geojson import load_port
 from berth_planner_py.problem import PlannerOptions
 from berth_planner_py.problem.request import check_start_speed
+from berth_planner_py.recovery import (
+    APPROACH_RECOMPUTATIONS,
+    RECOMPUTATIONS,
+    check_recomputations,
+    recompute,
+)
 from berth_planner_py.sensing import ShipClock
 from berth_planner_py.ships.model import environment
 from berth_planner_py.signing import PlanSigner, PlanVerifier, load_signer, verifier_of
@@ -174,6 +180,14 @@ class PlannerNode(LifecycleNode):
             "valid plan (one that does not converge in it leaves the ship on its plan and "
             "is retried); 0 = no bound",
             (0, 10000),
+        )
+        self.recomputations = p(
+            "recomputations",
+            ",".join(APPROACH_RECOMPUTATIONS),
+            "while the node has no plan to follow and its cold plan fails, its retries "
+            "(RETRY_PERIOD apart) try these recomputations in turn, then the cold plan "
+            "again (comma-separated, from " + ", ".join(RECOMPUTATIONS) + "; '' = the cold "
+            "plan only; docs/nlp.md, 'Recomputations')",
         )
         self.replan_period = p(
             "replan_period",
@@ -305,6 +319,8 @@ class PlannerNode(LifecycleNode):
                 saturation_profile=self.saturation_profile or None,
                 horizon=float(self.horizon) or None,
             ).validated()
+            names = [n.strip() for n in str(self.recomputations).split(",") if n.strip()]
+            recomputations = check_recomputations(names)
             port = load_port(self.port_file) if self.port_file else default_port()
             goal = port.berth(self.berth or None).pose
             signer = load_signer(self.signing_key) if self.signing_key else None
@@ -314,6 +330,8 @@ class PlannerNode(LifecycleNode):
             self.get_logger().error(f"configure failed: {exc}")
             return TransitionCallbackReturn.FAILURE
         self.planner = planner
+        self._recomputations = recomputations
+        self._next_attempt = 0  # 0: the cold plan, k: recomputation k-1 (no plan to follow)
         self._tracker = PlanTracker(planner.model, planner.limits) if self.tracked else None
         window = float(self.wind_window)
         if window < 0.0:
@@ -653,9 +671,12 @@ class PlannerNode(LifecycleNode):
             bounded = following and self.replan_iterations > 0
             iterations = int(self.replan_iterations) if bounded else None
             tracked = self._tracker is not None
-            res = self.planner.plan(
-                req, warm, time_budget=budget, tracked=tracked, iteration_budget=iterations
-            )
+            if following:
+                res = self.planner.plan(
+                    req, warm, time_budget=budget, tracked=tracked, iteration_budget=iterations
+                )
+            else:
+                res = self._plan_without_plan(req, tracked)
         except Exception as exc:  # the node must survive any solver failure
             self.get_logger().error(f"planner raised: {exc!r}")
             res = PlanResult("failed", f"planner error: {exc}", solve_time=time.perf_counter() - t0)
@@ -686,6 +707,21 @@ class PlannerNode(LifecycleNode):
                     f"(wall), the lead was {lead:.1f} s (node clock)"
                 )
         return self._publish_result(res)
+
+    def _plan_without_plan(self, req, tracked: bool) -> PlanResult:
+        """A plan with nothing to warm-start from: the cold plan, or after it failed the
+        next of ``recomputations`` (``recovery.recompute``), one per call, so that each
+        retry keeps the bound of one solve; after the last, the cold plan again."""
+        k = self._next_attempt % (len(self._recomputations) + 1)
+        if k == 0:
+            res = self.planner.plan(req, None, tracked=tracked)
+        else:
+            name = self._recomputations[k - 1]
+            res = recompute(self.planner, req, name)
+            res.reason = f"recomputation {name}: {res.reason}"
+        if res.status != "rejected":  # a rejection took no solve: the same attempt next
+            self._next_attempt = 0 if res.ok else k + 1
+        return res
 
     def odometry_age(self, odom: OdomSample, now: float) -> float:
         """Seconds (node clock) since ``odom`` arrived, judged also on the steady clock x

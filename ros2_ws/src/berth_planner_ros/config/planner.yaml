@@ -12,6 +12,8 @@ berth_planner:
     max_solve_time: 60.0      # s, bound of the first plan (nothing to follow yet)
     replan_solve_time: 15.0   # s, bound of a replan while the ship follows a valid plan
     replan_iterations: 60     # iterations per solve of such a replan; 0 = no bound
+    recomputations: "relaxed_then_full,stretched_corridor,other_n"   # tried in turn by the
+                              # retries while the cold plan of a ship with no plan fails
     replan_period: 0.0        # s; 0 = plan only when `replan` is called
     map_frame: "map"
     stale_odom_timeout: 2.0   # s (node clock) after which odometry counts as stale
