@@ -1,5 +1,7 @@
-"""The planner node takes its port, berth, actuator envelope and horizon as parameters; a
-bad port file or profile leaves it unconfigured with one line naming the field."""
+"""The planner node takes its port, berth, actuator envelope, horizon and recomputations
+as parameters; a bad port file, profile or recomputation leaves it unconfigured with one
+line naming the field. While it has no plan to follow and its cold plan fails, its
+retries go through the recomputations in turn."""
 
 from __future__ import annotations
 
@@ -10,6 +12,8 @@ import pytest
 import rclpy
 from rclpy.lifecycle import TransitionCallbackReturn
 
+from berth_planner_py.trajectory import PlanResult
+from berth_planner_ros import planner_node
 from berth_planner_ros.planner_node import PlannerNode
 
 BASIN = [[0.0, 0.0], [60.0, 0.0], [60.0, 30.0], [0.0, 30.0], [0.0, 0.0]]
@@ -99,12 +103,53 @@ def test_the_node_plans_with_the_full_envelope_and_a_set_horizon():
         rclpy.shutdown()
 
 
-def test_an_unknown_profile_leaves_the_node_unconfigured(capfd):
+def refused(capfd, *params: str) -> list[str]:
+    """Configure with ``params``, which must fail: the lines the node logged about it."""
     try:
-        ret, node = configure("ship:=B", "saturation_profile:=fast")
+        ret, node = configure(*params)
         assert ret == TransitionCallbackReturn.FAILURE and node.planner is None
         node.destroy_node()
     finally:
         rclpy.shutdown()
-    err = [line for line in capfd.readouterr().err.splitlines() if "configure failed" in line]
+    return [line for line in capfd.readouterr().err.splitlines() if "configure failed" in line]
+
+
+def test_an_unknown_profile_leaves_the_node_unconfigured(capfd):
+    err = refused(capfd, "ship:=B", "saturation_profile:=fast")
     assert len(err) == 1 and "saturation_profile: unknown profile 'fast'" in err[0], err
+
+
+def test_an_unknown_recomputation_leaves_the_node_unconfigured(capfd):
+    err = refused(capfd, "recomputations:=other_n,guess_harder")
+    assert len(err) == 1 and "recomputations: " in err[0] and "guess_harder" in err[0], err
+
+
+def test_retries_without_a_plan_go_through_the_recomputations_in_turn(monkeypatch):
+    tried: list[str] = []
+    saving = {"name": None}  # the recomputation that plans
+
+    def cold(req, warm=None, **kw):
+        tried.append("cold")
+        return PlanResult("failed", "forced")
+
+    def recompute(planner, req, name):
+        tried.append(name)
+        return PlanResult("feasible" if name == saving["name"] else "failed", "forced")
+
+    try:
+        ret, node = configure("recomputations:=other_n, relaxed_then_full")
+        assert ret == TransitionCallbackReturn.SUCCESS
+        monkeypatch.setattr(node.planner, "plan", cold)
+        monkeypatch.setattr(planner_node, "recompute", recompute)
+        reasons = [node._plan_without_plan("request", False).reason for _ in range(4)]
+        assert tried == ["cold", "other_n", "relaxed_then_full", "cold"]
+        assert reasons[1] == "recomputation other_n: forced"
+        # one that plans resets the turn: the next call starts from the cold plan
+        saving["name"] = "other_n"
+        tried.clear()
+        assert node._plan_without_plan("request", False).ok  # the turn goes on
+        node._plan_without_plan("request", False)
+        assert tried == ["other_n", "cold"]
+        node.destroy_node()
+    finally:
+        rclpy.shutdown()

@@ -68,8 +68,8 @@ class ClosedLoopConfig:
     fault: str | None = None  # an actuator fault setting in halfway along the first plan
     max_time: float = 500.0
     #: [s, wall] bound of every replan after the first plan: a backstop above what the
-    #: iteration bound below allows (a replan of 60-iteration solves took up to 3.9 s
-    #: here), so that no run depends on the machine's load (docs/studies.md, "Replan bound")
+    #: iteration bound below allows, so that no run depends on the machine's load
+    #: (docs/studies.md, "Replan bound")
     replan_solve_time: float = 30.0
     #: bound on the iterations of each solve of those replans: the same runs on any
     #: machine and load (warm replans converge in 5-60 iterations; docs/studies.md)
