@@ -614,9 +614,6 @@ def cmd_feasibility(args) -> int:
 
     if args.n < 1:
         raise InputError("n", "expected at least one case")
-    strategies = None  # the study's default for its kind of starts
-    if args.strategies is not None:
-        strategies = tuple(s.strip() for s in args.strategies.split(",") if s.strip())
     cfg = StudyConfig(
         ship=args.ship,
         port=args.port,
@@ -624,7 +621,7 @@ def cmd_feasibility(args) -> int:
         n_segments=args.n_segments,  # checks the names
         max_solve_time=args.max_solve_time,
         retries=args.retries,  # checked against the strategies
-        strategies=strategies,
+        strategies=args.strategies,  # None: the default for its kind of starts
         starts=args.starts,
         saturation_profile=args.saturation_profile,
         horizon=args.horizon,
@@ -683,7 +680,7 @@ def cmd_closed_loop_study(args) -> int:
         n_segments=args.n_segments,
         plan_current=not args.no_current_estimate,
         replan_iterations=args.replan_iterations,
-        recomputations=tuple(s.strip() for s in args.recomputations.split(",") if s.strip()),
+        recomputations=args.recomputations,  # comma-separated: checked by the config
     )
     for f in feedback[1:]:
         ClosedLoopConfig(feedback=f)  # checks the name

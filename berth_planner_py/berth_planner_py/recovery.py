@@ -69,8 +69,10 @@ def recompute(planner: Planner, req: PlanRequest, name: str) -> PlanResult:
 
 
 def check_recomputations(names, field: str = "recomputations") -> tuple[str, ...]:
-    """``names`` (any iterable: a JSON list too) as a tuple; InputError naming ``field``
-    for an unknown or repeated name."""
+    """``names`` (any iterable, or comma-separated text as the CLI and node parameters
+    give it) as a tuple; InputError naming ``field`` for an unknown or repeated name."""
+    if isinstance(names, str):
+        names = [n.strip() for n in names.split(",") if n.strip()]
     names = tuple(names)
     unknown = [n for n in names if n not in RECOMPUTATIONS]
     if unknown or len(set(names)) < len(names):

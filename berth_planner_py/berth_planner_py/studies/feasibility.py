@@ -96,14 +96,14 @@ class StudyConfig:
         if self.strategies is None:
             hard = self.starts != "approach"
             object.__setattr__(self, "strategies", HARD_STRATEGIES if hard else DEFAULT_STRATEGIES)
-        object.__setattr__(self, "strategies", tuple(self.strategies))  # from JSON: a list
         if self.settings not in SETTINGS:
             raise InputError("settings", f"expected one of {', '.join(SETTINGS)}")
         if self.starts not in START_KINDS:
             raise InputError("starts", f"expected one of {', '.join(START_KINDS)}")
         if self.starts == "hard_fixed" and self.port is not None:
             raise InputError("starts", "the fixed hard starts are the pond's; give no --port")
-        check_recomputations(self.strategies, "strategies")
+        # a JSON list or the CLI's comma-separated text: a tuple
+        object.__setattr__(self, "strategies", check_recomputations(self.strategies, "strategies"))
         if self.retries is None:
             hard = self.starts != "approach"
             object.__setattr__(self, "retries", len(self.strategies) if hard else 3)

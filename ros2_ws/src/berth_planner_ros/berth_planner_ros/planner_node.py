@@ -319,8 +319,7 @@ class PlannerNode(LifecycleNode):
                 saturation_profile=self.saturation_profile or None,
                 horizon=float(self.horizon) or None,
             ).validated()
-            names = [n.strip() for n in str(self.recomputations).split(",") if n.strip()]
-            recomputations = check_recomputations(names)
+            recomputations = check_recomputations(str(self.recomputations))
             port = load_port(self.port_file) if self.port_file else default_port()
             goal = port.berth(self.berth or None).pose
             signer = load_signer(self.signing_key) if self.signing_key else None
