@@ -133,6 +133,11 @@ class ActuatorWatch:
         self._shadow: np.ndarray | None = None
         self._since = 0.0
 
+    def restart(self) -> None:
+        """Forget the shadow: the next report starts it again. For a gap in the reports
+        (a dropout), across which nothing can be judged."""
+        self._shadow = None
+
     def update(self, t: float, reported, commands, dt: float) -> list[str]:
         """The actuators ``reported`` (n_act,) at time ``t`` [s], after ``commands``
         (m, n_act) were applied for ``dt`` [s] each; returns the names flagged by this

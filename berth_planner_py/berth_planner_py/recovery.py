@@ -47,24 +47,29 @@ RELAXED_MARGIN = -0.3  # m: the domain may reach this far over the shore in the 
 EXACT_HESSIAN_TIME = 3.0
 
 
-def recompute(planner: Planner, req: PlanRequest, name: str) -> PlanResult:
+def recompute(
+    planner: Planner, req: PlanRequest, name: str, time_budget: float | None = None
+) -> PlanResult:
     """``req`` planned again with the recomputation ``name`` (one of RECOMPUTATIONS);
-    InputError naming ``recomputation`` for another name."""
+    InputError naming ``recomputation`` for another name. ``time_budget`` [s]: the
+    wall-time bound of each of its plan calls (``Planner.plan``; None: the planners'
+    own ``max_solve_time``, EXACT_HESSIAN_TIME times it for ``exact_hessian``)."""
+    b = time_budget
     if name == "relaxed_then_full":
-        return _homotopy(planner, req, speed_band=SpeedBand(enabled=False))
+        return _homotopy(planner, req, b, speed_band=SpeedBand(enabled=False))
     if name == "margin_homotopy":
-        return _homotopy(planner, req, collision_margin=RELAXED_MARGIN)
+        return _homotopy(planner, req, b, collision_margin=RELAXED_MARGIN)
     if name == "stretched_corridor":
-        return planner.variant(corridor_aspect=STRETCHED_ASPECT).plan(req)
+        return planner.variant(corridor_aspect=STRETCHED_ASPECT).plan(req, time_budget=b)
     if name == "other_n":
-        return planner.variant(n_segments=OTHER_N).plan(req)
+        return planner.variant(n_segments=OTHER_N).plan(req, time_budget=b)
     if name == "finer_n":
-        return planner.variant(n_segments=FINER_N).plan(req)
+        return planner.variant(n_segments=FINER_N).plan(req, time_budget=b)
     if name == "astern_first":
-        return planner.plan(req, cold_guess="astern")
+        return planner.plan(req, time_budget=b, cold_guess="astern")
     if name == "exact_hessian":
         bound = EXACT_HESSIAN_TIME * planner.options.max_solve_time
-        return planner.variant(hessian="exact", max_solve_time=bound).plan(req)
+        return planner.variant(hessian="exact", max_solve_time=bound).plan(req, time_budget=b)
     raise InputError("recomputation", f"{name!r}: expected one of {', '.join(RECOMPUTATIONS)}")
 
 
@@ -84,10 +89,14 @@ def check_recomputations(names, field: str = "recomputations") -> tuple[str, ...
     return names
 
 
-def _homotopy(planner: Planner, req: PlanRequest, **relaxed) -> PlanResult:
+def _homotopy(
+    planner: Planner, req: PlanRequest, time_budget: float | None, **relaxed
+) -> PlanResult:
     """The relaxed problem (options ``relaxed``) first, then the full one warm-started from
-    its plan (another problem's solution: handed in, it starts the cold solver)."""
-    first = planner.variant(**relaxed).plan(req)
+    its plan (another problem's solution: handed in, it starts the cold solver); each
+    solve bounded by ``time_budget`` [s] (None: ``max_solve_time``)."""
+    first = planner.variant(**relaxed).plan(req, time_budget=time_budget)
     if first.trajectory is None or first.status in ("failed", "rejected"):
         return first
-    return planner.plan(req, WarmStart.from_trajectory(first.trajectory, planner.limits.names))
+    warm = WarmStart.from_trajectory(first.trajectory, planner.limits.names)
+    return planner.plan(req, warm, time_budget=time_budget)

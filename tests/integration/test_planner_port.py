@@ -126,14 +126,17 @@ def test_an_unknown_recomputation_leaves_the_node_unconfigured(capfd):
 
 def test_retries_without_a_plan_go_through_the_recomputations_in_turn(monkeypatch):
     tried: list[str] = []
+    budgets: list[float | None] = []
     saving = {"name": None}  # the recomputation that plans
 
-    def cold(req, warm=None, **kw):
+    def cold(req, warm=None, time_budget=None, **kw):
         tried.append("cold")
+        budgets.append(time_budget)
         return PlanResult("failed", "forced")
 
-    def recompute(planner, req, name):
+    def recompute(planner, req, name, time_budget=None):
         tried.append(name)
+        budgets.append(time_budget)
         return PlanResult("feasible" if name == saving["name"] else "failed", "forced")
 
     try:
@@ -150,6 +153,14 @@ def test_retries_without_a_plan_go_through_the_recomputations_in_turn(monkeypatc
         assert node._plan_without_plan("request", False).ok  # the turn goes on
         node._plan_without_plan("request", False)
         assert tried == ["other_n", "cold"]
+        # a ship waiting for its first plan: max_solve_time (the planner's own bound);
+        # one under way moves on meanwhile: every solve within replan_solve_time
+        assert set(budgets) == {None}
+        monkeypatch.setattr(node, "ship_under_way", lambda: True)
+        budgets.clear()
+        node._plan_without_plan("request", False)
+        node._plan_without_plan("request", False)
+        assert budgets == [node.replan_solve_time] * 2
         node.destroy_node()
     finally:
         rclpy.shutdown()

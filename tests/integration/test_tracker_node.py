@@ -57,8 +57,10 @@ def rclpy_args():
         rclpy.shutdown()
 
 
-def _actuators(names, values) -> JointState:
-    return JointState(name=list(names), position=[float(v) for v in values])
+def _actuators(names, values, stamp: float = 0.0) -> JointState:
+    msg = JointState(name=list(names), position=[float(v) for v in values])
+    msg.header.stamp = conv.sec_to_stamp(stamp)
+    return msg
 
 
 def test_the_tracker_commands_the_plan_the_ship_follows_and_refuses_bad_input(signed, rclpy_args):
@@ -162,12 +164,50 @@ def test_the_tracker_reports_an_actuator_that_does_not_follow_its_commands(signe
             t = plan.stamp + 0.1 * k
             x = np.array([np.interp(t, plan.knot_times(), plan.X[i]) for i in range(6)])
             x[2] += 0.5
-            node._on_actuators(_actuators(names, a0))  # nothing ever moves
+            node._on_actuators(_actuators(names, a0, t))  # nothing ever moves
             node._on_odom(conv.state_to_odom(x, t, "map", "b"))
         errors = [d.status[0] for d in diags if d.status[0].level == bytes([2])]
         assert errors and errors[0].name == "plan_tracker: actuators", diags
         assert "does not follow its commands" in errors[0].message
         assert set(node.watch.flagged) >= {"n_bt"}
         assert len(sent) == 40
+    finally:
+        node.destroy_node()
+
+
+def test_across_an_odometry_gap_the_tracker_judges_no_actuator(signed, rclpy_args):
+    """1 s of odometry, 30 s without any message (the ship followed its plan open loop
+    meanwhile, its actuators moved), then odometry again with the actuators elsewhere:
+    nothing is flagged (across the gap there is nothing to judge them by); nor while the
+    actuator reports stop and the odometry goes on."""
+    from berth_planner_ros.tracker_node import PlanTrackerNode
+
+    rclpy_args(f"trusted_keys:={signed['public']}")
+    node = PlanTrackerNode()
+    diags = []
+    node.commands_pub.publish = lambda _msg: None
+    node.diag_pub.publish = diags.append
+    try:
+        plan, names = signed["plan"], signed["names"]
+        node._on_plan(String(data=signed["text"]))
+        node._on_followed(String(data=signed["text"]))
+        a0 = plan.actuators_for(names)[:, 0]
+        span = node.lim.phys_hi - node.lim.phys_lo
+        a1 = np.clip(a0 + 0.3 * span, node.lim.phys_lo, node.lim.phys_hi)
+
+        def odom(t, a=None):
+            if a is not None:
+                node._on_actuators(_actuators(names, a, t))
+            x = np.array([np.interp(t, plan.knot_times(), plan.X[i]) for i in range(6)])
+            node._on_odom(conv.state_to_odom(x, t, "map", "b"))
+
+        for k in range(10):
+            odom(plan.stamp + 0.1 * k, a0)
+        for k in range(5):  # after the gap, the actuators elsewhere
+            odom(plan.stamp + 31.0 + 0.1 * k, a1)
+        for k in range(30):  # the actuator reports stop, the odometry goes on
+            odom(plan.stamp + 31.5 + 0.1 * k)
+        assert not [d for d in diags if d.status[0].level == bytes([2])], diags
+        assert not node.watch.flagged
     finally:
         node.destroy_node()

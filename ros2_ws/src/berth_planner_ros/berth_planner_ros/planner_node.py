@@ -164,13 +164,15 @@ class PlannerNode(LifecycleNode):
         self.max_solve_time = p(
             "max_solve_time",
             60.0,
-            "wall-time bound of a plan call without a valid plan to follow (the first one), s",
+            "wall-time bound of a plan call while the ship waits for its first plan (its "
+            "clock stands still), s; a ship under way gets replan_solve_time",
             (0.1, 3600.0),
         )
         self.replan_solve_time = p(
             "replan_solve_time",
             15.0,
-            "wall-time bound of a replan while the ship follows a valid plan, s",
+            "wall-time bound of a plan call while the ship is under way (it follows a valid "
+            "plan, or the node has none for it), s",
             (0.1, 3600.0),
         )
         self.replan_iterations = p(
@@ -710,13 +712,17 @@ class PlannerNode(LifecycleNode):
     def _plan_without_plan(self, req, tracked: bool) -> PlanResult:
         """A plan with nothing to warm-start from: the cold plan, or after it failed the
         next of ``recomputations`` (``recovery.recompute``), one per call, so that each
-        retry keeps the bound of one solve; after the last, the cold plan again."""
+        retry keeps the bound of one solve; after the last, the cold plan again. A ship
+        under way (its clock runs: a planner restarted mid-approach, plans dropped as left
+        behind) moves on while it waits: each solve is bounded by ``replan_solve_time``,
+        as a replan is; one waiting for its first plan, by ``max_solve_time``."""
         k = self._next_attempt % (len(self._recomputations) + 1)
+        budget = float(self.replan_solve_time) if self.ship_under_way() else None
         if k == 0:
-            res = self.planner.plan(req, None, tracked=tracked)
+            res = self.planner.plan(req, None, time_budget=budget, tracked=tracked)
         else:
             name = self._recomputations[k - 1]
-            res = recompute(self.planner, req, name)
+            res = recompute(self.planner, req, name, time_budget=budget)
             res.reason = f"recomputation {name}: {res.reason}"
         if res.status != "rejected":  # a rejection took no solve: the same attempt next
             self._next_attempt = 0 if res.ok else k + 1

@@ -90,6 +90,7 @@ class PlanTrackerNode(Node):
         self.laws: OrderedDict[str, TrackingLaw] = OrderedDict()
         self.followed: str | None = None  # plan id the ship reports it follows
         self.actuators = None  # the ship's reported positions (model units)
+        self.actuators_stamp = -math.inf  # their stamp [s, ship clock]
         self.refused: dict[str, int] = {}
         self.commands_pub = self.create_publisher(JointState, "actuator_commands", 10)
         self.diag_pub = self.create_publisher(DiagnosticArray, "diagnostics", 10)
@@ -151,6 +152,7 @@ class PlanTrackerNode(Node):
             self.actuators = conv.msg_to_actuators(
                 msg, self.lim.names, self.lim.phys_lo, self.lim.phys_hi
             )
+            self.actuators_stamp = conv.stamp_to_sec(msg.header.stamp)
         except InputError as exc:
             self._refuse("actuators", str(exc))
 
@@ -170,6 +172,11 @@ class PlanTrackerNode(Node):
         dt = 0.0
         if self.last_stamp is not None:
             dt = min(max(stamp - self.last_stamp, 0.0), MAX_INTEGRATION_STEP)
+        # across a gap in the odometry or with actuator reports older than one step the
+        # watch has nothing to judge the actuators by: it starts again
+        gap = self.last_stamp is None or stamp - self.last_stamp > MAX_INTEGRATION_STEP
+        if gap or self.actuators_stamp < stamp - MAX_INTEGRATION_STEP:
+            self.watch.restart()
         self.last_stamp = stamp
         if self.last_command is not None:
             for name in self.watch.update(stamp, self.actuators, self.last_command, dt):

@@ -9,8 +9,8 @@ berth_planner:
     n_segments: 30
     saturation_profile: ""      # "paper" (artificial saturation), "full" (hardware); "" = default
     horizon: 0.0              # s, longest plan; 0 = 2.5 s x n_segments x 4, stretched
-    max_solve_time: 60.0      # s, bound of the first plan (nothing to follow yet)
-    replan_solve_time: 15.0   # s, bound of a replan while the ship follows a valid plan
+    max_solve_time: 60.0      # s, bound of a plan while the ship waits for its first one
+    replan_solve_time: 15.0   # s, bound of every plan while the ship is under way
     replan_iterations: 60     # iterations per solve of such a replan; 0 = no bound
     recomputations: "relaxed_then_full,stretched_corridor,other_n"   # tried in turn by the
                               # retries while the cold plan of a ship with no plan fails
