@@ -6,7 +6,8 @@ the real ship is not the model). :class:`PlanTracker` turns a plan into a
 CasADi RK4 step the simulator integrates (``simulate.step_functions``: ship model plus the
 lagged, rate-limited actuators), and, once the plan has ended, a station-keeping LQR
 about the berth at rest (the infinite-horizon gain at the equilibrium that balances the
-plan's wind there), where the ship otherwise drifts with the wind. The law maps a
+plan's wind there), where the ship otherwise drifts with the wind; a ship past the end
+outside the berth zone is stopped where it is by the same gain. The law maps a
 measured state and the actuator positions at a time on the plan's clock to actuator
 commands, within a trust region about the reference commands and the actuators'
 physical ranges; fixed actuators (ship A's propeller) keep their value.
@@ -177,7 +178,8 @@ class TrackingLaw:
     where there is no equilibrium. ``square``: actuators in the signed-square variable,
     ``scale`` its s, ``trust`` the half-width of the trust region about the reference
     commands; ``lo``/``hi``: command bounds; ``fixed``: mask of fixed actuators, held at
-    the reference."""
+    the reference; ``balanced``: ``Z[-1]`` is an equilibrium (the berth at rest), so that
+    the ship can be stopped anywhere with the same gain (``_stop_reference``)."""
 
     plan_id: str
     t: np.ndarray
@@ -195,6 +197,7 @@ class TrackingLaw:
     goal: DockingPose
     L: float
     integral_limit: np.ndarray
+    balanced: bool = True
 
     @property
     def end(self) -> float:
@@ -203,12 +206,26 @@ class TrackingLaw:
     def _reference(self, t: float, x):
         """(z_ref, v_ref, K) at ``t``; None after the end when the ship is not held."""
         if t >= self.end:
-            if self.K_end is None or not in_berth_zone(x, self.goal, self.L):
+            if self.K_end is None:
                 return None
-            return self.Z[-1], self.V_end, self.K_end
+            if in_berth_zone(x, self.goal, self.L):
+                return self.Z[-1], self.V_end, self.K_end
+            if not self.balanced:  # its actuators would not hold the ship anywhere
+                return None
+            return self._stop_reference(x), self.V_end, self.K_end
         k = int(np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, len(self.V) - 1))
         f = float(np.clip((t - self.t[k]) / (self.t[k + 1] - self.t[k]), 0.0, 1.0))
         return (1.0 - f) * self.Z[k] + f * self.Z[k + 1], self.V[k], self.K[k]
+
+    def _stop_reference(self, x) -> np.ndarray:
+        """Past the end outside the berth zone: the end's rest state (speeds zero, the
+        actuators of the hold) at the ship's own position and heading. About it the
+        station-keeping gain is a velocity hold: it brakes the ship to rest where it is and
+        keeps it there against the wind, while the planner plans again."""
+        z = self.Z[-1].copy()
+        pose = [IX, IY, IPSI]
+        z[pose] = np.asarray(x, float)[pose]
+        return z
 
     def error(self, t: float, x) -> np.ndarray | None:
         """The integrand: errors of INTEGRATED (x0 [m], y0 [m], psi [rad]) of state ``x``
@@ -223,8 +240,10 @@ class TrackingLaw:
     def command(self, t: float, x, a, integral=None) -> np.ndarray | None:
         """Commands (n_act,) at time ``t`` [s] for a ship in state ``x`` (lab order) with
         actuator positions ``a`` and the error ``integral`` (:class:`IntegralAction`;
-        None: zero); None after the plan's end when it cannot be held there (no
-        station-keeping gain, or the ship is outside the end's berth zone)."""
+        None: zero); after the plan's end, the station keeping at its berth, or outside
+        the berth zone the stop where the ship is (``_stop_reference``); None when no
+        station-keeping gain exists, or outside the berth zone when the hold is no
+        equilibrium (``balanced``)."""
         return self._command(t, x, a, integral)[0]
 
     def _command(self, t: float, x, a, integral=None):
@@ -330,7 +349,7 @@ class PlanTracker:
         C = plan_command(tk, A_knots.T, lag, t[:-1])
         C[:, self.fixed] = A[self.fixed, :-1].T
         goal = plan_goal(plan)
-        z_end = self._hold_state(goal, plan.environment, Z[-1])
+        z_end, balanced = self._hold_state(goal, plan.environment, Z[-1])
         Z[-1] = z_end
         Zs = np.vstack([Z[:-1], z_end])  # the last row linearises station keeping
         Cs = np.vstack([C, z_end[6:]])
@@ -358,19 +377,20 @@ class PlanTracker:
             goal=goal,
             L=self.L,
             integral_limit=self.integral_limit,
+            balanced=balanced,
         )
 
-    def _hold_state(self, goal: DockingPose, env, z_end: np.ndarray) -> np.ndarray:
-        """[x; a] the ship is held at after its plan: at rest at ``goal`` with the
-        actuators of equilibrium there, else at rest where the plan ends (``z_end``) with
-        its final actuators."""
+    def _hold_state(self, goal: DockingPose, env, z_end: np.ndarray) -> tuple[np.ndarray, bool]:
+        """([x; a] the ship is held at after its plan, whether it is an equilibrium): at
+        rest at ``goal`` with the actuators of equilibrium there, else at rest where the
+        plan ends (``z_end``) with its final actuators."""
         a = equilibrium(self.model, self.lim, goal, env, z_end[6:], bounds=(self.lo, self.hi))
         z = z_end.copy()
         z[[IU, IV, IR]] = 0.0
         if a is not None:
             z[[IX, IY, IPSI]] = goal.x, goal.y, goal.psi
             z[6:] = a
-        return z
+        return z, a is not None
 
     def _jacobians(self, Z, C, env, h) -> tuple[np.ndarray, np.ndarray]:
         """Per row of ``Z`` (m, nz) and commands ``C`` (m, n_act) over steps ``h`` (m,),

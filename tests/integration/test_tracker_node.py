@@ -97,9 +97,9 @@ def test_the_tracker_commands_the_plan_the_ship_follows_and_refuses_bad_input(si
         node._on_odom(conv.state_to_odom(x0, plan.stamp + 2.0, "map", "b"))
         assert len(sent) == 2  # still tracking, from the last good actuator report
         far = x0.copy()
-        far[0] += 20.0  # past the plan's end and far from its berth: no command
+        far[0] += 20.0  # past the plan's end and far from its berth: stopped where it is
         node._on_odom(conv.state_to_odom(far, plan.end + 5.0, "map", "b"))
-        assert len(sent) == 2
+        assert len(sent) == 3 and sent[-1].header.frame_id == plan.plan_id
     finally:
         node.destroy_node()
 
@@ -145,8 +145,9 @@ def test_the_ship_applies_only_fresh_commands_for_the_plan_it_follows(signed, rc
 
 def test_the_tracker_reports_an_actuator_that_does_not_follow_its_commands(signed, rclpy_args):
     """The ship reports its bow thruster still while the tracker commands it to push the
-    ship back onto its plan: an ERROR diagnostic names the thruster within a few seconds;
-    the tracker keeps commanding."""
+    ship back onto its plan (in unstamped reports, taken as of the latest odometry): an
+    ERROR diagnostic names the thruster within a few seconds; the tracker keeps
+    commanding."""
     from berth_planner_ros.tracker_node import PlanTrackerNode
 
     rclpy_args(f"trusted_keys:={signed['public']}")
@@ -164,7 +165,7 @@ def test_the_tracker_reports_an_actuator_that_does_not_follow_its_commands(signe
             t = plan.stamp + 0.1 * k
             x = np.array([np.interp(t, plan.knot_times(), plan.X[i]) for i in range(6)])
             x[2] += 0.5
-            node._on_actuators(_actuators(names, a0, t))  # nothing ever moves
+            node._on_actuators(_actuators(names, a0))  # nothing ever moves (unstamped)
             node._on_odom(conv.state_to_odom(x, t, "map", "b"))
         errors = [d.status[0] for d in diags if d.status[0].level == bytes([2])]
         assert errors and errors[0].name == "plan_tracker: actuators", diags

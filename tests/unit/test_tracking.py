@@ -3,6 +3,8 @@ against the same plan's commands applied open loop, on a ship that is not the mo
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -116,13 +118,50 @@ def test_no_equilibrium_for_two_actuators_and_three_equations():
     assert equilibrium(m, lim, pose, (0.5, np.pi / 2), lim.neutral()) is None
 
 
-def test_outside_the_berth_zone_after_the_plan_the_law_gives_way_to_the_safe_state(case6):
-    pl, _, plan, _, law = case6
-    end = plan.X[:, -1].copy()
-    assert law.command(plan.end + 1.0, end, law.Z[-1, 6:]) is not None
-    far = end.copy()
-    far[0] += 2.0 * pl.L  # two ship lengths off the berth
-    assert law.command(plan.end + 1.0, far, law.Z[-1, 6:]) is None
+def test_outside_the_berth_zone_after_the_plan_the_law_stops_the_ship_where_it_is(case6):
+    """A ship whose plan ran out two ship lengths before its berth, still at 0.15 m/s and
+    0.8 rad off the docking heading: the law brakes it and holds it at rest there for
+    200 s in the plan's wind (the safe state, which does not hold sway and yaw, lets it
+    drift and turn); without a station-keeping gain, or with a hold that is no
+    equilibrium, the law gives no command there."""
+    pl, req, plan, _, law = case6
+    wind = (req.wind_speed, req.wind_direction)
+    a_end = plan.actuators_for(pl.limits.names)[:, -1]
+    x0 = plan.X[:, -1].copy()
+    x0[0] += 2.0 * pl.L
+    x0[4] -= 0.8
+    x0[IU] = 0.15
+
+    def run(fallback_only: bool):
+        held = dataclasses.replace(law, K_end=None) if fallback_only else law
+        n = round(200.0 / DT)
+        return track(
+            pl.model,
+            pl.limits,
+            held,
+            x0,
+            a_end,
+            plan.end + 1.0,
+            n,
+            DT,
+            wind,
+            every=2,
+            fallback=lambda x: safe_command(pl.model, pl.limits, x, wind, plan),
+        ).states
+
+    stopped, drifted = run(False), run(True)
+    travelled = np.hypot(*(stopped[:, :3:2] - x0[:3:2]).T)
+    assert travelled.max() < 2.5  # its braking distance, then at rest
+    assert travelled[-1] - travelled[len(travelled) // 2] < 0.1
+    assert np.hypot(stopped[-1, IU], stopped[-1, IV]) < 0.01
+    assert abs(stopped[-1, 4] - stopped[0, 4]) < 0.3
+    assert abs(drifted[-1, 4] - drifted[0, 4]) > 1.0  # the safe state turns with the wind
+    no_gain = dataclasses.replace(law, K_end=None)
+    assert no_gain.command(plan.end + 1.0, x0, a_end) is None
+    # a hold that is no equilibrium (a lost actuator, ship B) holds at the berth only
+    unbalanced = dataclasses.replace(law, balanced=False)
+    assert unbalanced.command(plan.end + 1.0, x0, a_end) is None
+    assert unbalanced.command(plan.end + 1.0, plan.X[:, -1], a_end) is not None
 
 
 def test_commands_stay_in_the_physical_ranges_and_fixed_actuators_keep_their_value(case6):

@@ -67,6 +67,12 @@ class ClosedLoopConfig:
     plan_current: bool = True  # requests carry the current estimate (False: still water)
     fault: str | None = None  # an actuator fault setting in halfway along the first plan
     max_time: float = 500.0
+    #: [s, wall] bound of a case's first plan and of each of its recomputations (the
+    #: planner's ``max_solve_time``): a backstop above its iteration bounds (``max_iter``
+    #: per solve): a first plan through the band-free fallback takes about 60 s with the
+    #: workers' one BLAS thread and met the planner's default 60 s (docs/studies.md,
+    #: "Replan bound")
+    first_plan_solve_time: float = 300.0
     #: [s, wall] bound of every replan after the first plan: a backstop above what the
     #: iteration bound below allows, so that no run depends on the machine's load
     #: (docs/studies.md, "Replan bound")
@@ -95,7 +101,7 @@ class ClosedLoopConfig:
             )
         if not 2 <= self.n_segments <= 400:
             raise InputError("n_segments", f"expected 2..400, got {self.n_segments}")
-        for name in ("max_time", "odometry_period", "replan_solve_time"):
+        for name in ("max_time", "odometry_period", "first_plan_solve_time", "replan_solve_time"):
             if getattr(self, name) <= 0.0:
                 raise InputError(name, f"expected a value > 0, got {getattr(self, name)}")
 
@@ -183,7 +189,7 @@ def run_case(case: dict, cfg: ClosedLoopConfig) -> dict:
         replan_iterations=cfg.replan_iterations,
         plan_current=cfg.plan_current,
         recomputations=cfg.recomputations,
-        options=PlannerOptions(n_segments=cfg.n_segments),
+        options=PlannerOptions(n_segments=cfg.n_segments, max_solve_time=cfg.first_plan_solve_time),
         log=lambda *_: None,
     )
     s = res.summary
@@ -432,6 +438,8 @@ def _markdown(rep: dict) -> str:
         "The planner freezes the mean of the current meter's last 30 s at each request."
         if c["plan_current"]
         else "The planner plans in still water (the current meter unused).",
+        f"First plan: {c['first_plan_solve_time']:g} s wall at most (a backstop above its "
+        "iteration bounds). "
         f"Replans after the first plan: at most {c['replan_iterations']} iterations per "
         f"solve, {c['replan_solve_time']:g} s wall. A failed first plan is recomputed with "
         f"{', '.join(c['recomputations']) or 'nothing'} "

@@ -8,8 +8,9 @@ each ``odom`` message publishes ``actuator_commands`` (sensor_msgs/JointState: `
 actuator names, ``position`` the commands in model units, ``header.stamp`` the odometry
 stamp they are for, ``header.frame_id`` the id of the plan they track). With
 ``trusted_keys`` it takes only plans signed by one of those keys (the follower checks
-their sequence). Past a plan's end it publishes nothing when the ship cannot be held
-there: the ship then takes its own safe state. The law's integral action
+their sequence). Past a plan's end it holds the ship at the berth, or stops it where it
+is outside the berth zone (where the hold is an equilibrium); it publishes nothing where
+no station-keeping gain exists: the ship then takes its own safe state. The law's integral action
 (``tracking.IntegralAction``) is this node's state, carried across odometry messages and
 plans, reset when the ship's clock goes back. Bad messages are refused with a
 diagnostic; the node keeps its laws.
@@ -152,7 +153,10 @@ class PlanTrackerNode(Node):
             self.actuators = conv.msg_to_actuators(
                 msg, self.lim.names, self.lim.phys_lo, self.lim.phys_hi
             )
-            self.actuators_stamp = conv.stamp_to_sec(msg.header.stamp)
+            # an unstamped report counts as of the latest odometry
+            stamp = conv.stamp_to_sec(msg.header.stamp)
+            latest = self.last_stamp if self.last_stamp is not None else -math.inf
+            self.actuators_stamp = stamp if stamp > 0.0 else latest
         except InputError as exc:
             self._refuse("actuators", str(exc))
 
@@ -172,8 +176,9 @@ class PlanTrackerNode(Node):
         dt = 0.0
         if self.last_stamp is not None:
             dt = min(max(stamp - self.last_stamp, 0.0), MAX_INTEGRATION_STEP)
-        # across a gap in the odometry or with actuator reports older than one step the
-        # watch has nothing to judge the actuators by: it starts again
+        # across a gap in the odometry, or with actuator reports older than
+        # MAX_INTEGRATION_STEP, the watch has nothing to judge the actuators by: it starts
+        # again
         gap = self.last_stamp is None or stamp - self.last_stamp > MAX_INTEGRATION_STEP
         if gap or self.actuators_stamp < stamp - MAX_INTEGRATION_STEP:
             self.watch.restart()
