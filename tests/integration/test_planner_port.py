@@ -144,22 +144,24 @@ def test_retries_without_a_plan_go_through_the_recomputations_in_turn(monkeypatc
         assert ret == TransitionCallbackReturn.SUCCESS
         monkeypatch.setattr(node.planner, "plan", cold)
         monkeypatch.setattr(planner_node, "recompute", recompute)
-        reasons = [node._plan_without_plan("request", False).reason for _ in range(4)]
+        budget = node._solve_budget(following=False)
+        reasons = [node._plan_without_plan("request", False, budget).reason for _ in range(4)]
         assert tried == ["cold", "other_n", "relaxed_then_full", "cold"]
         assert reasons[1] == "recomputation other_n: forced"
         # one that plans resets the turn: the next call starts from the cold plan
         saving["name"] = "other_n"
         tried.clear()
-        assert node._plan_without_plan("request", False).ok  # the turn goes on
-        node._plan_without_plan("request", False)
+        assert node._plan_without_plan("request", False, budget).ok  # the turn goes on
+        node._plan_without_plan("request", False, budget)
         assert tried == ["other_n", "cold"]
         # a ship waiting for its first plan: max_solve_time (the planner's own bound);
         # one under way moves on meanwhile: every solve within replan_solve_time
         assert set(budgets) == {None}
         monkeypatch.setattr(node, "ship_under_way", lambda: True)
         budgets.clear()
-        node._plan_without_plan("request", False)
-        node._plan_without_plan("request", False)
+        budget = node._solve_budget(following=False)
+        node._plan_without_plan("request", False, budget)
+        node._plan_without_plan("request", False, budget)
         assert budgets == [node.replan_solve_time] * 2
         node.destroy_node()
     finally:

@@ -19,7 +19,7 @@ from berth_planner_py.disturbances import Current, Disturbances
 from berth_planner_py.following import follow_then_stop, safe_command
 from berth_planner_py.planner import Planner
 from berth_planner_py.plant import Plant
-from berth_planner_py.ships.model import IR, IU, IV, build_model
+from berth_planner_py.ships.model import IPSI, IR, IU, IV, IX, IY, build_model
 from berth_planner_py.simulate import limits
 from berth_planner_py.studies.cases import case_request
 from berth_planner_py.tracking import (
@@ -128,12 +128,13 @@ def test_outside_the_berth_zone_after_the_plan_the_law_stops_the_ship_where_it_i
     wind = (req.wind_speed, req.wind_direction)
     a_end = plan.actuators_for(pl.limits.names)[:, -1]
     x0 = plan.X[:, -1].copy()
-    x0[0] += 2.0 * pl.L
-    x0[4] -= 0.8
+    x0[IX] += 2.0 * pl.L
+    x0[IPSI] -= 0.8
     x0[IU] = 0.15
+    no_gain = dataclasses.replace(law, K_end=None)
 
     def run(fallback_only: bool):
-        held = dataclasses.replace(law, K_end=None) if fallback_only else law
+        held = no_gain if fallback_only else law
         n = round(200.0 / DT)
         return track(
             pl.model,
@@ -150,13 +151,13 @@ def test_outside_the_berth_zone_after_the_plan_the_law_stops_the_ship_where_it_i
         ).states
 
     stopped, drifted = run(False), run(True)
-    travelled = np.hypot(*(stopped[:, :3:2] - x0[:3:2]).T)
+    travelled = np.hypot(stopped[:, IX] - x0[IX], stopped[:, IY] - x0[IY])
     assert travelled.max() < 2.5  # its braking distance, then at rest
     assert travelled[-1] - travelled[len(travelled) // 2] < 0.1
     assert np.hypot(stopped[-1, IU], stopped[-1, IV]) < 0.01
-    assert abs(stopped[-1, 4] - stopped[0, 4]) < 0.3
-    assert abs(drifted[-1, 4] - drifted[0, 4]) > 1.0  # the safe state turns with the wind
-    no_gain = dataclasses.replace(law, K_end=None)
+    assert abs(stopped[-1, IPSI] - stopped[0, IPSI]) < 0.3
+    # the safe state turns with the wind
+    assert abs(drifted[-1, IPSI] - drifted[0, IPSI]) > 1.0
     assert no_gain.command(plan.end + 1.0, x0, a_end) is None
     # a hold that is no equilibrium (a lost actuator, ship B) holds at the berth only
     unbalanced = dataclasses.replace(law, balanced=False)

@@ -666,9 +666,7 @@ class PlannerNode(LifecycleNode):
         following = warm is not None  # a plan to follow and warm-start from
         try:
             req, lead = self._request(odom, wind, current)
-            # while the ship follows a valid plan a replan gets the shorter budget: a long
-            # solve leaves the ship on an old plan in open loop
-            budget = float(self.replan_solve_time) if following else None
+            budget = self._solve_budget(following)
             bounded = following and self.replan_iterations > 0
             iterations = int(self.replan_iterations) if bounded else None
             tracked = self._tracker is not None
@@ -677,7 +675,7 @@ class PlannerNode(LifecycleNode):
                     req, warm, time_budget=budget, tracked=tracked, iteration_budget=iterations
                 )
             else:
-                res = self._plan_without_plan(req, tracked)
+                res = self._plan_without_plan(req, tracked, budget)
         except Exception as exc:  # the node must survive any solver failure
             self.get_logger().error(f"planner raised: {exc!r}")
             res = PlanResult("failed", f"planner error: {exc}", solve_time=time.perf_counter() - t0)
@@ -709,15 +707,20 @@ class PlannerNode(LifecycleNode):
                 )
         return self._publish_result(res)
 
-    def _plan_without_plan(self, req, tracked: bool) -> PlanResult:
+    def _solve_budget(self, following: bool) -> float | None:
+        """Wall-time bound [s] of a plan call: ``replan_solve_time`` for a ship under way
+        (``following`` a valid plan, or with its clock running: a planner restarted
+        mid-approach, plans dropped as left behind), which moves on while the solve runs;
+        None (``max_solve_time``) for one waiting for its first plan."""
+        under_way = following or self.ship_under_way()
+        return float(self.replan_solve_time) if under_way else None
+
+    def _plan_without_plan(self, req, tracked: bool, budget: float | None) -> PlanResult:
         """A plan with nothing to warm-start from: the cold plan, or after it failed the
         next of ``recomputations`` (``recovery.recompute``), one per call, so that each
-        retry keeps the bound of one solve; after the last, the cold plan again. A ship
-        under way (its clock runs: a planner restarted mid-approach, plans dropped as left
-        behind) moves on while it waits: each solve is bounded by ``replan_solve_time``,
-        as a replan is; one waiting for its first plan, by ``max_solve_time``."""
+        retry keeps the bound of one solve; after the last, the cold plan again. Each
+        solve is bounded by ``budget`` [s, wall] (None: ``max_solve_time``)."""
         k = self._next_attempt % (len(self._recomputations) + 1)
-        budget = float(self.replan_solve_time) if self.ship_under_way() else None
         if k == 0:
             res = self.planner.plan(req, None, time_budget=budget, tracked=tracked)
         else:

@@ -9,8 +9,8 @@ actuator names, ``position`` the commands in model units, ``header.stamp`` the o
 stamp they are for, ``header.frame_id`` the id of the plan they track). With
 ``trusted_keys`` it takes only plans signed by one of those keys (the follower checks
 their sequence). Past a plan's end it holds the ship at the berth, or stops it where it
-is outside the berth zone (where the hold is an equilibrium); it publishes nothing where
-no station-keeping gain exists: the ship then takes its own safe state. The law's integral action
+is outside the berth zone (where the hold is an equilibrium); elsewhere it publishes
+nothing, and the ship takes its own safe state. The law's integral action
 (``tracking.IntegralAction``) is this node's state, carried across odometry messages and
 plans, reset when the ship's clock goes back. Bad messages are refused with a
 diagnostic; the node keeps its laws.
