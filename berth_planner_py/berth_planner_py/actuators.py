@@ -120,43 +120,60 @@ WATCH_STEP = 0.01
 
 class ActuatorWatch:
     """Watches a ship's actuators against their commands (docs/disturbances.md,
-    "Actuator faults"): a shadow of healthy actuators follows the same commands from the
+    "Actuator faults"): shadows of healthy actuators follow the same commands from the
     reported positions; after each ``window`` [s] an actuator reported further than the
-    tolerance from its shadow is flagged (a thruster that stopped, a rudder that
-    sticks, a propeller that does not reach its rate), and the shadow starts again from
-    the reports. ``flagged``: name -> time [s] it was first flagged."""
+    tolerance outside its shadows is flagged (a thruster that stopped, a rudder that
+    sticks, a propeller that does not reach its rate), and the shadows start again from
+    the reports. ``delay``: how many earlier commands the ship may still be applying (its
+    commands arrive late); the shadows then bound every healthy position: one follows
+    the smallest of those commands, one the largest (a lagged, rate-limited actuator
+    moves monotonically with its command). ``flagged``: name -> time [s] it was first
+    flagged."""
 
-    def __init__(self, lim: ActuatorLimits, window: float = WATCH_WINDOW) -> None:
-        self.lim, self.window = lim, float(window)
+    def __init__(self, lim: ActuatorLimits, window: float = WATCH_WINDOW, delay: int = 0) -> None:
+        self.lim, self.window, self.delay = lim, float(window), int(delay)
         self.tolerance = WATCH_TOLERANCE * (lim.phys_hi - lim.phys_lo)
         self.flagged: dict[str, float] = {}
-        self._shadow: np.ndarray | None = None
+        self._low: np.ndarray | None = None
+        self._high: np.ndarray | None = None
+        self._recent: list[np.ndarray] = []  # the commands the ship may be applying
         self._since = 0.0
 
     def restart(self) -> None:
-        """Forget the shadow: the next report starts it again. For a gap in the reports
-        (a dropout), across which nothing can be judged."""
-        self._shadow = None
+        """Forget the shadows and the commands: they start again once ``delay`` + 1
+        commands are known. For a gap in the reports (a dropout), or commands other than
+        the watched ones meanwhile."""
+        self._low = self._high = None
+        self._recent = []
 
     def update(self, t: float, reported, commands, dt: float) -> list[str]:
         """The actuators ``reported`` (n_act,) at time ``t`` [s], after ``commands``
         (m, n_act) were applied for ``dt`` [s] each; returns the names flagged by this
         call."""
         reported = np.asarray(reported, float)
-        if self._shadow is None:
-            self._shadow, self._since = reported.copy(), float(t)
+        rows = list(np.atleast_2d(np.asarray(commands, float)))
+        if self._low is None or self._high is None:
+            # the shadows start once every command the ship may apply next is known
+            self._recent = [*self._recent, *rows][-(self.delay + 1) :]
+            if len(self._recent) > self.delay:
+                self._low, self._high = reported.copy(), reported.copy()
+                self._since = float(t)
             return []
         n = max(1, math.ceil(dt / WATCH_STEP))
         rate, lag = self.lim.rate, self.lim.lag
-        for c in np.atleast_2d(np.asarray(commands, float)):
+        for c in rows:
+            self._recent = [*self._recent, c][-(self.delay + 1) :]
+            c_low, c_high = np.min(self._recent, axis=0), np.max(self._recent, axis=0)
             for _ in range(n):
-                self._shadow = self._shadow + dt / n * lag_rate(self._shadow, c, rate, lag)
+                self._low = self._low + dt / n * lag_rate(self._low, c_low, rate, lag)
+                self._high = self._high + dt / n * lag_rate(self._high, c_high, rate, lag)
         if t - self._since < self.window:
             return []
-        off = np.abs(reported - self._shadow) > self.tolerance
+        tol = self.tolerance
+        off = (reported < self._low - tol) | (reported > self._high + tol)
         names = zip(self.lim.names, off, strict=True)
         new = [nm for nm, bad in names if bad and nm not in self.flagged]
         for nm in new:
             self.flagged[nm] = float(t)
-        self._shadow, self._since = reported.copy(), float(t)
+        self._low, self._high, self._since = reported.copy(), reported.copy(), float(t)
         return new

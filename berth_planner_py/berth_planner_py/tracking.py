@@ -64,11 +64,12 @@ TRACK_STEP = 0.5
 #: a state error of the docking acceptance.
 COMMAND_FRACTION = 0.25
 #: Half-width of the trust region about the reference commands, fraction of an
-#: actuator's physical range: angles (rudders) stay near where the law was linearised;
-#: rotating actuators, linear in the law's signed-square variable, may use their range
-#: (a bow thruster holding a ship on the beam of a 0.05 m/s current needs 21 of 27 rps
-#: from a reference at rest near 0).
-TRUST_FRACTION = {"rad": COMMAND_FRACTION, "rps": 1.0}
+#: actuator's physical range: angles (rudders) stay near where the law was linearised
+#: (ship A's blades within 0.24 rad, 14 deg; docs/tracking.md, "Commands"); rotating
+#: actuators, linear in the law's signed-square variable, may use their range (a bow
+#: thruster holding a ship on the beam of a 0.05 m/s current needs 21 of 27 rps from a
+#: reference at rest near 0).
+TRUST_FRACTION = {"rad": 0.1, "rps": 1.0}
 #: Range of the tracker's commands by unit: rudder angles within the planner's (the
 #: artificial saturation), rotating actuators within their physical range. Beyond the
 #: planner's range ship A's VecTwin brakes less, not more: X_P + X_R at 0.04 m/s is

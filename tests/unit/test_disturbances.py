@@ -250,18 +250,25 @@ def test_the_wind_estimate_keeps_a_bounded_number_of_readings():
     assert est.estimate()[0] == pytest.approx(1.0 + 2.0 / MAX_READINGS)
 
 
-def _watched(fault: ActuatorFault | None) -> dict:
-    """Ship A's actuators under varying commands for 20 s, watched."""
+def _watched(fault: ActuatorFault | None, late: int = 0, delay: int = 0) -> dict:
+    """Ship A's actuators under varying commands for 20 s, watched (``delay``): commands
+    every 0.1 s, or with ``late`` every 0.5 s, jumping as feedback commands do, each
+    applied by the ship ``late`` commands after it was sent."""
     m = build_model("A")
     lim = limits(m)
     faults = (fault,) if fault is not None else ()
     plant = Plant(m, lim, [0.0] * 6, lim.neutral(), Disturbances(faults=faults))
-    watch = ActuatorWatch(lim)
-    for k in range(200):  # commands every 0.1 s
-        s = math.sin(0.3 * k)
-        c = np.array([0.5 * s, -0.5 * s, 10.0, 15.0 * s])
-        plant.advance(np.tile(c, (2, 1)))
-        watch.update(plant.t, plant.a, np.tile(c, (2, 1)), 0.05)
+    watch = ActuatorWatch(lim, delay=delay)
+    hold = 10 if late else 2  # steps of 0.05 s
+    sent = [lim.neutral()] * late
+    for k in range(400 // hold):
+        s = math.sin(0.4 * k) if late else math.sin(0.3 * k)
+        c = np.array(
+            [0.8 * s, -0.8 * s, 10.0, 20.0 * s] if late else [0.5 * s, -0.5 * s, 10.0, 15.0 * s]
+        )
+        sent.append(c)
+        plant.advance(np.tile(sent[-1 - late], (hold, 1)))
+        watch.update(plant.t, plant.a, c[None, :], 0.05 * hold)  # one command per report
     return watch.flagged
 
 
@@ -270,4 +277,17 @@ def test_healthy_actuators_are_never_flagged_and_faulty_ones_within_seconds():
     stopped = _watched(ActuatorFault("thruster_stops", at=5.0))
     assert list(stopped) == ["n_bt"] and 5.0 < stopped["n_bt"] <= 9.0
     stuck = _watched(ActuatorFault("rudder_sticks", at=5.0))
+    assert list(stuck) == ["delta_port"] and stuck["delta_port"] <= 9.0
+
+
+def test_commands_that_arrive_late_are_allowed_for_and_faults_are_still_found():
+    """Each command applied two commands late (over DDS a command can reach the ship
+    after its next step): a watch that allows no delay flags healthy actuators, one that
+    allows two does not, and still finds a stopped thruster and a stuck rudder."""
+    assert _watched(None, late=2)  # judged against the commands as sent
+    assert _watched(None, late=2, delay=2) == {}
+    assert _watched(None, late=1, delay=2) == {}
+    stopped = _watched(ActuatorFault("thruster_stops", at=5.0), late=2, delay=2)
+    assert list(stopped) == ["n_bt"] and 5.0 < stopped["n_bt"] <= 9.0
+    stuck = _watched(ActuatorFault("rudder_sticks", at=5.0), late=2, delay=2)
     assert list(stuck) == ["delta_port"] and stuck["delta_port"] <= 9.0

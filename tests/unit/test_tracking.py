@@ -282,3 +282,34 @@ def test_the_laws_sub_steps_give_the_jacobians_of_the_simulators_step(case6):
     A10, B10 = tracker._jacobians(Z, C, plan.wind, h)
     assert np.max(np.abs(A5 - A10)) < 1e-3 and np.max(np.abs(B5 - B10)) < 1e-3
     assert np.max(np.abs(A10)) > 0.5  # not a comparison of zeros
+
+
+def test_a_braking_plan_is_tracked_without_drifting_off():
+    """Paper case 6's third plan in a run over ROS (``data/plan_case6_braking.json``, made
+    at 26 s; the VecTwin blades brake at up to about +-1.4 rad), tracked from where that
+    run's ship was 0.19 s after the plan's stamp (0.03 m off it, its blades 0.16 rad off
+    the plan's), in the planner's own model, with a command every 0.5 s (the odometry
+    interval on the ship's clock in the ROS fault tests, time scale 5) and no replans:
+    the ship stays within 0.1 m and 0.05 rad of the plan. With the blades' trust region
+    at a quarter of their range it was 2.3 m and 0.6 rad off after 60 s (docs/tracking.md,
+    "Commands")."""
+    from pathlib import Path
+
+    from berth_msgs_json import Plan, decode
+    from berth_planner_py.frames import wrap_angle
+    from berth_planner_py.plan_message import from_message
+
+    text = (Path(__file__).parent / "data" / "plan_case6_braking.json").read_text()
+    plan = from_message(decode(text, Plan))
+    model = build_model("A")
+    lim = limits(model)
+    law = PlanTracker(model, lim).law(plan)
+    x0 = [18.459, 0.3995, -0.6273, 0.005, -2.9969, -0.0087]  # the run's odometry
+    a0 = [-0.7203, 0.6762, 10.0, 0.0084]  # and actuator report, 0.19 s on
+    n = round((plan.tf - 0.19) / DT)
+    sim = track(model, lim, law, x0, a0, plan.stamp + 0.19, n, DT, plan.wind, every=10)
+    t = np.minimum(0.19 + DT * np.arange(n + 1), plan.tf)
+    ref = np.stack([np.interp(t, plan.t, row) for row in plan.X])
+    off = np.hypot(sim.states[:, IX] - ref[IX], sim.states[:, IY] - ref[IY])
+    assert np.max(off) < 0.1, f"{np.max(off):.2f} m off at {t[np.argmax(off)]:.0f} s"
+    assert np.max(np.abs(wrap_angle(sim.states[:, IPSI] - ref[IPSI]))) < 0.05

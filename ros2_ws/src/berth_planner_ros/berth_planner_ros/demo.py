@@ -2,8 +2,9 @@
 
 The mock ship and the planner run as separate processes (``berth-mock-ship-node``,
 ``berth-planner-node`` with periodic replanning); a monitor node in this process records
-``odom``, ``wind``, ``plan`` and ``plan_path`` to an MCAP bag, and stops the run when the ship
-rests at the docking pose within ``acceptance.docking_acceptance`` or on a timeout. Writes
+``odom``, ``wind``, ``plan``, ``plan_path``, ``plan_followed``, ``actuators`` and
+``actuator_commands`` to an MCAP bag, and stops the run when the ship rests at the
+docking pose within ``acceptance.docking_acceptance`` or on a timeout. Writes
 ``summary.json``, ``trajectory.png``, ``run.mcap`` and the nodes' logs to ``out``.
 """
 
@@ -49,6 +50,9 @@ TOPICS = {
     "wind": "geometry_msgs/msg/Vector3Stamped",
     "plan": "std_msgs/msg/String",
     "plan_path": "nav_msgs/msg/Path",
+    "plan_followed": "std_msgs/msg/String",
+    "actuators": "sensor_msgs/msg/JointState",
+    "actuator_commands": "sensor_msgs/msg/JointState",
 }
 
 
@@ -179,6 +183,7 @@ class _Monitor:
         from nav_msgs.msg import Odometry
         from nav_msgs.msg import Path as PathMsg
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+        from sensor_msgs.msg import JointState
         from std_msgs.msg import String
 
         self.tol = tol  # the berthed rule's tolerances at the ship's scale
@@ -205,6 +210,11 @@ class _Monitor:
         n.create_subscription(Vector3Stamped, "wind", self._wind, 20)
         n.create_subscription(String, "plan", self._plan, latched)
         n.create_subscription(PathMsg, "plan_path", lambda m: bag.write("plan_path", m), latched)
+        n.create_subscription(
+            String, "plan_followed", lambda m: bag.write("plan_followed", m), latched
+        )
+        for topic in ("actuators", "actuator_commands"):
+            n.create_subscription(JointState, topic, lambda m, t=topic: bag.write(t, m), 20)
         from rclpy.executors import SingleThreadedExecutor
 
         self.executor = SingleThreadedExecutor(context=self.ctx)

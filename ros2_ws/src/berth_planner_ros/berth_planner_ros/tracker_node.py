@@ -53,6 +53,12 @@ MAX_INTEGRATION_STEP = 1.0
 #: Tracking laws kept (the followed plan, and plans that start later).
 LAWS_KEPT = 4
 
+#: Earlier commands the ship may still be applying when the actuator watch judges it: a
+#: command answers an odometry message and can reach the ship after its next step
+#: (measured over DDS on two loaded cores: healthy actuators were flagged at once
+#: without this allowance).
+WATCH_DELAY = 2
+
 
 class PlanTrackerNode(Node):
     def __init__(self) -> None:
@@ -99,7 +105,7 @@ class PlanTrackerNode(Node):
         self.last_stamp: float | None = None  # of the last odometry a command came from
         self.last_command: np.ndarray | None = None
         ratio = model.params.froude_ratio
-        self.watch = ActuatorWatch(self.lim, WATCH_WINDOW * math.sqrt(ratio))
+        self.watch = ActuatorWatch(self.lim, WATCH_WINDOW * math.sqrt(ratio), WATCH_DELAY)
         self.create_subscription(String, "plan", self._on_plan, latched_qos())
         self.create_subscription(String, "plan_followed", self._on_followed, latched_qos())
         self.create_subscription(JointState, "actuators", self._on_actuators, 10)
@@ -145,6 +151,8 @@ class PlanTrackerNode(Node):
     def _on_followed(self, msg: String) -> None:
         law = self._law_of(msg.data, "plan_followed")
         if law is not None:
+            if law.plan_id != self.followed:  # the ship applied that plan's own commands
+                self.watch.restart()  # until this node's for it came
             self.followed = law.plan_id
             self.laws.move_to_end(law.plan_id)
 
