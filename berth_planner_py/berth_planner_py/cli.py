@@ -234,6 +234,8 @@ def cmd_demo(args) -> int:
     if args.no_ros and args.hold_after:
         raise InputError("hold_after", "holding after berthing is a ROS demo option")
     start, wind, params, noise, study = _demo_disturbances(args, noise)
+    if study is not None:  # the study's start, wind and disturbances, the demo's replans
+        where = f"closed-loop study case {args.study_case}"
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     if not args.no_ros:

@@ -1,5 +1,5 @@
 """Bad command-line input ends with exit code 2 and one line naming the field, before any
-NLP is built."""
+NLP is built; and a demo input is run as what it names."""
 
 from __future__ import annotations
 
@@ -52,3 +52,13 @@ def test_input_errors_cross_process_boundaries():
     for err in (InputError("options.max_iter", "too small"), PortError("water: empty")):
         back = pickle.loads(pickle.dumps(err))
         assert isinstance(back, InputError) and (back.field, back.reason) == (err.field, err.reason)
+
+
+def test_the_demo_names_the_study_case_it_runs(tmp_path, capsys):
+    """``demo --study-case`` runs that case's start, not a paper case's, and says so."""
+    code = main(
+        ["demo", "--no-ros", "--study-case", "2026:0", "--max-time", "1", "--out", str(tmp_path)]
+    )
+    assert code == 1  # not berthed after 1 s
+    first = capsys.readouterr().out.splitlines()[0]
+    assert "closed-loop study case 2026:0" in first and "paper case" not in first
