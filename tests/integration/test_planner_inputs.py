@@ -60,10 +60,11 @@ def test_a_restarted_ship_clock_drops_the_plans_of_the_old_one(node, monkeypatch
 
 def test_a_restarted_planner_starts_from_the_ships_reported_actuators(node):
     """No plan of its own (a restart): the request starts from the actuators the ship
-    reports on 'actuators', not from neutral ones; a bad report is refused."""
+    reports on 'actuators', not from those a plan starts from when none are known; a bad
+    report is refused."""
     assert node.trigger_configure() == TransitionCallbackReturn.SUCCESS
     lim = node.planner.limits
-    assert np.allclose(node.ship_actuators(), lim.neutral())
+    assert np.allclose(node.ship_actuators(), node.planner.default_actuators())
     braking = {"delta_stbd": math.radians(70.0), "delta_port": math.radians(-70.0)}
     reported = [braking.get(n, float(v)) for n, v in zip(lim.names, lim.neutral(), strict=True)]
     msg = JointState(name=list(lim.names), position=reported)

@@ -86,3 +86,19 @@ def test_a_mock_ship_killed_and_restarted_gets_planned_for_on_its_new_clock(tmp_
     assert outage["plans_after_restart"] >= 1, _why(s, tmp_path)
     planner = (tmp_path / "logs" / "planner.log").read_text()
     assert "the ship's clock restarted" in planner
+
+
+def test_a_start_no_plan_can_leave_ends_the_demo_with_no_valid_plan(tmp_path, ros_env):
+    """A start outside the water: the planner refuses every request, the mock ship holds
+    its clock waiting for a first plan; the demo ends after ``first_plan_wait`` (wall)
+    saying why, instead of waiting for ever."""
+    s = run_demo(
+        tmp_path,
+        start=[60.0, 0.0, 60.0, 0.0, 0.0, 0.0],
+        max_time=50.0,
+        first_plan_wait=15.0,
+        log=lambda *_: None,
+    )
+    assert s["stop_reason"] == "no valid plan" and not s["berthed"], _why(s, tmp_path)
+    assert s["replans"] == 0 and s["wall_time"] < 60.0, _why(s, tmp_path)
+    assert "not inside the port's water" in (tmp_path / "logs" / "planner.log").read_text()

@@ -147,6 +147,10 @@ def node_commands(
     }
 
 
+#: Wall seconds a demo waits for its first plan (``run_demo(first_plan_wait=...)``): the
+#: planner node's cold plan and each of its recomputations at their 60 s bound, and more.
+FIRST_PLAN_WAIT = 300.0
+
 #: How many odometry periods (the mock ship's default rate) old the tracker's commands may
 #: be when applied (one period is the round trip odom -> command).
 COMMAND_TICKS = 3
@@ -350,6 +354,7 @@ def run_demo(
     start=None,
     wind=None,
     disturbances: dict | None = None,
+    first_plan_wait: float = FIRST_PLAN_WAIT,
 ) -> dict:
     """Berth from a paper case, or from the scenario of a built-in ``harbour``
     (docs/harbours.md), over ROS; returns the summary (also in summary.json).
@@ -369,7 +374,10 @@ def run_demo(
     ``disturbances``: the mock ship's disturbance parameters (docs/disturbances.md:
     ``gust_intensity``, ``current``, ``model_errors``, ``odom_latency``, ``wind_noise``,
     ``current_noise``, ``noise_seed``, ``actuator_fault``, ``fault_at``), e.g. a
-    closed-loop study case's (``closed_loop_study.mock_ship_parameters``)."""
+    closed-loop study case's (``closed_loop_study.mock_ship_parameters``).
+    ``first_plan_wait`` [s, wall]: the run ends (``stop_reason`` "no valid plan") when no
+    plan has arrived by then; a mock ship waiting for its first plan holds its clock, so
+    ``max_time`` alone would never end such a run."""
     from .bag import BagWriter
     from .mock_ship_node import noise_sigmas
 
@@ -388,6 +396,8 @@ def run_demo(
         raise InputError(
             "kill_ship_after", "one process fault at a time (kill_planner_after given)"
         )
+    if not (math.isfinite(first_plan_wait) and first_plan_wait > 0.0):
+        raise InputError("first_plan_wait", f"expected seconds > 0, got {first_plan_wait}")
     if not (math.isfinite(ship_down) and ship_down >= 0.0):
         raise InputError("ship_down", f"expected seconds >= 0, got {ship_down}")
     if not (math.isfinite(hold_after) and hold_after >= 0.0):
@@ -490,6 +500,10 @@ def run_demo(
                 reason = "berthed"
                 break
             if berthed_at is None and sim > max_time:
+                break
+            if not monitor.plans and time.perf_counter() - wall0 > first_plan_wait:
+                reason = "no valid plan"
+                log(f"no plan within {first_plan_wait:g} s (wall): stopping")
                 break
     finally:
         _stop(procs)

@@ -30,8 +30,11 @@ the plan the ship follows or has just ended (``header.frame_id``) and are at mos
 ``odom_gap`` = [start, duration] (simulation seconds after the first plan) is a sensor
 fault for tests: no ``odom``, ``wind``, ``current`` or ``actuators`` then, while the ship (and
 ``/clock``) go on.
-The service ``~/reset`` (std_srvs/Trigger) puts the ship back at ``initial_state`` with
-neutral actuators and no plan, as if it had just started (its clock runs on).
+The ship starts with the actuators a plan starts from when none are known
+(``problem.default_actuators``: neutral, a free propeller at half its largest rate), as
+the ROS-free closed loop's ship does. The service ``~/reset`` (std_srvs/Trigger) puts the
+ship back at ``initial_state`` with those actuators and no plan, as if it had just started
+(its clock runs on).
 """
 
 from __future__ import annotations
@@ -55,6 +58,7 @@ from berth_planner_py.errors import InputError
 from berth_planner_py.following import check_plan, follow_then_stop, schedule
 from berth_planner_py.plan_message import from_message
 from berth_planner_py.plant import Plant
+from berth_planner_py.problem.request import default_actuators
 from berth_planner_py.sensing import MAX_CLOCK_RATE
 from berth_planner_py.ships import build_model
 from berth_planner_py.ships.model import ERROR_GROUPS
@@ -214,7 +218,7 @@ class MockShipNode(Node):
         except InputError as exc:
             raise ValueError(str(exc)) from None
         self.start = np.array(start, dtype=float)
-        self.hold = self.lim.neutral()
+        self.hold = default_actuators(self.lim)  # until the first plan
         self.stopping = False  # in the safe state: the plan it followed has ended
         self.plan: Trajectory | None = None
         self.texts: dict[str, str] = {}  # the JSON received, of the plan and pending ones
@@ -248,13 +252,13 @@ class MockShipNode(Node):
             self.get_logger().warning("trusted_keys is '': any plan on 'plan' steers this ship")
 
     def _new_plant(self) -> Plant:
-        """The simulated ship at ``initial_state`` now, neutral actuators."""
+        """The simulated ship at ``initial_state`` now, its actuators at ``self.hold``."""
         wind = (self.wind_speed, self.wind_direction)
         return Plant(
             self.model,
             self.lim,
             self.start,
-            self.lim.neutral(),
+            self.hold,
             self.disturbances,
             wind,
             self.t_sim,

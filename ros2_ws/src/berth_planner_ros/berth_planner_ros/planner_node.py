@@ -864,9 +864,10 @@ class PlannerNode(LifecycleNode):
 
     def ship_actuators(self) -> np.ndarray:
         """The actuator positions the ship last reported on ``actuators`` (model units),
-        if within ``stale_odom_timeout``; else neutral (as a mock ship starts)."""
+        if within ``stale_odom_timeout``; else those a plan starts from when none are known
+        (``Planner.default_actuators``, as a mock ship starts)."""
         reported = self._reported_actuators()
-        return reported if reported is not None else self.planner.limits.neutral()
+        return reported if reported is not None else self.planner.default_actuators()
 
     def _reported_actuators(self) -> np.ndarray | None:
         """The ship's last reported actuator positions, None if older than
