@@ -28,6 +28,7 @@ from .acceptance import (
 )
 from .actuators import WATCH_WINDOW, ActuatorWatch
 from .disturbances import ActuatorFault, CurrentEstimator, Disturbances, WindEstimator
+from .errors import InputError
 from .following import follow_plan, safe_command, stitched_start
 from .planner import Planner
 from .plant import Plant
@@ -92,6 +93,7 @@ def run_closed_loop(
     plan_current: bool = True,
     replan_iterations: int | None = None,
     recomputations: tuple[str, ...] = APPROACH_RECOMPUTATIONS,
+    planner: Planner | None = None,
 ) -> LoopResult:
     """Berth from a paper case, or from the scenario of a built-in ``harbour``
     (docs/harbours.md), or from ``start`` (lab order) in ``wind`` (speed m/s, direction
@@ -108,13 +110,20 @@ def run_closed_loop(
     load). ``plan_current``: requests carry the current sensor's estimate (``CurrentEstimator``);
     False plans in still water whatever the current. ``recomputations``: tried in order
     (``recovery.recompute``) while the first plan fails, as the feasibility study does.
-    Stops when berthed or at ``max_time`` [s]."""
+    ``planner``: one built before for ``ship`` in the scenario's port (a study worker
+    keeps one for all its cases, ``Planner`` holds no state of a run), instead of one
+    built here from ``options``. Stops when berthed or at ``max_time`` [s]."""
     wall0, cpu0 = time.perf_counter(), time.process_time()
     port, start0, wind0 = scenario(case, harbour)
     start = start0 if start is None else start
     wind = wind0 if wind is None else wind
     dist = disturbances or Disturbances()
-    planner = Planner(ship, port=port, options=options)
+    if planner is None:
+        planner = Planner(ship, port=port, options=options)
+    elif options is not None:
+        raise InputError("options", "give a planner or the options to build one, not both")
+    elif planner.ship != ship:
+        raise InputError("planner", f"plans for ship {planner.ship!r}, not {ship!r}")
     truth = build_model(ship, planner.options.saturation_profile, mismatch)
     lim = limits(truth)
     ratio = planner.model.params.froude_ratio

@@ -136,6 +136,11 @@ class Planner:
         return self._variants[key]
 
     @property
+    def ship(self) -> str:
+        """The ship this planner plans for: a built-in name or a ship file's path."""
+        return self._ship
+
+    @property
     def goal(self) -> DockingPose:
         """The docking pose requests go to unless they name their own."""
         return self._goal

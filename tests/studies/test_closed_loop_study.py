@@ -129,3 +129,20 @@ def test_a_thruster_found_stopped_is_planned_without_from_then_on():
     for plan in after:
         assert plan.problem["lost_actuators"] == ["n_bt"]
         assert abs(plan.actuator("n_bt")).max() == 0.0
+
+
+def test_the_loop_takes_a_planner_built_before_only_for_its_ship_and_without_options():
+    """A study worker hands its planner to each case; one for another ship, or a planner
+    and options at once (which would be ignored), is refused naming the field."""
+    from berth_planner_py.closed_loop import run_closed_loop
+    from berth_planner_py.errors import InputError
+    from berth_planner_py.planner import Planner
+    from berth_planner_py.problem import PlannerOptions
+
+    planner = Planner("A")
+    with pytest.raises(InputError) as e:
+        run_closed_loop("A", planner=planner, options=PlannerOptions(n_segments=20))
+    assert e.value.field == "options"
+    with pytest.raises(InputError) as e:
+        run_closed_loop("B", planner=planner)
+    assert e.value.field == "planner" and "'A'" in str(e.value)

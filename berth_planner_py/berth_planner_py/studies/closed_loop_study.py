@@ -29,6 +29,8 @@ import numpy as np
 from ..closed_loop import REPLAN_ITERATIONS, run_closed_loop
 from ..disturbances import ACTUATOR_FAULTS, Disturbances, from_parameters, sample_errors
 from ..errors import InputError
+from ..planner import Planner
+from ..port import default_port
 from ..problem import PlannerOptions
 from ..recovery import APPROACH_RECOMPUTATIONS, check_recomputations
 from ..ships.model import ERROR_GROUPS, STATE_NAMES, build_model
@@ -172,6 +174,21 @@ def odometry_noise(case: dict, cfg: ClosedLoopConfig) -> list[float]:
     ]
 
 
+#: The planners a worker built, by what they are built from (:func:`_planner`).
+_PLANNERS: dict[tuple, Planner] = {}
+
+
+def _planner(cfg: ClosedLoopConfig) -> Planner:
+    """The study's planner in the pond, built once per worker for all its cases (about
+    1 s of a median case's 9 s went into building it again)."""
+    key = (cfg.ship, cfg.n_segments, cfg.first_plan_solve_time)
+    if key not in _PLANNERS:
+        bound = cfg.first_plan_solve_time
+        options = PlannerOptions(n_segments=cfg.n_segments, max_solve_time=bound)
+        _PLANNERS[key] = Planner(cfg.ship, port=default_port(), options=options)
+    return _PLANNERS[key]
+
+
 def run_case(case: dict, cfg: ClosedLoopConfig) -> dict:
     """One case closed loop (runs in a worker): the case record plus its outcome."""
     tracking, period = FEEDBACK[cfg.feedback]
@@ -189,7 +206,7 @@ def run_case(case: dict, cfg: ClosedLoopConfig) -> dict:
         replan_iterations=cfg.replan_iterations,
         plan_current=cfg.plan_current,
         recomputations=cfg.recomputations,
-        options=PlannerOptions(n_segments=cfg.n_segments, max_solve_time=cfg.first_plan_solve_time),
+        planner=_planner(cfg),
         log=lambda *_: None,
     )
     s = res.summary
