@@ -111,8 +111,9 @@ def run_closed_loop(
     False plans in still water whatever the current. ``recomputations``: tried in order
     (``recovery.recompute``) while the first plan fails, as the feasibility study does.
     ``planner``: one built before for ``ship`` in the scenario's port (a study worker
-    keeps one for all its cases, ``Planner`` holds no state of a run), instead of one
-    built here from ``options``. Stops when berthed or at ``max_time`` [s]."""
+    keeps one for all its cases: a ``Planner`` keeps nothing of a run but its recent
+    verification costs, which only a wall-time bound uses), instead of one built here
+    from ``options``. Stops when berthed or at ``max_time`` [s]."""
     wall0, cpu0 = time.perf_counter(), time.process_time()
     port, start0, wind0 = scenario(case, harbour)
     start = start0 if start is None else start

@@ -179,8 +179,8 @@ _PLANNERS: dict[tuple, Planner] = {}
 
 
 def _planner(cfg: ClosedLoopConfig) -> Planner:
-    """The study's planner in the pond, built once per worker for all its cases (about
-    1 s of a median case's 9 s went into building it again)."""
+    """The study's planner in the pond, built once per worker for all its cases (a build
+    takes 0.7-0.9 s; a median case 9 s)."""
     key = (cfg.ship, cfg.n_segments, cfg.first_plan_solve_time)
     if key not in _PLANNERS:
         bound = cfg.first_plan_solve_time
