@@ -18,6 +18,7 @@ lag time ahead, c(t) = a_plan(t + T): :func:`plan_command`. This is documented i
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass, replace
 
 import casadi as ca
@@ -136,7 +137,8 @@ class ActuatorWatch:
         self.flagged: dict[str, float] = {}
         self._low: np.ndarray | None = None
         self._high: np.ndarray | None = None
-        self._recent: list[np.ndarray] = []  # the commands the ship may be applying
+        # the commands the ship may be applying
+        self._recent: deque[np.ndarray] = deque(maxlen=self.delay + 1)
         self._since = 0.0
 
     def restart(self) -> None:
@@ -144,7 +146,7 @@ class ActuatorWatch:
         commands are known. For a gap in the reports (a dropout), or commands other than
         the watched ones meanwhile."""
         self._low = self._high = None
-        self._recent = []
+        self._recent.clear()
 
     def update(self, t: float, reported, commands, dt: float) -> list[str]:
         """The actuators ``reported`` (n_act,) at time ``t`` [s], after ``commands``
@@ -154,7 +156,7 @@ class ActuatorWatch:
         rows = list(np.atleast_2d(np.asarray(commands, float)))
         if self._low is None or self._high is None:
             # the shadows start once every command the ship may apply next is known
-            self._recent = [*self._recent, *rows][-(self.delay + 1) :]
+            self._recent.extend(rows)
             if len(self._recent) > self.delay:
                 self._low, self._high = reported.copy(), reported.copy()
                 self._since = float(t)
@@ -162,7 +164,7 @@ class ActuatorWatch:
         n = max(1, math.ceil(dt / WATCH_STEP))
         rate, lag = self.lim.rate, self.lim.lag
         for c in rows:
-            self._recent = [*self._recent, c][-(self.delay + 1) :]
+            self._recent.append(c)
             c_low, c_high = np.min(self._recent, axis=0), np.max(self._recent, axis=0)
             for _ in range(n):
                 self._low = self._low + dt / n * lag_rate(self._low, c_low, rate, lag)
