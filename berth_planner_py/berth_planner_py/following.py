@@ -147,17 +147,24 @@ def stitched_start(
         return x, a, False
     tk = plan.knot_times()
     ref = np.array([np.interp(t, tk, plan.X[i]) for i in range(6)])
+    if not on_plan(ref, x, froude_ratio):
+        return x, a, False
+    return ref, actuators_at(plan, names, t), True
+
+
+def on_plan(ref, x, froude_ratio: float = 1.0) -> bool:
+    """Whether a ship in state ``x`` (lab order) is on its plan, whose state at that time
+    is ``ref``: within STITCH_FACTOR times the docking acceptance of it in position,
+    heading, speed and yaw rate."""
+    ref, x = np.asarray(ref, float), np.asarray(x, float)
     tol = docking_acceptance(froude_ratio)
     k = STITCH_FACTOR
-    near = (
+    return bool(
         np.hypot(ref[IX] - x[IX], ref[IY] - x[IY]) <= k * tol.position
         and abs(float(wrap_angle(ref[IPSI] - x[IPSI]))) <= k * tol.heading
         and np.hypot(ref[IU] - x[IU], ref[IV] - x[IV]) <= k * tol.speed
         and abs(ref[IR] - x[IR]) <= k * tol.yaw_rate
     )
-    if not near:
-        return x, a, False
-    return ref, actuators_at(plan, names, t), True
 
 
 def predict(

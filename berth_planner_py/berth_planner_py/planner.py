@@ -22,6 +22,7 @@ from .actuators import ActuatorLimits
 from .corridor import plan_corridor, sample_assignment, sample_halfplanes
 from .domain import DomainParams
 from .errors import InputError
+from .following import on_plan
 from .guess import (
     Guess,
     astern_guess,
@@ -49,6 +50,7 @@ from .problem.describe import describe_problem
 from .route import ROUTE_MARGIN, guide_route, shortest_route
 from .ships.model import IPSI, IX, IY, build_model
 from .similarity import Similarity
+from .simulate import knot_steps, replay
 from .solvers import (
     NlpInstance,
     SolveKind,
@@ -257,9 +259,12 @@ class Planner:
         if warm_start is not None and warm_start.X.shape[1] != o.n_segments + 1:
             warm_start = None  # another N: of no use as a start
         hold = in_berth_zone(req.start, req.goal, self.L)
-        # a tracked ship at rest at its berth is held at the equilibrium; one still under
-        # way in its berth zone gets a station-keeping plan that brakes it first
+        # a tracked ship at rest at its berth keeps the plan it is on while that runs, and
+        # is then held at the equilibrium; one still under way in its berth zone gets a
+        # station-keeping plan that brakes it first
         resting = hold and tracked and at_berth(req.start, req.goal, self.L)
+        if resting and (kept := self.kept_plan(req, warm_start, t_start)) is not None:
+            return kept
         if resting and (held := self.equilibrium_plan(req, t_start)) is not None:
             return held
         if hold:  # station keeping: tf fixed, no speed band (docs/nlp.md, "At the berth")
@@ -391,6 +396,59 @@ class Planner:
         looped.solve_time = time.perf_counter() - span[0]
         return looped
 
+    def kept_plan(
+        self, req: PlanRequest, warm_start: WarmStart | None, t_start: float
+    ) -> PlanResult | None:
+        """The rest of the plan a tracked ship at rest in its berth zone is on, as a plan
+        from the request: kept rather than replaced by the equilibrium at the berth, which
+        a ship still off its berth heading may not reach against a current (docs/
+        tracking.md, "At the berth"). The plan's actuator ramps from the request time to
+        its end, re-sampled on a uniform grid from the request's start actuators, and the
+        states re-simulated from the request's start, verified like a station-keeping
+        plan: its end must still be the berth at rest. None unless the request starts on
+        that plan (``following.on_plan``) while it runs, no actuator is lost, and the
+        verification passes."""
+        w = warm_start
+        if w is None or not w.own or w.equilibrium or req.lost_actuators:
+            return None
+        remaining = float(w.t[-1]) - (req.stamp - w.stamp)
+        if remaining <= 0.0:
+            return None
+        ref = np.array([np.interp(req.stamp - w.stamp, w.t, w.X[i]) for i in range(6)])
+        if not on_plan(ref, req.start, self.model.params.froude_ratio):
+            return None
+        o = self.options
+        t = np.linspace(0.0, remaining, o.n_segments + 1)
+        shifted = t + (req.stamp - w.stamp)
+        A = np.stack([np.interp(shifted, w.t, w.A[j]) for j in range(w.A.shape[0])])
+        A[:, 0] = self.start_actuators(req)
+        dt = o.verify_step
+        _, states = replay(self.model, req.start, t, A.T, dt, req.environment)
+        knots = np.concatenate([[0], np.cumsum(knot_steps(t, dt))])
+        X = states[knots].T
+        checks = self._verify(req, t, X, A, drifts=o.drifts != "never", hold=True)
+        if not checks.passed:
+            return None
+        reason = (
+            f"keeping the plan it is on: its last {remaining:.0f} s to the berth "
+            "(tracked ship at rest in its berth zone)"
+        )
+        solve_time = time.perf_counter() - t_start
+        problem = describe_problem(
+            self.model, self.port, self.dom, self.limits, o, self.transcription.terminal_hold,
+            req, 0.0,
+        )  # fmt: skip
+        solver = SolverReport("kept", 0, solve_time, 0.0, "kept")
+        traj = Trajectory(
+            uuid.uuid4().hex[:12], float(req.stamp), self.model.name, "feasible", reason,
+            (req.wind_speed, req.wind_direction), t, X, A, tuple(self.limits.names), solver,
+            checks.to_dict(), problem, req.current,
+        )  # fmt: skip
+        stats = {"init": "kept"}
+        res = PlanResult("feasible", reason, traj, checks, solve_time, 0, remaining, stats)
+        res.warm_start = WarmStart(t, X, A, req.stamp, None)
+        return res
+
     def equilibrium_plan(self, req: PlanRequest, t_start: float) -> PlanResult | None:
         """A station-keeping plan for a ship that tracks its plans: at rest at the goal
         for ``hold_horizon``, with the actuators that balance the request's wind and
@@ -429,7 +487,7 @@ class Planner:
         )  # fmt: skip
         res = PlanResult(status, reason, traj, checks, solve_time, 0, tf, {"init": "equilibrium"})
         if res.ok:
-            res.warm_start = WarmStart(t, X, A, req.stamp, None)
+            res.warm_start = WarmStart(t, X, A, req.stamp, None, equilibrium=True)
         return res
 
     def hold_horizon(self) -> tuple[float, float]:

@@ -110,7 +110,13 @@ class Similarity:
             return None
         s = self.time(w.stamp, up) if stamp is None else stamp
         return WarmStart(
-            self.time(w.t, up), self.states(w.X, up), self.actuators(w.A, up), s, w.regions, w.own
+            self.time(w.t, up),
+            self.states(w.X, up),
+            self.actuators(w.A, up),
+            s,
+            w.regions,
+            w.own,
+            w.equilibrium,
         )
 
     def checks_dict(self, d: dict, up: bool) -> dict:

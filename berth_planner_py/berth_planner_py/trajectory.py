@@ -94,7 +94,9 @@ class WarmStart:
     """A solution to start the next solve from: knots t, X, A of a plan made at ``stamp``
     [s], the corridor it was solved in (None: unknown), and ``own``: the planner's own
     solution of this same problem (the warm-start solver applies; a plan handed in, e.g.
-    read from a file or another problem's solution, starts the cold solver)."""
+    read from a file or another problem's solution, starts the cold solver);
+    ``equilibrium``: the plan holds the ship at rest at its berth, nothing to follow to
+    it (``Planner.equilibrium_plan``)."""
 
     t: np.ndarray
     X: np.ndarray
@@ -102,6 +104,7 @@ class WarmStart:
     stamp: float
     regions: list | None = None
     own: bool = True
+    equilibrium: bool = False
 
     @classmethod
     def from_trajectory(cls, traj: Trajectory, names) -> WarmStart:

@@ -10,6 +10,7 @@ import pytest
 
 from berth_planner_py.acceptance import (
     DOCKING_ACCEPTANCE,
+    at_berth,
     domain_polygons,
     is_berthed,
     min_clearance,
@@ -33,7 +34,7 @@ from berth_planner_py.tracking import (
     to_law_variable,
     track,
 )
-from berth_planner_py.trajectory import SolverReport, Trajectory
+from berth_planner_py.trajectory import SolverReport, Trajectory, WarmStart
 
 DT = 0.05
 HOLD = 300.0  # s after the plan's end
@@ -240,6 +241,40 @@ def test_a_tracked_ship_in_its_berth_zone_gets_the_equilibrium_plan(case6):
     assert np.all(A[:, 0] >= pl.limits.lo) and np.all(A[:, 0] <= pl.limits.hi)
     solved = pl.plan(near)
     assert solved.stats.get("init") != "equilibrium"
+
+
+def test_a_tracked_ship_at_rest_on_its_plan_keeps_it_to_the_berth(case6):
+    """At rest in its berth zone on the plan it follows, which still runs: the plan for a
+    tracked ship is the rest of that plan, re-simulated from the request, still ending at
+    the berth; off that plan, or once it is the equilibrium, the equilibrium."""
+    pl, req, plan, _, _ = case6
+    warm = WarmStart(plan.t, plan.X, plan.actuators_for(pl.limits.names), plan.stamp)
+    tk = plan.knot_times()
+    resting = [k for k in range(len(tk)) if at_berth(plan.X[:, k], req.goal, pl.L)]
+    k = resting[0]
+    assert k < len(tk) - 2, "the plan comes to rest in its berth zone before its end"
+    t = float(tk[k])
+    acts = plan.A[:, k]
+    on = pl.request(plan.X[:, k], req.wind_speed, req.wind_direction, t, start_actuators=acts)
+    kept = pl.plan(on, warm, tracked=True)
+    assert kept.ok and kept.stats["init"] == "kept", kept.reason
+    assert kept.tf == pytest.approx(plan.end - t)
+    assert kept.checks.passed and kept.checks.terminal_ok
+    rest = kept.trajectory
+    for name in ("x", "y"):  # the same path as the rest of the plan
+        there = np.interp(rest.knot_times(), tk, plan.state(name))
+        assert np.max(np.abs(rest.state(name) - there)) < 0.02
+    off = np.array(plan.X[:, k])
+    off[IY] += 0.7  # 0.7 m beside its plan, still in the zone and at rest
+    beside = pl.request(off, req.wind_speed, req.wind_direction, t, start_actuators=acts)
+    assert at_berth(off, req.goal, pl.L)
+    assert pl.plan(beside, warm, tracked=True).stats["init"] == "equilibrium"
+    held = pl.plan(on, kept.warm_start, tracked=True)
+    assert held.stats["init"] == "kept"  # on the kept plan: kept again
+    at_rest = pl.plan(on, pl.equilibrium_plan(on, 0.0).warm_start, tracked=True)
+    assert at_rest.stats["init"] == "equilibrium"
+    lost = dataclasses.replace(on, lost_actuators=("n_bt",))
+    assert pl.kept_plan(lost, warm, 0.0) is None
 
 
 def test_integral_action_holds_the_berth_in_a_current_the_plans_do_not_know(case6):
