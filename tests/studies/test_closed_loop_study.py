@@ -111,15 +111,15 @@ def test_bad_study_options_exit_2_naming_the_field(tmp_path, capsys, args, field
 
 
 def test_a_thruster_found_stopped_is_planned_without_from_then_on():
-    """Paper case 6 with the bow thruster stopped from 20 s on: the loop finds it once the
-    tracker asks it for thrust (near the berth, at about 130 s), says so, and every plan
-    it makes afterwards keeps the thruster at 0."""
+    """Paper case 4 with the bow thruster stopped from 20 s on: the loop finds it once the
+    tracker asks it for thrust (case 4's plans use it from the start, so within a second),
+    says so, and every plan it makes afterwards keeps the thruster at 0."""
     from berth_planner_py.closed_loop import run_closed_loop
     from berth_planner_py.disturbances import ActuatorFault, Disturbances
 
     logs: list[str] = []
     stopped = Disturbances(faults=(ActuatorFault("thruster_stops", at=20.0),))
-    res = run_closed_loop("A", case=6, max_time=150.0, disturbances=stopped, log=logs.append)
+    res = run_closed_loop("A", case=4, max_time=60.0, disturbances=stopped, log=logs.append)
     s = res.summary
     assert s["lost_actuators"] == ["n_bt"] and "n_bt" in s["actuator_faults"]
     found = s["actuator_faults"]["n_bt"]
