@@ -402,7 +402,7 @@ class Planner:
         """The rest of the plan a tracked ship at rest in its berth zone is on, as a plan
         from the request: kept rather than replaced by the equilibrium at the berth, which
         a ship still off its berth heading may not reach against a current (docs/
-        tracking.md, "At the berth"). The plan's actuator ramps from the request time to
+        decisions.md, "Kept at the berth"). The plan's actuator ramps from the request time to
         its end, re-sampled on a uniform grid from the request's start actuators, and the
         states re-simulated from the request's start, verified like a station-keeping
         plan: its end must still be the berth at rest. None unless the request starts on
@@ -433,21 +433,7 @@ class Planner:
             f"keeping the plan it is on: its last {remaining:.0f} s to the berth "
             "(tracked ship at rest in its berth zone)"
         )
-        solve_time = time.perf_counter() - t_start
-        problem = describe_problem(
-            self.model, self.port, self.dom, self.limits, o, self.transcription.terminal_hold,
-            req, 0.0,
-        )  # fmt: skip
-        solver = SolverReport("kept", 0, solve_time, 0.0, "kept")
-        traj = Trajectory(
-            uuid.uuid4().hex[:12], float(req.stamp), self.model.name, "feasible", reason,
-            (req.wind_speed, req.wind_direction), t, X, A, tuple(self.limits.names), solver,
-            checks.to_dict(), problem, req.current,
-        )  # fmt: skip
-        stats = {"init": "kept"}
-        res = PlanResult("feasible", reason, traj, checks, solve_time, 0, remaining, stats)
-        res.warm_start = WarmStart(t, X, A, req.stamp, None)
-        return res
+        return self._unsolved_plan(req, t, X, A, checks, "kept", reason, self.limits, t_start)
 
     def equilibrium_plan(self, req: PlanRequest, t_start: float) -> PlanResult | None:
         """A station-keeping plan for a ship that tracks its plans: at rest at the goal
@@ -471,23 +457,34 @@ class Planner:
         X = np.tile(at_rest, (1, t.size))
         A = np.tile(a[:, None], (1, t.size))
         checks = self._verify(req, t, X, A, drifts=o.drifts != "never", hold=True)
-        status = "feasible" if checks.passed else "infeasible"
         reason = f"holding at the berth: the equilibrium there for {tf:.0f} s (tracked ship)"
         if not checks.passed:
             reason += "; verification failed: " + "; ".join(checks.failures())
+        return self._unsolved_plan(req, t, X, A, checks, "equilibrium", reason, lim, t_start)
+
+    def _unsolved_plan(
+        self, req, t, X, A, checks: Checks, kind: str, reason: str, lim, t_start: float
+    ) -> PlanResult:
+        """The result of a plan made without a solve (``kind``: "equilibrium" or "kept"):
+        knots ``t`` [s], ``X``, ``A`` for ``req`` with their verification ``checks``,
+        feasible when they passed; the warm start it offers knows an equilibrium."""
+        status = "feasible" if checks.passed else "infeasible"
         solve_time = time.perf_counter() - t_start
         problem = describe_problem(
-            self.model, self.port, self.dom, lim, o, self.transcription.terminal_hold, req, 0.0
-        )
-        solver = SolverReport("equilibrium", 0, solve_time, 0.0, "equilibrium")
+            self.model, self.port, self.dom, lim, self.options, self.transcription.terminal_hold,
+            req, 0.0,
+        )  # fmt: skip
+        solver = SolverReport(kind, 0, solve_time, 0.0, kind)
         traj = Trajectory(
             uuid.uuid4().hex[:12], float(req.stamp), self.model.name, status, reason,
             (req.wind_speed, req.wind_direction), t, X, A, tuple(lim.names), solver,
             checks.to_dict(), problem, req.current,
         )  # fmt: skip
-        res = PlanResult(status, reason, traj, checks, solve_time, 0, tf, {"init": "equilibrium"})
+        tf = float(t[-1])
+        res = PlanResult(status, reason, traj, checks, solve_time, 0, tf, {"init": kind})
         if res.ok:
-            res.warm_start = WarmStart(t, X, A, req.stamp, None, equilibrium=True)
+            held = kind == "equilibrium"
+            res.warm_start = WarmStart(t, X, A, req.stamp, None, equilibrium=held)
         return res
 
     def hold_horizon(self) -> tuple[float, float]:
