@@ -418,10 +418,9 @@ class Planner:
         if not on_plan(ref, req.start, self.model.params.froude_ratio):
             return None
         o = self.options
-        t = np.linspace(0.0, remaining, o.n_segments + 1)
-        shifted = t + (req.stamp - w.stamp)
-        A = np.stack([np.interp(shifted, w.t, w.A[j]) for j in range(w.A.shape[0])])
-        A[:, 0] = self.start_actuators(req)
+        a0 = self.start_actuators(req)
+        rest = shifted_guess(w.t, w.X, w.A, req.stamp - w.stamp, req, a0, (remaining,) * 2)
+        t, A = np.linspace(0.0, rest.tf, o.n_segments + 1), rest.A
         dt = o.verify_step
         _, states = replay(self.model, req.start, t, A.T, dt, req.environment)
         knots = np.concatenate([[0], np.cumsum(knot_steps(t, dt))])
