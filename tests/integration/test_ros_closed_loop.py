@@ -13,10 +13,12 @@ from berth_planner_ros.demo import TOPICS, run_demo
 
 
 def _why(s: dict, out) -> str:
-    """The summary and the planner's last log lines, for a failing assertion."""
+    """The summary and the planner's replans (all of them: a run goes wrong early, CI
+    keeps only this output) and last log lines, for a failing assertion."""
     log = out / "logs" / "planner.log"
-    tail = log.read_text().splitlines()[-15:] if log.exists() else []
-    return "\n".join([repr(s), *tail])
+    lines = log.read_text().splitlines() if log.exists() else []
+    replans = [line for line in lines if "replan" in line]
+    return "\n".join([repr(s), *replans[-60:], "-- last lines:", *lines[-5:]])
 
 
 @pytest.mark.parametrize(

@@ -292,6 +292,28 @@ def test_early_stop_returns_a_verified_plan_close_to_the_converged_one(solved):
     assert full.tf * (1 - 1e-3) <= res.tf <= full.tf * 1.05
 
 
+#: The first request of closed-loop study case 14 (seed 2026): a ship at 0.3 m/s in a
+#: 0.017 m/s current, its wind and current as estimated, its start actuators reported.
+CASE14_START = (29.6634, 0.30336, 2.44008, -0.00269, -2.69737, 0.00243)
+CASE14_ENVIRONMENT = {"wind": (0.99272, 0.67751), "current": (0.00746, -0.01490)}
+
+
+def test_early_stop_does_not_take_the_rise_back_to_feasibility_for_a_settled_objective():
+    """A cold solve whose objective rises for 30 iterations while feasibility is restored
+    has not settled (docs/nlp.md, "Early stop"): the plan is within 2 % of the solve run
+    to its iteration limit without early stop. Stopped there, it was 54 % longer."""
+    wind, current = CASE14_ENVIRONMENT["wind"], CASE14_ENVIRONMENT["current"]
+    actuators = (0.0, 0.0, 10.0, 0.0)
+    tf = {}
+    for early in (True, False):
+        pl = Planner("A", options=PlannerOptions(early_stop=early))
+        req = pl.request(CASE14_START, *wind, current=current, start_actuators=actuators)
+        res = pl.plan(req)
+        assert res.ok, res.reason
+        tf[early] = res.tf
+    assert tf[True] <= 1.02 * tf[False], tf
+
+
 def test_domain_allowance_holds_then_ramps_to_zero():
     from berth_planner_py.problem import (
         DOMAIN_RECOVERY_HOLD,

@@ -99,6 +99,30 @@ def test_early_stop_verifies_only_a_settled_feasible_iterate():
     assert m.verified_for(x).passed and m.verified_for(x + 1.0) is None
 
 
+def test_an_objective_rising_back_to_feasibility_has_not_settled():
+    """Settled means flat over the window: an objective that rises (IPOPT restoring
+    feasibility lengthens tf) did not fall, but is not verified; once it stays within the
+    tolerance for a whole window it is."""
+    tried = []
+
+    def accept(x):
+        tried.append(x.copy())
+        return SimpleNamespace(passed=True)
+
+    rule = early_stop_rule(accept, lambda v: 100 * v[-1], False, 300, math.inf, dual_tol=0)
+    m = StopMonitor(math.inf, rule, np.zeros(1), np.zeros(1))
+    x = np.array([0.5])
+
+    def step(f):
+        return m.step(f, lambda: x, lambda: np.zeros(1))
+
+    window, tol, min_iter = rule.window, rule.tol, rule.min_iter
+    assert not any(step(1.0 + 0.01 * k) for k in range(min_iter + window)) and not tried
+    flat = 1.0 + 0.01 * (min_iter + window)
+    stops = [step(flat * (1 + 0.1 * tol * (k % 2))) for k in range(window + 1)]
+    assert stops[-1] and not any(stops[:-1]) and m.reason == "settled" and len(tried) == 1
+
+
 def test_a_nearly_stationary_feasible_iterate_is_verified_before_the_objective_settles():
     """The stationarity test (docs/nlp.md, "Early stop"): while the objective still falls,
     an iterate is verified only when its scaled dual infeasibility is at most the

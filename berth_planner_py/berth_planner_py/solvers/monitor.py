@@ -102,6 +102,13 @@ def first_verified_rule(accept, tf_of) -> EarlyStop:
 EARLY_REASONS = ("settled", "verified", "stationary")
 
 
+def _flat(f: list[float], tol: float) -> bool:
+    """The objective values ``f`` (a window of iterations) stay within ``tol`` (relative to
+    the last) of each other: settled. An objective that rises as feasibility is restored
+    has not settled, though it did not fall."""
+    return max(f) - min(f) <= tol * abs(f[-1])
+
+
 class StopMonitor:
     """Decides, at each iteration, whether a solve stops: ``reason`` becomes "deadline",
     "iterations" (after ``max_iter`` iterations; None: the backend's own limit only),
@@ -149,8 +156,8 @@ class StopMonitor:
         k = len(self._f) - 1
         if k - self._tried < (1 if rule.first_verified else EARLY_STOP_SPACING):
             return False
-        settled = k >= max(rule.min_iter, rule.window) and (
-            self._f[k - rule.window] - f <= rule.tol * abs(f)
+        settled = k >= max(rule.min_iter, rule.window) and _flat(
+            self._f[k - rule.window :], rule.tol
         )
         stationary_test = dual is not None and rule.dual_tol > 0
         if not (settled or stationary_test or rule.first_verified):
