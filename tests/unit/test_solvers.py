@@ -100,9 +100,10 @@ def test_early_stop_verifies_only_a_settled_feasible_iterate():
 
 
 def test_an_objective_rising_back_to_feasibility_has_not_settled():
-    """Settled means flat over the window: an objective that rises (IPOPT restoring
-    feasibility lengthens tf) did not fall, but is not verified; once it stays within the
-    tolerance for a whole window it is."""
+    """In a cold solve settled means flat over the window: an objective that rises (IPOPT
+    restoring feasibility lengthens tf) did not fall, but is not verified; once it stays
+    within the tolerance for a whole window it is. A warm solve's rise, which its tf cap
+    bounds, settles."""
     tried = []
 
     def accept(x):
@@ -121,6 +122,10 @@ def test_an_objective_rising_back_to_feasibility_has_not_settled():
     flat = 1.0 + 0.01 * (min_iter + window)
     stops = [step(flat * (1 + 0.1 * tol * (k % 2))) for k in range(window + 1)]
     assert stops[-1] and not any(stops[:-1]) and m.reason == "settled" and len(tried) == 1
+    warm = early_stop_rule(accept, lambda v: 100 * v[-1], True, 300, 90.0, dual_tol=0)
+    m = StopMonitor(math.inf, warm, np.zeros(1), np.zeros(1))
+    rising = [step(1.0 + 0.01 * k) for k in range(warm.min_iter + warm.window)]
+    assert rising.index(True) == max(warm.window, warm.min_iter) and m.reason == "settled"
 
 
 def test_a_nearly_stationary_feasible_iterate_is_verified_before_the_objective_settles():

@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
-#: (window [iterations], relative objective decrease over the window below which the
-#: objective counts as settled, minimum iterations) for cold and warm solves.
+#: (window [iterations], relative tolerance of the settled test over the window, minimum
+#: iterations) for cold and warm solves.
 EARLY_STOP_COLD = (30, 5e-4, 40)
 EARLY_STOP_WARM = (5, 1e-3, 3)
 #: Largest constraint violation [NLP units] of an iterate worth verifying.
@@ -38,9 +38,10 @@ DUAL_SCALE_MAX = 100.0
 @dataclass(frozen=True)
 class EarlyStop:
     """Stop at an iterate x once ``accept(x).passed`` (``accept``: the planner's
-    verification), tried only when the objective fell by less than ``tol`` (relative)
-    over the last ``window`` iterations, after ``min_iter`` iterations, with the
-    constraints holding to ``viol`` and tf (``tf_of(x)`` [s]) at most ``tf_cap``."""
+    verification), tried only when the objective settled (``rise_settles``: fell by at
+    most ``tol``, relative, over the last ``window`` iterations; otherwise stayed within
+    ``tol`` throughout them), after ``min_iter`` iterations, with the constraints holding
+    to ``viol`` and tf (``tf_of(x)`` [s]) at most ``tf_cap``."""
 
     accept: Callable[[np.ndarray], Any]
     tf_of: Callable[[np.ndarray], float]
@@ -55,6 +56,10 @@ class EarlyStop:
     #: A feasible iterate whose scaled dual infeasibility is at most this is tried
     #: (0: never; backends without multipliers never ask).
     dual_tol: float = EARLY_STOP_DUAL
+    #: An objective that rose over the window counts as settled too (warm solves: their
+    #: tf cap holds a rise to 5 % above the plan the ship follows); otherwise settled
+    #: means flat (cold solves: a rise while IPOPT restores feasibility has no bound).
+    rise_settles: bool = False
 
 
 def early_stop_rule(
@@ -76,7 +81,7 @@ def early_stop_rule(
     cap = min(0.98 * tf_max, 1.05 * tf_ref)
     return EarlyStop(
         accept, tf_of, window, tol, min_iter, cap,
-        first_verified=warm and first_verified, dual_tol=dual_tol,
+        first_verified=warm and first_verified, dual_tol=dual_tol, rise_settles=warm,
     )  # fmt: skip
 
 
@@ -102,10 +107,12 @@ def first_verified_rule(accept, tf_of) -> EarlyStop:
 EARLY_REASONS = ("settled", "verified", "stationary")
 
 
-def _flat(f: list[float], tol: float) -> bool:
-    """The objective values ``f`` (a window of iterations) stay within ``tol`` (relative to
-    the last) of each other: settled. An objective that rises as feasibility is restored
-    has not settled, though it did not fall."""
+def _settled(f: list[float], tol: float, rise_settles: bool) -> bool:
+    """The objective values ``f`` (a window of iterations, the last one now) fell by at
+    most ``tol`` (relative to the last) over the window and, unless ``rise_settles``,
+    stayed that close to each other throughout: flat, not merely not falling."""
+    if rise_settles:
+        return f[0] - f[-1] <= tol * abs(f[-1])
     return max(f) - min(f) <= tol * abs(f[-1])
 
 
@@ -156,8 +163,8 @@ class StopMonitor:
         k = len(self._f) - 1
         if k - self._tried < (1 if rule.first_verified else EARLY_STOP_SPACING):
             return False
-        settled = k >= max(rule.min_iter, rule.window) and _flat(
-            self._f[k - rule.window :], rule.tol
+        settled = k >= max(rule.min_iter, rule.window) and _settled(
+            self._f[k - rule.window :], rule.tol, rule.rise_settles
         )
         stationary_test = dual is not None and rule.dual_tol > 0
         if not (settled or stationary_test or rule.first_verified):
