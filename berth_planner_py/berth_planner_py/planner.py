@@ -44,6 +44,7 @@ from .problem import (
     default_actuators,
     start_actuators,
     start_domain_excess,
+    uses_terminal_hold,
     variable_bounds,
 )
 from .problem.describe import describe_problem
@@ -470,7 +471,7 @@ class Planner:
         status = "feasible" if checks.passed else "infeasible"
         solve_time = time.perf_counter() - t_start
         problem = describe_problem(
-            self.model, self.port, self.dom, lim, self.options, self.transcription.terminal_hold,
+            self.model, self.port, self.dom, lim, self.options, self.holds_still(req),
             req, 0.0,
         )  # fmt: skip
         solver = SolverReport(kind, 0, solve_time, 0.0, kind)
@@ -544,17 +545,29 @@ class Planner:
         guess.A[:, 0] = a0
         return guess
 
-    def _upper_bounds(
+    def _constraint_bounds(
         self, req, tf: float, X: np.ndarray, excess: float, stage: Stage
-    ) -> np.ndarray:
-        """Upper bounds of the constraint rows; the band's rows unbounded in a ``stage``
-        without the speed band."""
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(lbg, ubg) of the constraint rows for ``req``: the band's rows unbounded in a
+        ``stage`` without the speed band, the terminal hold's when the request's lost
+        actuators leave the ship nothing to hold still with (:meth:`holds_still`)."""
         tr = self.transcription
         band = self.options.speed_band
+        lbg = tr.lbg.copy()
         ubg = constraint_upper_bounds(tr.constraints, tr.S, tr.m, req, band, self.L, tf, X, excess)
         if not stage.band and "speed_band" in tr.constraints:
             ubg[tr.constraints["speed_band"].rows] = np.inf
-        return ubg
+        if "terminal_hold" in tr.constraints and not self.holds_still(req):
+            rows = tr.constraints["terminal_hold"].rows
+            lbg[rows], ubg[rows] = -np.inf, np.inf
+        return lbg, ubg
+
+    def holds_still(self, req: PlanRequest) -> bool:
+        """Whether plans for ``req`` end holding still (the terminal hold,
+        ``problem.uses_terminal_hold``) with the actuators the request has not lost: a
+        ship A whose bow thruster is lost plans to arrive at rest, like ship B."""
+        names = [n for n in self.limits.names if n not in req.lost_actuators]
+        return self.transcription.terminal_hold and uses_terminal_hold(self.options, names)
 
     def _solve(self, req, guess: Guess, P, a0, tf_bounds, deadline, excess, stage: Stage):
         tr, o = self.transcription, self.options
@@ -563,8 +576,8 @@ class Planner:
         )
         tf0 = float(np.clip(guess.tf, *tf_bounds))
         x0 = np.clip(tr.variables.pack(guess.X, guess.A, tf0), lbx, ubx)
-        ubg = self._upper_bounds(req, tf0, guess.X, excess, stage)
-        instance = NlpInstance(x0, P, lbx, ubx, tr.lbg, ubg, guess.warm, stage.max_iter)
+        lbg, ubg = self._constraint_bounds(req, tf0, guess.X, excess, stage)
+        instance = NlpInstance(x0, P, lbx, ubx, lbg, ubg, guess.warm, stage.max_iter)
 
         def accept(x: np.ndarray) -> Checks:
             X, A, tf = tr.variables.unpack(x)
@@ -624,13 +637,13 @@ class Planner:
                 self.model, self.limits, req, t, X, A, o.verify_step
             )
         g = self._backend.constraint_values(outcome.x, P)
-        viol = tr.constraints.violations(g, tr.lbg, self._upper_bounds(req, tf, X, excess, stage))
+        viol = tr.constraints.violations(g, *self._constraint_bounds(req, tf, X, excess, stage))
         worst = max(viol, key=viol.get)
         status, reason = plan_status(outcome, checks, f"{worst} ({viol[worst]:.3g})")
         solve_time = time.perf_counter() - t_start
         lim = self.limits.pinned(req.lost_actuators)
         problem = describe_problem(
-            self.model, self.port, self.dom, lim, o, tr.terminal_hold, req, excess
+            self.model, self.port, self.dom, lim, o, self.holds_still(req), req, excess
         )
         init = guess.init
         solver = SolverReport(o.solver, outcome.iterations, solve_time, max(viol[worst], 0.0), init)
