@@ -187,14 +187,18 @@ def test_a_plan_in_a_current_holds_in_that_current_and_says_so(planner):
 
 def test_a_plan_without_a_lost_actuator_never_uses_it(planner):
     """A bow thruster found stopped: the plan keeps it at 0 throughout (the NLP is not
-    rebuilt: its bounds pin it), says so in its problem block, and an actuator the ship
+    rebuilt: its bounds pin it), arrives at rest without the terminal hold (two blades
+    cannot hold ship A still), says both in its problem block, and an actuator the ship
     lacks is rejected by name."""
     req = planner.request(START, wind_speed=0.3, lost_actuators=("n_bt",))
+    assert planner.holds_still(planner.request(START, wind_speed=0.3))
+    assert not planner.holds_still(req)
     res = planner.plan(req)
     assert res.ok, res.reason
     tr = res.trajectory
     assert np.all(tr.actuator("n_bt") == 0.0)
     assert tr.problem["lost_actuators"] == ["n_bt"]
+    assert tr.problem["options"]["terminal_hold"] is False
     bad = planner.plan(planner.request(START, lost_actuators=("stern_thruster",)))
     assert bad.status == "rejected" and bad.reason.startswith("lost_actuators")
 
