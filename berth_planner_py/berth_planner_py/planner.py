@@ -565,9 +565,10 @@ class Planner:
     def holds_still(self, req: PlanRequest) -> bool:
         """Whether plans for ``req`` end holding still (the terminal hold,
         ``problem.uses_terminal_hold``) with the actuators the request has not lost: a
-        ship A whose bow thruster is lost plans to arrive at rest, like ship B."""
+        ship A whose bow thruster is lost plans to arrive at rest, like ship B (unless
+        ``PlannerOptions.terminal_hold`` asks for the hold)."""
         names = [n for n in self.limits.names if n not in req.lost_actuators]
-        return self.transcription.terminal_hold and uses_terminal_hold(self.options, names)
+        return uses_terminal_hold(self.options, names)
 
     def _solve(self, req, guess: Guess, P, a0, tf_bounds, deadline, excess, stage: Stage):
         tr, o = self.transcription, self.options
