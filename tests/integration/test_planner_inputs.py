@@ -1,6 +1,7 @@
 """The planner node's feedback beyond single bad messages (those: test_bad_inputs.py): a
 restarted ship clock replaces the old one, a restarted planner starts its plans from the
-ship's reported actuators, and a node destroyed during a solve ends it quietly."""
+ship's reported actuators, actuators the plan tracker found lost are planned without,
+and a node destroyed during a solve ends it quietly."""
 
 from __future__ import annotations
 
@@ -89,6 +90,29 @@ def test_a_request_freezes_the_mean_current_heard_on_current(node):
         node._on_current(conv.mmg_current_to_msg(0.01, east, t0 + 0.1 * k, "map"))
     req, _ = node._request(node._odom, node._wind, node._current)
     assert req.current == pytest.approx((0.01, 0.03))  # x0 north, y0 east
+
+
+def test_actuators_heard_lost_are_planned_without_and_a_bad_name_is_refused(node):
+    """The plan tracker's 'lost_actuators' (names, latched): the node's requests carry them
+    from then on (a plan keeps them at neutral and arrives at rest without the terminal
+    hold, docs/decisions.md "Terminal condition"), its prediction uses a law without them,
+    and a periodic replan is due at once. A name the ship lacks is refused, the loss
+    already heard kept."""
+    assert node.trigger_configure() == TransitionCallbackReturn.SUCCESS
+    node._on_odom(odom(node._now()))
+    req, _ = node._request(node._odom, node._wind, node._current)
+    assert req.lost_actuators == ()
+    node._last_request = node._now()
+    node._on_lost(JointState(name=["n_bt"]))
+    req, _ = node._request(node._odom, node._wind, node._current)
+    assert req.lost_actuators == ("n_bt",)
+    assert not node.planner.holds_still(req)
+    assert node._last_request == -math.inf
+    assert node._tracker.lim.fixed[node.planner.limits.names.index("n_bt")] == 0.0
+    node._on_lost(JointState(name=["stern_thruster"]))
+    assert node._refusals == {"lost_actuators": 1}
+    req, _ = node._request(node._odom, node._wind, node._current)
+    assert req.lost_actuators == ("n_bt",)
 
 
 def test_a_node_destroyed_during_a_solve_ends_it_quietly(node):

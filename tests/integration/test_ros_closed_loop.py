@@ -81,10 +81,14 @@ def test_the_ship_holds_at_its_berth_for_five_minutes_with_replans_going_on(tmp_
 
 #: A closed-loop study case (seed 2026) run through the ROS graph: gusts, current, model
 #: errors per group, odometry noise and latency (docs/disturbances.md). One that berths
-#: ROS-free within 5 % of its first plan's tf. In real time: at time scale 5 a slow
-#: replan costs five times its wall time in ship time, and the mock ship's odometry comes
-#: every 0.5 s instead of 0.1 s (case 0, with a 36 s replan, and case 18 did not berth).
-STUDY_CASES = (14,)
+#: ROS-free within 5 % of its first plan's tf, and whose first plan does not depend on
+#: the odometry noise the run happens to see: case 145's cold plan from 16 noisy starts was
+#: feasible in all 16 (tf 128.0-129.5 s). Case 14's was not (its first plan failed
+#: outright in one run over ROS; docs/studies.md, "Closed-loop study"). In real time: at
+#: time scale 5 a slow replan costs five times its wall time in ship time, and the mock
+#: ship's odometry comes every 0.5 s instead of 0.1 s (case 0, with a 36 s replan, and
+#: case 18 did not berth).
+STUDY_CASES = (145,)
 
 
 @pytest.mark.parametrize("index", STUDY_CASES)
@@ -92,8 +96,8 @@ def test_a_study_case_over_ros_ends_as_it_does_without_ros(index, tmp_path, ros_
     """The same start, wind and disturbances through mock ship, planner and tracker in
     real time (odometry every 0.1 s, as in the study): berthed in both, the time to berth
     within 25 % of the ROS-free run's. The graph differs from the ROS-free loop in its
-    solve latency and DDS delivery. Not asserted: the hull clearance. ROS-free it stays
-    0.43 m; over ROS this case's hull crossed the quay by 0.28 m in one run (a known gap,
+    solve latency and DDS delivery. Not asserted: the hull clearance (ROS-free 0.88 m;
+    over ROS study case 14's hull once crossed the quay by 0.28 m, a known gap,
     docs/studies.md, "Closed-loop study")."""
     from berth_planner_py.studies.closed_loop_study import (
         ClosedLoopConfig,

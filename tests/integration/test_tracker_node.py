@@ -146,15 +146,17 @@ def test_the_ship_applies_only_fresh_commands_for_the_plan_it_follows(signed, rc
 def test_the_tracker_reports_an_actuator_that_does_not_follow_its_commands(signed, rclpy_args):
     """The ship reports its bow thruster still while the tracker commands it to push the
     ship back onto its plan (in unstamped reports, taken as of the latest odometry): an
-    ERROR diagnostic names the thruster within a few seconds; the tracker keeps
+    ERROR diagnostic names the thruster within a few seconds, 'lost_actuators' names it
+    for the planner, the law is built again without it, and the tracker keeps
     commanding."""
     from berth_planner_ros.tracker_node import PlanTrackerNode
 
     rclpy_args(f"trusted_keys:={signed['public']}")
     node = PlanTrackerNode()
-    sent, diags = [], []
+    sent, diags, lost = [], [], []
     node.commands_pub.publish = sent.append
     node.diag_pub.publish = diags.append
+    node.lost_pub.publish = lost.append
     try:
         plan = signed["plan"]
         names = signed["names"]
@@ -171,6 +173,9 @@ def test_the_tracker_reports_an_actuator_that_does_not_follow_its_commands(signe
         assert errors and errors[0].name == "plan_tracker: actuators", diags
         assert "does not follow its commands" in errors[0].message
         assert set(node.watch.flagged) >= {"n_bt"}
+        assert lost and "n_bt" in lost[-1].name
+        assert node.tracker.lim.fixed[names.index("n_bt")] == 0.0
+        assert plan.plan_id in node.laws
         assert len(sent) == 40
     finally:
         node.destroy_node()

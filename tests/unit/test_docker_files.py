@@ -61,8 +61,9 @@ def _grants(enclave) -> dict[tuple[str, str], set[str]]:
 def test_the_sros2_policy_lets_only_the_planner_publish_plans_and_only_the_ship_odom():
     """The policy has sros2's structure (policy 0.2.0 > enclaves > enclave[path] > profiles >
     profile[ns, node] > topics/services) and grants: `plan` published by the planner
-    enclave alone, `actuator_commands` by the tracker enclave alone (and taken by the
-    ship), `odom` by the ship enclave alone; the planner serves `replan`."""
+    enclave alone, `actuator_commands` and `lost_actuators` by the tracker enclave alone
+    (taken by the ship and the planner), `odom`, `current` and the other ship topics by
+    the ship enclave alone (the planner takes them); the planner serves `replan`."""
     import xml.etree.ElementTree as ET
 
     root = ET.parse(POLICY).getroot()
@@ -80,13 +81,20 @@ def test_the_sros2_policy_lets_only_the_planner_publish_plans_and_only_the_ship_
     grants = {path: _grants(e) for path, e in enclaves.items()}
     publishers = {
         topic: {path for path, g in grants.items() if topic in g.get(("topics", "publish"), ())}
-        for topic in ("plan", "actuator_commands", "odom", "actuators", "plan_followed", "clock")
-    }
+        for topic in (
+            "plan", "actuator_commands", "lost_actuators", "odom", "wind", "current",
+            "actuators", "plan_followed", "clock",
+        )
+    }  # fmt: skip
     assert publishers["plan"] == {"/berth/planner"}
     assert publishers["actuator_commands"] == {"/berth/tracker"}
     assert "actuator_commands" in grants["/berth/mock_ship"][("topics", "subscribe")]
-    for topic in ("odom", "actuators", "plan_followed", "clock"):
+    assert publishers["lost_actuators"] == {"/berth/tracker"}
+    planner_takes = grants["/berth/planner"][("topics", "subscribe")]
+    for topic in ("odom", "wind", "current", "actuators", "plan_followed", "clock"):
         assert publishers[topic] == {"/berth/mock_ship"}, topic
+        assert topic in planner_takes, topic
+    assert "lost_actuators" in planner_takes
     assert "replan" in grants["/berth/planner"][("services", "reply")]
     assert "replan" in grants["/berth/operator"][("services", "request")]
     script = (POLICY.parent / "make_keystore.sh").read_text()

@@ -263,6 +263,7 @@ class PlannerNode(LifecycleNode):
         self._warm: WarmStart | None = None  # the last solution, to warm-start from
         self._tracker: PlanTracker | None = None  # with ship_tracks_plans
         self._laws: dict[str, TrackingLaw] = {}  # of the plans in _published, by plan id
+        self._lost: tuple[str, ...] = ()  # actuators the plan tracker found lost
         self._lock = threading.Lock()
         self._odom: OdomSample | None = None
         self._wind: tuple[float, float] = (0.0, 0.0)
@@ -334,6 +335,7 @@ class PlannerNode(LifecycleNode):
         self._recomputations = recomputations
         self._next_attempt = 0  # 0: the cold plan, k: recomputation k-1 (no plan to follow)
         self._tracker = PlanTracker(planner.model, planner.limits) if self.tracked else None
+        self._lost = ()
         window = float(self.wind_window)
         if window < 0.0:
             window = WIND_WINDOW * math.sqrt(planner.model.params.froude_ratio)
@@ -366,6 +368,9 @@ class PlannerNode(LifecycleNode):
             ),
             self.create_subscription(
                 String, "plan_followed", self._on_followed, latched_qos(), callback_group=io
+            ),
+            self.create_subscription(
+                JointState, "lost_actuators", self._on_lost, latched_qos(), callback_group=io
             ),
         ]
         pub = self.create_lifecycle_publisher
@@ -512,6 +517,35 @@ class PlannerNode(LifecycleNode):
             self._warm = WarmStart.from_trajectory(plan, pl.limits.names)
         self.get_logger().info(
             f"the ship follows plan {plan.plan_id} (not made by this node): planning on from it"
+        )
+
+    def _on_lost(self, msg) -> None:
+        """The actuators the plan tracker found not to follow their commands
+        (sensor_msgs/JointState, their names; latched): every request from now on plans
+        without them (``PlanRequest.lost_actuators``), the node predicts the ship with the
+        tracking law without them, and a periodic replan comes at once. A name the ship
+        lacks refuses the message."""
+        pl = self.planner
+        if pl is None:
+            return
+        unknown = sorted(set(msg.name) - set(pl.limits.names))
+        if unknown:
+            have = ", ".join(pl.limits.names)
+            self._refuse(
+                "lost_actuators", f"name: no actuator {unknown[0]!r} (the ship has {have})"
+            )
+            return
+        lost = tuple(n for n in pl.limits.names if n in msg.name)
+        with self._lock:
+            if lost == self._lost:
+                return
+            self._lost = lost
+            if self._tracker is not None:
+                self._tracker = PlanTracker(pl.model, pl.limits.pinned(lost))
+                self._laws = {}
+            self._last_request = -math.inf
+        self.get_logger().warning(
+            f"lost actuators: {', '.join(lost) or 'none'}; planning without them"
         )
 
     def _refuse(self, topic: str, reason: str) -> None:
@@ -804,7 +838,10 @@ class PlannerNode(LifecycleNode):
                 raise InputError("start", "not finite")
             check_start_speed(odom.state)
         except InputError:
-            return pl.request(odom.state, *wind, stamp=odom.stamp, current=current), 0.0
+            req = pl.request(
+                odom.state, *wind, stamp=odom.stamp, current=current, lost_actuators=self._lost
+            )
+            return req, 0.0
         lead = max(self.lead(), 0.0)
         env = environment(wind, current)
         plans = self._published
@@ -826,7 +863,10 @@ class PlannerNode(LifecycleNode):
             hold = self.ship_actuators()
             x, a = predict(pl.model, pl.limits, odom.state, odom.stamp, lead, plans, hold, env)
         stamp = odom.stamp + lead
-        return pl.request(x, *wind, stamp=stamp, start_actuators=a, current=current), lead
+        req = pl.request(
+            x, *wind, stamp=stamp, start_actuators=a, current=current, lost_actuators=self._lost
+        )
+        return req, lead
 
     def _law(self, plan: Trajectory) -> TrackingLaw:
         """The tracking law of ``plan`` (as the plan tracker builds it), built once; laws

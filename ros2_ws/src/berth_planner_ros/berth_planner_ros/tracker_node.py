@@ -39,7 +39,7 @@ from berth_planner_py.ships import build_model
 from berth_planner_py.signing import PlanVerifier, load_verifier
 from berth_planner_py.simulate import limits
 from berth_planner_py.tracking import IntegralAction, PlanTracker, TrackingLaw
-from berth_planner_py.trajectory import VALID_STATUSES
+from berth_planner_py.trajectory import VALID_STATUSES, Trajectory
 
 from . import conversions as conv
 from .params import declare
@@ -94,13 +94,16 @@ class PlanTrackerNode(Node):
         self.lim = limits(model)
         self.tracker = PlanTracker(model, self.lim, step or None)
         self.ship = model.name
+        self.model = model
         self.laws: OrderedDict[str, TrackingLaw] = OrderedDict()
+        self.plans: dict[str, Trajectory] = {}  # of the kept laws, to rebuild them
         self.followed: str | None = None  # plan id the ship reports it follows
         self.actuators = None  # the ship's reported positions (model units)
         self.actuators_stamp = -math.inf  # their stamp [s, ship clock]
         self.refused: dict[str, int] = {}
         self.commands_pub = self.create_publisher(JointState, "actuator_commands", 10)
         self.diag_pub = self.create_publisher(DiagnosticArray, "diagnostics", 10)
+        self.lost_pub = self.create_publisher(JointState, "lost_actuators", latched_qos())
         self.integral = IntegralAction()  # carried across odometry and plans
         self.last_stamp: float | None = None  # of the last odometry a command came from
         self.last_command: np.ndarray | None = None
@@ -138,8 +141,9 @@ class PlanTrackerNode(Node):
             self._refuse(topic, f"no tracking law: {exc!r}")
             return None
         self.laws[plan.plan_id] = law
+        self.plans[plan.plan_id] = plan
         while len(self.laws) > LAWS_KEPT:
-            self.laws.popitem(last=False)
+            self.plans.pop(self.laws.popitem(last=False)[0], None)
         self.get_logger().info(
             f"law for plan {plan.plan_id} built in {time.perf_counter() - t0:.2f} s"
         )
@@ -204,7 +208,10 @@ class PlanTrackerNode(Node):
 
     def _actuator_fault(self, name: str, stamp: float) -> None:
         """An actuator that does not follow the commands (``actuators.ActuatorWatch``):
-        an ERROR on ``diagnostics`` and in the log. The tracking goes on."""
+        an ERROR on ``diagnostics`` and in the log; the laws are built again without it
+        (``ActuatorLimits.pinned``), and every actuator found so far goes out on
+        ``lost_actuators`` (latched), for the planner to plan without them. The tracking
+        goes on."""
         text = f"actuator {name} does not follow its commands (t={stamp:.1f} s)"
         self.get_logger().error(text)
         self.diag_pub.publish(
@@ -217,6 +224,18 @@ class PlanTrackerNode(Node):
                 self.get_clock().now().to_msg(),
             )
         )
+        lost = [n for n in self.lim.names if n in self.watch.flagged]
+        self.tracker = PlanTracker(self.model, self.lim.pinned(lost), self.tracker.step)
+        for plan_id in list(self.laws):
+            try:
+                self.laws[plan_id] = self.tracker.law(self.plans[plan_id])
+            except Exception as exc:  # a plan no law can be built for must not end the node
+                del self.laws[plan_id]
+                self.plans.pop(plan_id, None)
+                self._refuse("plan", f"no tracking law without {', '.join(lost)}: {exc!r}")
+        msg = JointState(name=lost)
+        msg.header.stamp = conv.sec_to_stamp(stamp)
+        self.lost_pub.publish(msg)
 
     def _refuse(self, topic: str, text: str) -> None:
         """Count, log and diagnose a refused message on ``topic``."""

@@ -3,7 +3,8 @@
   SROS2 access-control policy of the berth planner (docs/ros_interface.md, "SROS2 enclaves").
   Only the planner may publish `plan`; only the plan tracker may publish
   `actuator_commands`; only the ship (the mock ship, or a real ship's driver in its enclave)
-  may publish `odom`, `wind`, `actuators`, `plan_followed` and `/clock`; an operator may ask
+  may publish `odom`, `wind`, `current`, `actuators`, `plan_followed` and `/clock`; only the
+  plan tracker may publish `lost_actuators`; an operator may ask
   for replans and send berth goals. Turn it into a keystore with
     ros2 security generate_artifacts -k KEYSTORE -p berth_policy.xml
   (security/make_keystore.sh does that) and start each node in its enclave (the ROS
@@ -27,8 +28,10 @@
           <topics subscribe="ALLOW">
             <topic>odom</topic>
             <topic>wind</topic>
+            <topic>current</topic>
             <topic>actuators</topic>
             <topic>plan_followed</topic>
+            <topic>lost_actuators</topic>
             <topic>berth_goal</topic>
             <topic>clock</topic>
             <topic>parameter_events</topic>
@@ -56,6 +59,7 @@
           <topics publish="ALLOW">
             <topic>odom</topic>
             <topic>wind</topic>
+            <topic>current</topic>
             <topic>actuators</topic>
             <topic>plan_followed</topic>
             <topic>clock</topic>
@@ -85,6 +89,7 @@
         <profile ns="/" node="plan_tracker">
           <topics publish="ALLOW">
             <topic>actuator_commands</topic>
+            <topic>lost_actuators</topic>
             <topic>diagnostics</topic>
             <topic>rosout</topic>
             <topic>parameter_events</topic>
