@@ -528,12 +528,10 @@ class PlannerNode(LifecycleNode):
         pl = self.planner
         if pl is None:
             return
-        unknown = sorted(set(msg.name) - set(pl.limits.names))
-        if unknown:
-            have = ", ".join(pl.limits.names)
-            self._refuse(
-                "lost_actuators", f"name: no actuator {unknown[0]!r} (the ship has {have})"
-            )
+        try:
+            pinned = pl.limits.pinned(msg.name)  # ValueError naming one the ship lacks
+        except ValueError as exc:
+            self._refuse("lost_actuators", f"name: {exc}")
             return
         lost = tuple(n for n in pl.limits.names if n in msg.name)
         with self._lock:
@@ -541,7 +539,7 @@ class PlannerNode(LifecycleNode):
                 return
             self._lost = lost
             if self._tracker is not None:
-                self._tracker = PlanTracker(pl.model, pl.limits.pinned(lost))
+                self._tracker = PlanTracker(pl.model, pinned)
                 self._laws = {}
             self._last_request = -math.inf
         self.get_logger().warning(

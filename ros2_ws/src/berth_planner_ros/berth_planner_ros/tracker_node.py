@@ -94,7 +94,6 @@ class PlanTrackerNode(Node):
         self.lim = limits(model)
         self.tracker = PlanTracker(model, self.lim, step or None)
         self.ship = model.name
-        self.model = model
         self.laws: OrderedDict[str, TrackingLaw] = OrderedDict()
         self.plans: dict[str, Trajectory] = {}  # of the kept laws, to rebuild them
         self.followed: str | None = None  # plan id the ship reports it follows
@@ -225,7 +224,7 @@ class PlanTrackerNode(Node):
             )
         )
         lost = [n for n in self.lim.names if n in self.watch.flagged]
-        self.tracker = PlanTracker(self.model, self.lim.pinned(lost), self.tracker.step)
+        self.tracker = PlanTracker(self.tracker.model, self.lim.pinned(lost), self.tracker.step)
         for plan_id in list(self.laws):
             try:
                 self.laws[plan_id] = self.tracker.law(self.plans[plan_id])
