@@ -22,6 +22,13 @@ Weights: a state error costs as much as the actuator moves below when it equals 
 ship's docking acceptance (``acceptance.docking_acceptance``, scaled with the ship); a
 command deviation of COMMAND_FRACTION of an actuator's physical range costs one unit.
 
+Commands checked on the model: the correction of each command's rudder angles is
+scaled back (by CORRECTION_SCALES) to the one whose step to the law's next grid time,
+taken on the law's own model from the measured state, ends with the lowest cost-to-go
+of the Riccati recursion. A time-optimal plan brakes where ship A's VecTwin brakes hardest, so
+that the linear law's correction for a ship ahead of its plan opens the blades past
+that peak, into ahead thrust (docs/tracking.md).
+
 Integral action: the law's state is augmented with the time integral of the position
 and heading errors in the earth frame (x0, y0, psi), weighted as the docking acceptance
 held for INTEGRAL_TIME. It removes the steady offset a steady force the plans do not
@@ -34,8 +41,9 @@ by INTEGRAL_LIMIT times the acceptance-weighted integral.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import lru_cache, partial
 
 import casadi as ca
 import numpy as np
@@ -78,6 +86,12 @@ TRUST_FRACTION = {"rad": 0.1, "rps": 1.0}
 COMMAND_RANGE = {"rad": "planned", "rps": "physical"}
 #: Weight of actuator-position errors relative to a command deviation of the same size.
 ACTUATOR_WEIGHT = 0.01
+#: Scalings of the law's correction of the rudder angles (its command minus the
+#: reference command) tried on the model for each command, largest first
+#: (docs/tracking.md, "Commands checked on the model"): the linearisation holds near the
+#: reference only, and where a blade's force peaks the linear correction can pass the
+#: peak and reverse the force.
+CORRECTION_SCALES = (1.0, 0.5, 0.25, 0.0)
 #: Longest RK4 step [s] inside one step of the law's discretisation: RK4 is stable for
 #: the actuators' 0.1 s lag up to about 0.28 s, and the step matrices agree with those of
 #: the simulator's 0.05 s steps to 1e-3 (entries of order 1; tests/unit/test_tracking.py).
@@ -180,7 +194,11 @@ class TrackingLaw:
     ``scale`` its s, ``trust`` the half-width of the trust region about the reference
     commands; ``lo``/``hi``: command bounds; ``fixed``: mask of fixed actuators, held at
     the reference; ``balanced``: ``Z[-1]`` is an equilibrium (the berth at rest), so that
-    the ship can be stopped anywhere with the same gain (``_stop_reference``)."""
+    the ship can be stopped anywhere with the same gain (``_stop_reference``). ``P``
+    (n+1, nz, nz): the cost-to-go at the grid times (the last the station keeping's);
+    ``stepper``: the law's model, (z (nz, m), commands (n_act, m), dt [s]) -> z after
+    dt, for the check of each command (None: commands not checked); ``step``: the grid
+    step [s], the check's horizon after the plan's end."""
 
     plan_id: str
     t: np.ndarray
@@ -199,6 +217,9 @@ class TrackingLaw:
     L: float
     integral_limit: np.ndarray
     balanced: bool = True
+    P: np.ndarray | None = None
+    stepper: Callable | None = None
+    step: float = TRACK_STEP
 
     @property
     def end(self) -> float:
@@ -248,12 +269,13 @@ class TrackingLaw:
         return self._command(t, x, a, integral)[0]
 
     def _command(self, t: float, x, a, integral=None):
-        """(commands or None, whether a command was clipped)."""
+        """(commands or None, whether a command was clipped or scaled back)."""
         ref = self._reference(t, x)
         if ref is None:
             return None, False
         z_ref, v_ref, K = ref
-        e = np.concatenate([np.asarray(x, float), np.asarray(a, float)]) - z_ref
+        z = np.concatenate([np.asarray(x, float), np.asarray(a, float)])
+        e = z - z_ref
         e[IPSI] = wrap_angle(e[IPSI])
         xi = np.zeros(len(INTEGRATED)) if integral is None else np.asarray(integral, float)
         v = v_ref - K @ np.concatenate([e, xi])
@@ -261,7 +283,37 @@ class TrackingLaw:
         c_ref = to_command(v_ref, self.square, self.scale)
         raw = to_command(v, self.square, self.scale)
         c = np.clip(np.clip(raw, c_ref - self.trust, c_ref + self.trust), self.lo, self.hi)
+        if self.stepper is not None and self.P is not None:
+            xi_next = xi + self._next(t)[0] * e[list(INTEGRATED)]
+            c = self._checked(t, z, xi_next, np.clip(c_ref, self.lo, self.hi), c, z_ref)
         return c, bool(np.any(np.abs(c - raw) > 1e-9))
+
+    def _next(self, t: float) -> tuple[float, np.ndarray | None, np.ndarray]:
+        """(time [s] to the next grid time, its reference [x; a] (None: the one at ``t``,
+        past the end), its cost-to-go) for the check of a command at ``t``."""
+        if t >= self.end:
+            return self.step, None, self.P[-1]
+        k = int(np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, len(self.V) - 1))
+        return float(self.t[k + 1] - t), self.Z[k + 1], self.P[k + 1]
+
+    def _checked(self, t: float, z, xi_next, c_ref, c, z_ref) -> np.ndarray:
+        """The command ``c`` with the correction of its angles (rudders) from ``c_ref``
+        scaled back to the CORRECTION_SCALES entry whose step on the law's model from
+        ``z`` (the measured [x; a]) to the next grid time ends with the lowest cost-to-go
+        (the first of equals: the whole correction where the model agrees with the
+        linearisation). Rotating actuators keep their whole correction: their thrust is
+        linear in the law's variable."""
+        h, z_next, P = self._next(t)
+        if h <= 1e-9:
+            return c
+        scales = np.where(self.square, 1.0, np.array(CORRECTION_SCALES)[:, None])
+        C = c_ref[None, :] + scales * (c - c_ref)[None, :]
+        Zn = self.stepper(np.tile(z[:, None], (1, len(scales))), C.T, h)
+        E = Zn.T - (z_ref if z_next is None else z_next)[None, :]
+        E[:, IPSI] = wrap_angle(E[:, IPSI])
+        E = np.hstack([E, np.tile(xi_next, (len(scales), 1))])
+        cost = np.einsum("ij,jk,ik->i", E, P, E)
+        return C[int(np.argmin(cost))]
 
 
 class IntegralAction:
@@ -307,6 +359,7 @@ class PlanTracker:
         self.L = float(model.params["principal"]["L"])
         self._lin = _linearisation(model)
         self._step = simulation_step(model)
+        self._steps: dict[int, ca.Function] = {}  # the step mapped over m states
         self._substeps = max(1, math.ceil(self.step / MAX_SUBSTEP - 1e-9))
         tol = docking_acceptance(ratio)
         na = len(lim.names)
@@ -358,9 +411,12 @@ class PlanTracker:
         Ak, Bk = _with_integral(*self._jacobians(Zs, Cs, plan.environment, h), h)
         K_end, P = self._station_keeping(Ak[-1], Bk[-1])
         K = np.zeros((n, len(names), Ak.shape[1]))
+        costs = np.empty((n + 1, *P.shape))
+        costs[n] = P
         for k in range(n - 1, -1, -1):
             Kk, P = _riccati_step(Ak[k], Bk[k], self.Q, self.R, P)
             K[k][self.free] = Kk
+            costs[k] = P
         return TrackingLaw(
             plan_id=plan.plan_id,
             t=t,
@@ -379,7 +435,24 @@ class PlanTracker:
             L=self.L,
             integral_limit=self.integral_limit,
             balanced=balanced,
+            P=costs,
+            stepper=partial(self._predict, disturbance_columns(1, plan.environment)),
+            step=self.step,
         )
+
+    def _predict(self, w: np.ndarray, z: np.ndarray, c: np.ndarray, h: float) -> np.ndarray:
+        """States [x; a] (nz, m) after ``h`` [s] from ``z`` (nz, m) under commands ``c``
+        (n_act, m) held, in the disturbance column ``w`` (the plan's environment), in
+        RK4 steps of at most MAX_SUBSTEP."""
+        m = z.shape[1]
+        n = max(1, math.ceil(h / MAX_SUBSTEP - 1e-9))
+        if m not in self._steps:
+            self._steps[m] = self._step.map(m)
+        step = self._steps[m]
+        W, dt = np.tile(w, (1, m)), np.full((1, m), h / n)
+        for _ in range(n):
+            z = np.asarray(step(z, c, W, dt))
+        return z
 
     def _hold_state(self, goal: DockingPose, env, z_end: np.ndarray) -> tuple[np.ndarray, bool]:
         """([x; a] the ship is held at after its plan, whether it is an equilibrium): at

@@ -98,9 +98,10 @@ def test_rejections_without_usable_odometry(graph):
         st = _status(graph.replan(10.0)[0])
         assert st.status == "rejected" and "inside the port" in st.reason, st
 
-        # a valid pose (the close start, in ENU), then silence: stale after 2 s
+        # a valid pose (the close start, in ENU), then silence: stale after 2 s (after 2.5 s
+        # of it one run on a loaded machine planned: the planner took the pose as fresh)
         pub.publish(_odom(-2.0, 14.0, now()))
-        time.sleep(2.5)
+        time.sleep(4.0)
         st = _status(graph.replan(10.0)[0])
         assert st.status == "rejected" and "stale" in st.reason, st
     finally:

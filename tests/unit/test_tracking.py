@@ -348,3 +348,33 @@ def test_a_braking_plan_is_tracked_without_drifting_off():
     off = np.hypot(sim.states[:, IX] - ref[IX], sim.states[:, IY] - ref[IY])
     assert np.max(off) < 0.1, f"{np.max(off):.2f} m off at {t[np.argmax(off)]:.0f} s"
     assert np.max(np.abs(wrap_angle(sim.states[:, IPSI] - ref[IPSI]))) < 0.05
+
+
+def test_a_ship_ahead_of_a_plan_braking_at_the_blades_peak_is_not_given_ahead_thrust():
+    """Closed-loop study case 108 (seed 2026), the plan made at 316 s
+    (``data/plan_following_current_braking.json``), 7.7 s on: the ship 0.37 m ahead of
+    its plan and 0.055 m/s faster in a following current of 0.04 m/s, its blades where
+    the plan has them, near +-1.5 rad, where ship A's VecTwin brakes hardest at rest in
+    the water. The law's linear correction opened the blades to +-1.26 rad, ahead
+    thrust, and the ship ran onto the quay; checked on the model (``CORRECTION_SCALES``)
+    the command brakes at least as hard as the plan's."""
+    from pathlib import Path
+
+    from berth_msgs_json import Plan, decode
+    from berth_planner_py.plan_message import from_message
+
+    text = (Path(__file__).parent / "data" / "plan_following_current_braking.json").read_text()
+    plan = from_message(decode(text, Plan))
+    model = build_model("A")
+    law = PlanTracker(model, limits(model)).law(plan)
+    t = plan.stamp + 7.7
+    x = [-12.5329, 0.0936, -2.1135, 0.0087, 3.1506, -0.0059]  # the run's ship then
+    a = law._reference(t, x)[0][6:]  # actuators at the plan's
+
+    def surge_force(actuators) -> float:
+        F = model.forces(x=x, a=actuators, w=plan.environment)
+        return float(F["X_P"] + F["X_R"])
+
+    c = law.command(t, x, a)
+    assert surge_force(c) <= surge_force(a) + 1e-3, (c, surge_force(c), surge_force(a))
+    assert surge_force(c) < 0.0
