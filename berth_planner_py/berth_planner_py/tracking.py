@@ -25,9 +25,9 @@ command deviation of COMMAND_FRACTION of an actuator's physical range costs one 
 Commands checked on the model: the correction of each command's rudder angles is
 scaled back (by CORRECTION_SCALES) to the one whose step to the law's next grid time,
 taken on the law's own model from the measured state, ends with the lowest cost-to-go
-of the Riccati recursion. A time-optimal plan brakes where ship A's VecTwin brakes hardest, so
-that the linear law's correction for a ship ahead of its plan opens the blades past
-that peak, into ahead thrust (docs/tracking.md).
+of the Riccati recursion. A time-optimal plan brakes where ship A's VecTwin brakes
+hardest, and there the linear law's correction for a ship ahead of its plan can open the
+blades past that peak, into ahead thrust (docs/tracking.md).
 
 Integral action: the law's state is augmented with the time integral of the position
 and heading errors in the earth frame (x0, y0, psi), weighted as the docking acceptance
