@@ -284,8 +284,10 @@ class TrackingLaw:
         raw = to_command(v, self.square, self.scale)
         c = np.clip(np.clip(raw, c_ref - self.trust, c_ref + self.trust), self.lo, self.hi)
         if self.stepper is not None and self.P is not None:
-            xi_next = xi + self._next(t)[0] * e[list(INTEGRATED)]
-            c = self._checked(t, z, xi_next, np.clip(c_ref, self.lo, self.hi), c, z_ref)
+            h, z_next, P = self._next(t)
+            xi_next = xi + h * e[list(INTEGRATED)]
+            target = z_ref if z_next is None else z_next
+            c = self._checked(h, z, target, P, xi_next, np.clip(c_ref, self.lo, self.hi), c)
         return c, bool(np.any(np.abs(c - raw) > 1e-9))
 
     def _next(self, t: float) -> tuple[float, np.ndarray | None, np.ndarray]:
@@ -296,20 +298,20 @@ class TrackingLaw:
         k = int(np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, len(self.V) - 1))
         return float(self.t[k + 1] - t), self.Z[k + 1], self.P[k + 1]
 
-    def _checked(self, t: float, z, xi_next, c_ref, c, z_ref) -> np.ndarray:
+    def _checked(self, h: float, z, target, P, xi_next, c_ref, c) -> np.ndarray:
         """The command ``c`` with the correction of its angles (rudders) from ``c_ref``
-        scaled back to the CORRECTION_SCALES entry whose step on the law's model from
-        ``z`` (the measured [x; a]) to the next grid time ends with the lowest cost-to-go
-        (the first of equals: the whole correction where the model agrees with the
-        linearisation). Rotating actuators keep their whole correction: their thrust is
-        linear in the law's variable."""
-        h, z_next, P = self._next(t)
+        scaled back to the CORRECTION_SCALES entry whose step of ``h`` [s] on the law's
+        model from ``z`` (the measured [x; a]) ends with the lowest cost-to-go ``P``
+        about ``target`` (the reference [x; a] at the next grid time) and the integral
+        ``xi_next`` (the first of equals: the whole correction where the model agrees
+        with the linearisation). Rotating actuators keep their whole correction: their
+        thrust is linear in the law's variable."""
         if h <= 1e-9:
             return c
         scales = np.where(self.square, 1.0, np.array(CORRECTION_SCALES)[:, None])
         C = c_ref[None, :] + scales * (c - c_ref)[None, :]
         Zn = self.stepper(np.tile(z[:, None], (1, len(scales))), C.T, h)
-        E = Zn.T - (z_ref if z_next is None else z_next)[None, :]
+        E = Zn.T - target[None, :]
         E[:, IPSI] = wrap_angle(E[:, IPSI])
         E = np.hstack([E, np.tile(xi_next, (len(scales), 1))])
         cost = np.einsum("ij,jk,ik->i", E, P, E)
