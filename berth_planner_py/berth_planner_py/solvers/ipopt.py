@@ -85,6 +85,13 @@ class _Callback(ca.Callback):
 #: fraction-to-the-boundary rule; with 1e-2 the start is feasible after 3 (docs/decisions.md,
 #: "Warm start").
 WARM_BOUND_PUSH = 1e-2
+#: Slack push and fraction of a warm solve that runs until its objective settled: its
+#: variables start within 1e-5 of their bounds (actuators at their limits stay there),
+#: the slacks of its inequality rows this far inside theirs. Left to IPOPT, the slacks
+#: take the variables' 1e-5 and the first steps were cut to 2-20 % by the
+#: fraction-to-the-boundary rule: on 18 warm replans of the six paper cases 88 iterations
+#: against 167, tf 0.1-0.3 % longer (docs/decisions.md, "Warm start").
+WARM_SLACK_PUSH = 3e-3
 
 
 def ipopt_options(options: PlannerOptions, warm: bool) -> dict:
@@ -114,7 +121,16 @@ def ipopt_options(options: PlannerOptions, warm: bool) -> dict:
         # when the solve runs until the objective settled
         warm = {"ipopt.mu_strategy": "monotone", "ipopt.mu_init": 1e-4}
         if options.warm_stop == "settled":
-            return opts | warm | {"ipopt.bound_push": 1e-5, "ipopt.bound_frac": 1e-5}
+            return (
+                opts
+                | warm
+                | {
+                    "ipopt.bound_push": 1e-5,
+                    "ipopt.bound_frac": 1e-5,
+                    "ipopt.slack_bound_push": WARM_SLACK_PUSH,
+                    "ipopt.slack_bound_frac": WARM_SLACK_PUSH,
+                }
+            )
         # no least-squares estimate of the constraint multipliers at the start (a KKT
         # solve of its own, ~14 ms of a ~90 ms replan; docs/decisions.md "Warm start")
         return (
