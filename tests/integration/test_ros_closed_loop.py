@@ -139,14 +139,18 @@ def _study_case_graph(out, case: dict, cfg, env: dict[str, str]) -> subprocess.P
         )
 
 
-def _summary_of(proc: subprocess.Popen, out) -> dict:
-    """The graph's summary once its process ended (it and its nodes are stopped after
-    GRAPH_TIMEOUT)."""
+def _finish(proc: subprocess.Popen) -> None:
+    """Wait for a graph's process to end; it and its nodes are stopped after
+    GRAPH_TIMEOUT."""
     try:
         proc.wait(timeout=GRAPH_TIMEOUT)
     except subprocess.TimeoutExpired:
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
+
+
+def _summary_of(proc: subprocess.Popen, out) -> dict:
+    """The summary of a graph whose process has ended."""
     path = out / "summary.json"
     log = (out / "graph.log").read_text()[-2000:]
     assert proc.returncode == 0 and path.exists(), f"graph exit {proc.returncode}:\n{log}"
@@ -174,6 +178,8 @@ def test_study_cases_over_ros_end_as_they_do_without_ros(tmp_path, ros_env):
         i: _study_case_graph(outs[i], cases[i], cfg, {**ros_env, "ROS_DOMAIN_ID": str(d)})
         for i, d in zip(STUDY_CASES, _domain_ids(ros_env, len(STUDY_CASES)), strict=True)
     }
+    for proc in graphs.values():  # all ended before any assertion
+        _finish(proc)
     summaries = {i: _summary_of(graphs[i], outs[i]) for i in STUDY_CASES}
     for i in STUDY_CASES:
         s, f, case = summaries[i], free[i], cases[i]

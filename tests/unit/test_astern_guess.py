@@ -90,7 +90,11 @@ def test_ship_b_bow_in_a_slip_backs_out_and_berths():
     backs out of the slip first and is verified."""
     from berth_planner_py.studies import feasibility
 
-    cfg = feasibility.StudyConfig(ship="B", n_segments=40, starts="hard", saturation_profile="full")
+    # bounded by iterations, not by the study's 60 s of wall time: the same plan on a
+    # loaded machine (one make test run failed with 60 s, the test passing alone)
+    cfg = feasibility.StudyConfig(
+        ship="B", n_segments=40, starts="hard", saturation_profile="full", max_solve_time=600.0
+    )
     case = feasibility.random_case(7, 2026, cfg)
     res = feasibility._attempt(cfg, "astern_first", case)
     assert res.ok, res.reason

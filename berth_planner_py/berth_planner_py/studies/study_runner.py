@@ -49,17 +49,18 @@ def run_tasks(
     scheduler,
     on_result: Callable[[dict], None],
 ) -> None:
-    """``fn(*task)`` for each task: in this process (``workers`` <= 1), on a pool of
-    ``workers`` spawned processes, or on the Dask ``scheduler`` (an address or a
-    ``distributed.Client``; a task whose worker dies is re-run elsewhere); each result
-    goes to ``on_result`` as it finishes."""
+    """``fn(*task)`` for each task: on a pool of ``workers`` spawned processes (at least
+    one), or on the Dask ``scheduler`` (an address or a ``distributed.Client``; a task
+    whose worker dies is re-run elsewhere); each result goes to ``on_result`` as it
+    finishes. One worker is a process of its own too: a worker starts with the study's
+    environment (one BLAS thread, set before it starts), which this process, its BLAS
+    already loaded, no longer takes, and a closed loop carries the last bits of the
+    arithmetic into its outcomes (docs/studies.md, "Closed-loop study")."""
     if scheduler is not None:
         _run_dask(fn, tasks, scheduler, on_result)
-    elif workers <= 1:
-        for task in tasks:
-            on_result(fn(*task))
     else:
         # spawn: workers start clean (no CasADi/thread state inherited from the parent)
+        workers = max(1, workers)
         with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
             futs = [pool.submit(fn, *task) for task in tasks]
             for f in as_completed(futs):
