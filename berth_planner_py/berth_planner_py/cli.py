@@ -681,6 +681,7 @@ def cmd_closed_loop_study(args) -> int:
         fault=args.fault,
         n_segments=args.n_segments,
         plan_current=not args.no_current_estimate,
+        observer=not args.no_observer,
         replan_iterations=args.replan_iterations,
         recomputations=args.recomputations,  # comma-separated: checked by the config
     )
@@ -976,6 +977,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--no-current-estimate",
         action="store_true",
         help="plan in still water whatever the current (the current meter unused)",
+    )
+    p.add_argument(
+        "--no-observer",
+        action="store_true",
+        help="the tracker commands from the raw odometry, not the model-filtered estimate",
     )
     p.add_argument(
         "--fault",

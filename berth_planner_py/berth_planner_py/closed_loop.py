@@ -30,6 +30,7 @@ from .actuators import WATCH_WINDOW, ActuatorWatch
 from .disturbances import ActuatorFault, CurrentEstimator, Disturbances, WindEstimator
 from .errors import InputError
 from .following import follow_plan, safe_command, stitched_start
+from .observer import StateObserver
 from .planner import Planner
 from .plant import Plant
 from .problem import PlannerOptions
@@ -94,6 +95,7 @@ def run_closed_loop(
     replan_iterations: int | None = None,
     recomputations: tuple[str, ...] = APPROACH_RECOMPUTATIONS,
     planner: Planner | None = None,
+    observer: bool = True,
 ) -> LoopResult:
     """Berth from a paper case, or from the scenario of a built-in ``harbour``
     (docs/harbours.md), or from ``start`` (lab order) in ``wind`` (speed m/s, direction
@@ -113,7 +115,10 @@ def run_closed_loop(
     ``planner``: one built before for ``ship`` in the scenario's port (a study worker
     keeps one for all its cases: a ``Planner`` keeps nothing of a run but its recent
     verification costs, which only a wall-time bound uses), instead of one built here
-    from ``options``. Stops when berthed or at ``max_time`` [s]."""
+    from ``options``. ``observer``: a tracked ship's commands come from its odometry
+    filtered on the model (``observer.StateObserver``), not from the raw odometry; the
+    planner's requests take the raw odometry either way, as over ROS. Stops when berthed
+    or at ``max_time`` [s]."""
     wall0, cpu0 = time.perf_counter(), time.process_time()
     port, start0, wind0 = scenario(case, harbour)
     start = start0 if start is None else start
@@ -139,6 +144,9 @@ def run_closed_loop(
         estimator.add(float(tw), *plant.wind_reading(float(tw)))
         current_meter.add(float(tw), *plant.current_reading(float(tw)))
     tracker = PlanTracker(planner.model, planner.limits) if tracking else None
+    filt = None  # the tracker's observer of the odometry
+    if tracker is not None and observer:
+        filt = StateObserver(planner.model, dist.sensing.state_noise())
     integral = IntegralAction()
     watch = ActuatorWatch(lim, WATCH_WINDOW * math.sqrt(ratio))
     every = max(1, round(TRACK_PERIOD * math.sqrt(ratio) / dt))
@@ -156,6 +164,8 @@ def run_closed_loop(
         estimator.add(t, *plant.wind_reading(t))
         current_meter.add(t, *plant.current_reading(t))
         meas = plant.odometry(t)
+        if filt is not None:
+            filt.actuators(t, plant.a)
         if meas is None:  # nothing measured yet: hold the actuators
             plant.advance(np.tile(plant.a, (every, 1)))
             continue
@@ -208,7 +218,8 @@ def run_closed_loop(
             log("no valid plan: stopping")
             break
         n = max(1, min(every, round((max_time - t) / dt)))
-        C = _commands(planner, lim, plan, law, integral, stamp, xm, plant, n, env_est)
+        xc = xm if filt is None else filt.update(stamp, xm, env_est)
+        C = _commands(planner, lim, plan, law, integral, stamp, xc, plant, n, env_est)
         sim = plant.advance(C)
         for name in watch.update(plant.t, plant.a, C, dt):
             log(f"t={plant.t:6.1f} s actuator {name} does not follow its commands: lost")
@@ -262,6 +273,8 @@ def run_closed_loop(
         "sim_time": float(plant.t),
         "model_mismatch": mismatch or {},
         "tracking": tracking,
+        "observer": filt is not None,
+        "observer_restarts": filt.restarts if filt is not None else 0,
         "plan_current": plan_current,
         "actuator_faults": dict(watch.flagged),  # name -> s it was detected
         "lost_actuators": list(lost),  # planned without from their detection on

@@ -67,6 +67,7 @@ class ClosedLoopConfig:
     wind_direction_noise: float = 0.05
     current_noise: float = 0.01  # current meter 1-sigma per component, m/s
     plan_current: bool = True  # requests carry the current estimate (False: still water)
+    observer: bool = True  # the tracker's commands from the filtered odometry (observer.py)
     fault: str | None = None  # an actuator fault setting in halfway along the first plan
     max_time: float = 500.0
     #: [s, wall] bound of a case's first plan and of each of its recomputations (the
@@ -205,6 +206,7 @@ def run_case(case: dict, cfg: ClosedLoopConfig) -> dict:
         replan_solve_time=cfg.replan_solve_time,
         replan_iterations=cfg.replan_iterations,
         plan_current=cfg.plan_current,
+        observer=cfg.observer,
         recomputations=cfg.recomputations,
         planner=_planner(cfg),
         log=lambda *_: None,
@@ -455,6 +457,9 @@ def _markdown(rep: dict) -> str:
         "The planner freezes the mean of the current meter's last 30 s at each request."
         if c["plan_current"]
         else "The planner plans in still water (the current meter unused).",
+        "The tracker commands from the odometry filtered on the model (observer.py)."
+        if c.get("observer", False)
+        else "The tracker commands from the raw odometry (no observer).",
         f"First plan: {c['first_plan_solve_time']:g} s wall at most (a backstop above its "
         "iteration bounds). "
         f"Replans after the first plan: at most {c['replan_iterations']} iterations per "
