@@ -34,8 +34,9 @@ and heading errors in the earth frame (x0, y0, psi), weighted as the docking acc
 held for INTEGRAL_TIME. It removes the steady offset a steady force the plans do not
 know of leaves (a current, a wrong coefficient, a mean wind the estimate misses).
 :class:`IntegralAction` carries the integral from command to command and from plan to
-plan, with anti-windup: it stops integrating while a command is clipped and is bounded
-by INTEGRAL_LIMIT times the acceptance-weighted integral.
+plan, with anti-windup: it does not integrate where that would push a command already
+beyond its range further out (conditional integration), and it is bounded by
+INTEGRAL_LIMIT times the acceptance-weighted integral.
 """
 
 from __future__ import annotations
@@ -266,13 +267,30 @@ class TrackingLaw:
         the berth zone the stop where the ship is (``_stop_reference``); None when no
         station-keeping gain exists, or outside the berth zone when the hold is no
         equilibrium (``balanced``)."""
-        return self._command(t, x, a, integral)[0]
+        return self._command(t, x, a, integral)
 
-    def _command(self, t: float, x, a, integral=None):
-        """(commands or None, whether a command was clipped or scaled back)."""
+    def _command(self, t: float, x, a, integral=None) -> np.ndarray | None:
+        """The commands of :meth:`command`: the law's (:meth:`_law_command`) within the
+        trust region and the command range, then checked on the model."""
+        law = self._law_command(t, x, a, integral)
+        if law is None:
+            return None
+        raw, c_ref, z, target, e, xi = law
+        c = np.clip(np.clip(raw, c_ref - self.trust, c_ref + self.trust), self.lo, self.hi)
+        if self.stepper is not None and self.P is not None:
+            h, z_next, P = self._next(t)
+            xi_next = xi + h * e[list(INTEGRATED)]
+            target = target if z_next is None else z_next
+            c = self._checked(h, z, target, P, xi_next, np.clip(c_ref, self.lo, self.hi), c)
+        return c
+
+    def _law_command(self, t: float, x, a, integral=None):
+        """(the law's commands before any limit, the reference commands, [x; a], the
+        reference [x; a], the error, the integral) at ``t``; None where the law gives
+        no command."""
         ref = self._reference(t, x)
         if ref is None:
-            return None, False
+            return None
         z_ref, v_ref, K = ref
         z = np.concatenate([np.asarray(x, float), np.asarray(a, float)])
         e = z - z_ref
@@ -281,14 +299,20 @@ class TrackingLaw:
         v = v_ref - K @ np.concatenate([e, xi])
         v[self.fixed] = v_ref[self.fixed]
         c_ref = to_command(v_ref, self.square, self.scale)
-        raw = to_command(v, self.square, self.scale)
-        c = np.clip(np.clip(raw, c_ref - self.trust, c_ref + self.trust), self.lo, self.hi)
-        if self.stepper is not None and self.P is not None:
-            h, z_next, P = self._next(t)
-            xi_next = xi + h * e[list(INTEGRATED)]
-            target = z_ref if z_next is None else z_next
-            c = self._checked(h, z, target, P, xi_next, np.clip(c_ref, self.lo, self.hi), c)
-        return c, bool(np.any(np.abs(c - raw) > 1e-9))
+        return to_command(v, self.square, self.scale), c_ref, z, z_ref, e, xi
+
+    def winds_up(self, t: float, x, a, integral, stepped) -> bool:
+        """Whether moving the integral from ``integral`` to ``stepped`` pushes a command
+        that is already beyond the command range (``lo``, ``hi``) further beyond it: the
+        anti-windup's test (conditional integration)."""
+        now = self._law_command(t, x, a, integral)
+        after = self._law_command(t, x, a, stepped)
+        if now is None or after is None:
+            return False
+        c0, c1 = now[0], after[0]
+        high = (c0 > self.hi + 1e-9) & (c1 > c0)
+        low = (c0 < self.lo - 1e-9) & (c1 < c0)
+        return bool(np.any(high | low))
 
     def _next(self, t: float) -> tuple[float, np.ndarray | None, np.ndarray]:
         """(time [s] to the next grid time, its reference [x; a] (None: the one at ``t``,
@@ -321,8 +345,9 @@ class TrackingLaw:
 class IntegralAction:
     """The tracker's integral of the errors (TrackingLaw.error), carried across commands
     and plans (a steady disturbance outlives a plan). ``command`` returns the law's
-    command with it and integrates over ``dt`` [s], except while the command is clipped
-    (anti-windup); the integral stays within the law's ``integral_limit``."""
+    command with it and integrates over ``dt`` [s], except where that would push a
+    command already beyond its range further out (``TrackingLaw.winds_up``: conditional
+    integration); the integral stays within the law's ``integral_limit``."""
 
     def __init__(self) -> None:
         self.value = np.zeros(len(INTEGRATED))
@@ -331,11 +356,12 @@ class IntegralAction:
         self.value[:] = 0.0
 
     def command(self, law: TrackingLaw, t: float, x, a, dt: float) -> np.ndarray | None:
-        c, clipped = law._command(t, x, a, self.value)
-        if c is not None and not clipped and dt > 0.0:
-            e = law.error(t, x)
+        c = law._command(t, x, a, self.value)
+        if c is not None and dt > 0.0:
             lim = law.integral_limit
-            self.value = np.clip(self.value + dt * e, -lim, lim)
+            stepped = np.clip(self.value + dt * law.error(t, x), -lim, lim)
+            if not law.winds_up(t, x, a, self.value, stepped):
+                self.value = stepped
         return c
 
 

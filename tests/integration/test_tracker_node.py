@@ -217,3 +217,61 @@ def test_across_an_odometry_gap_the_tracker_judges_no_actuator(signed, rclpy_arg
         assert not node.watch.flagged
     finally:
         node.destroy_node()
+
+
+def _noisy_run(signed, filtered: bool) -> tuple[np.ndarray, dict]:
+    """Commands (n, n_act) of a tracker node fed 10 s of odometry of a ship exactly on its
+    plan plus the closed-loop study's noise (stated in the messages' covariance), with its
+    observer on or off; and the node's refused counts after an odometry message whose
+    covariance is not a number (its refused counts and diagnostic texts)."""
+    from berth_planner_ros.tracker_node import PlanTrackerNode
+
+    flag = "true" if filtered else "false"
+    rclpy.init(
+        args=["--ros-args", "-p", f"trusted_keys:={signed['public']}", "-p", f"observer:={flag}"]
+    )
+    node = PlanTrackerNode()
+    sent = []
+    node.commands_pub.publish = sent.append
+    diags = []
+    node.diag_pub.publish = diags.append
+    try:
+        plan, names = signed["plan"], signed["names"]
+        node._on_plan(String(data=signed["text"]))
+        node._on_followed(String(data=signed["text"]))
+        noise = (0.02, 0.005, 0.01, 0.002)  # position m, heading rad, speed m/s, yaw rate rad/s
+        sd = np.array([noise[0], noise[2], noise[0], noise[2], noise[1], noise[3]])
+        rng = np.random.default_rng(7)
+        A = plan.actuators_for(names)
+        for k in range(100):
+            t = plan.stamp + 5.0 + 0.1 * k
+            x = np.array([np.interp(t, plan.knot_times(), plan.X[i]) for i in range(6)])
+            a = [np.interp(t, plan.knot_times(), A[j]) for j in range(len(names))]
+            node._on_actuators(_actuators(names, a, t))
+            z = x + sd * rng.standard_normal(6)
+            node._on_odom(conv.state_to_odom(z, t, "map", "b", noise))
+        bad = conv.state_to_odom(x, t + 0.1, "map", "b", noise)
+        bad.pose.covariance[0] = float("nan")
+        node._on_odom(bad)
+        texts = [d.status[0].message for d in diags]
+        return np.array([m.position for m in sent]), {"refused": dict(node.refused), "texts": texts}
+    finally:
+        node.destroy_node()
+        rclpy.shutdown()
+
+
+def test_the_observer_keeps_odometry_noise_out_of_the_commands(signed):
+    """The same noisy odometry of a ship on its plan: with the observer (default) the
+    command changes from one message to the next are a fraction of those without; a
+    covariance that is not a number is refused, naming the field."""
+    filtered, refused = _noisy_run(signed, True)
+    raw, _ = _noisy_run(signed, False)
+    assert filtered.shape == (100, len(signed["names"]))  # the bad message got none
+    raw = raw[:100]  # without the observer the covariance is not read
+    span = np.array([140.0, 140.0, 20.0, 54.0]) * np.array([np.pi / 180, np.pi / 180, 1, 1])
+    chatter = {
+        k: np.abs(np.diff(C[20:], axis=0) / span).mean() for k, C in (("f", filtered), ("r", raw))
+    }
+    assert chatter["f"] < 0.4 * chatter["r"], chatter
+    assert refused["refused"] == {"odom": 1}
+    assert "pose.covariance" in refused["texts"][-1]

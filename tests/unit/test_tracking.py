@@ -378,3 +378,33 @@ def test_a_ship_ahead_of_a_plan_braking_at_the_blades_peak_is_not_given_ahead_th
     c = law.command(t, x, a)
     assert surge_force(c) <= surge_force(a) + 1e-3, (c, surge_force(c), surge_force(a))
     assert surge_force(c) < 0.0
+
+
+def test_the_integral_holds_only_where_it_would_push_a_saturated_command_further(case6):
+    """Conditional integration: at the berth, a heading error large enough to drive one
+    command beyond its range; a step of the integral that pushes that command further out
+    is not taken, the opposite step is."""
+    _, req, plan, _, law = case6
+    g = req.goal
+    t = plan.end + 1.0
+    a = law.Z[-1, 6:]
+    for err in (0.3, -0.3, 0.6, -0.6):
+        x = np.array([g.x, 0.0, g.y, 0.0, g.psi + err, 0.0])
+        raw = law._law_command(t, x, a, np.zeros(3))[0]
+        out = np.flatnonzero((raw > law.hi + 1e-6) | (raw < law.lo - 1e-6))
+        if out.size:
+            break
+    assert out.size, "no heading error drove a command beyond its range"
+    j = int(out[0])
+    above = raw[j] > law.hi[j]
+    xi0 = np.zeros(3)
+    grads = []
+    for k in range(3):  # the command's change per unit of each integral component
+        d = np.zeros(3)
+        d[k] = 1e-3
+        grads.append(law._law_command(t, x, a, d)[0][j] - raw[j])
+    k = int(np.argmax(np.abs(grads)))
+    further = np.zeros(3)
+    further[k] = 1e-3 * np.sign(grads[k]) * (1.0 if above else -1.0)
+    assert law.winds_up(t, x, a, xi0, further)
+    assert not law.winds_up(t, x, a, xi0, -further)

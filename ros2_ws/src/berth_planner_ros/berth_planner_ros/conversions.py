@@ -56,6 +56,22 @@ def odom_to_state(msg: Odometry, frame_id: str | None = None) -> tuple[float, ..
     return (float(x0), float(u), float(y0), float(v), float(psi), float(r))
 
 
+def odom_noise(msg: Odometry) -> tuple[float, ...]:
+    """The 1-sigma noise of an Odometry message's state in lab order (position [m],
+    speed [m/s], position, speed, heading [rad], yaw rate [rad/s]) from its covariance
+    diagonals (the larger of x and y for position and speed). InputError for a negative
+    or non-finite variance."""
+    pose, twist = msg.pose.covariance, msg.twist.covariance
+    values = {"pose.covariance": (pose[0], pose[7], pose[35])}
+    values["twist.covariance"] = (twist[0], twist[7], twist[35])
+    for field, var in values.items():
+        if not all(math.isfinite(v) and v >= 0.0 for v in var):
+            raise InputError(field, f"expected variances >= 0 on the diagonal, got {var}")
+    sp = math.sqrt(max(pose[0], pose[7]))
+    sv = math.sqrt(max(twist[0], twist[7]))
+    return (sp, sv, sp, sv, math.sqrt(pose[35]), math.sqrt(twist[35]))
+
+
 def state_to_odom(
     state: Sequence[float],
     stamp: float,

@@ -12,8 +12,11 @@ their sequence). Past a plan's end it holds the ship at the berth, or stops it w
 is outside the berth zone (where the hold is an equilibrium); elsewhere it publishes
 nothing, and the ship takes its own safe state. The law's integral action
 (``tracking.IntegralAction``) is this node's state, carried across odometry messages and
-plans, reset when the ship's clock goes back. Bad messages are refused with a
-diagnostic; the node keeps its laws.
+plans, reset when the ship's clock goes back. With ``observer`` (default) the law is fed
+the odometry filtered on the ship model (``observer.StateObserver``: the messages'
+covariance as their noise, the reported actuator positions, the followed plan's wind
+and current), not the raw odometry. Bad messages are refused with a diagnostic; the
+node keeps its laws.
 """
 
 from __future__ import annotations
@@ -34,6 +37,7 @@ from berth_msgs_json import MessageError, Plan, decode
 from berth_planner_py.actuators import WATCH_WINDOW, ActuatorWatch
 from berth_planner_py.errors import InputError
 from berth_planner_py.following import check_plan_is_for
+from berth_planner_py.observer import StateObserver
 from berth_planner_py.plan_message import from_message
 from berth_planner_py.ships import build_model
 from berth_planner_py.signing import PlanVerifier, load_verifier
@@ -89,8 +93,15 @@ class PlanTrackerNode(Node):
             "PEM file of the Ed25519 public keys whose signed plans are tracked "
             "(docs/ros_interface.md, 'Signed plans'); '' = any plan",
         )
+        filtered = p(
+            "observer",
+            True,
+            "commands from the odometry filtered on the ship model (observer.py; the "
+            "messages' covariance as their noise); false = from the raw odometry",
+        )
         self.verifier: PlanVerifier | None = load_verifier(trusted) if trusted else None
         model = build_model(ship, profile or None)
+        self.observer = StateObserver(model, np.zeros(6)) if filtered else None
         self.lim = limits(model)
         self.tracker = PlanTracker(model, self.lim, step or None)
         self.ship = model.name
@@ -177,10 +188,13 @@ class PlanTrackerNode(Node):
             return
         try:
             x = conv.odom_to_state(msg, self.map_frame)
+            noise = conv.odom_noise(msg) if self.observer is not None else None
         except InputError as exc:
             self._refuse("odom", str(exc))
             return
         stamp = conv.stamp_to_sec(msg.header.stamp)
+        if self.observer is not None:
+            x = self._filtered(stamp, x, noise)
         if self.last_stamp is not None and stamp < self.last_stamp:  # a ship that restarted
             self.integral.reset()
         # the integral runs over the odometry's own time steps, at most MAX_INTEGRATION_STEP
@@ -204,6 +218,16 @@ class PlanTrackerNode(Node):
         out = conv.actuators_to_msg(self.lim.names, c, stamp)
         out.header.frame_id = law.plan_id
         self.commands_pub.publish(out)
+
+    def _filtered(self, stamp: float, x, noise) -> np.ndarray:
+        """The observer's estimate at ``stamp`` from the measured state ``x`` with the
+        message's ``noise``, predicted with the ship's latest actuator report (as of this
+        odometry when it has no stamp) in the followed plan's wind and current."""
+        obs = self.observer
+        obs.set_noise(noise)
+        reported = self.actuators_stamp if math.isfinite(self.actuators_stamp) else stamp
+        obs.actuators(min(reported, stamp), self.actuators)
+        return obs.update(stamp, x, self.plans[self.followed].environment)
 
     def _actuator_fault(self, name: str, stamp: float) -> None:
         """An actuator that does not follow the commands (``actuators.ActuatorWatch``):

@@ -29,6 +29,7 @@ plan_tracker:
     map_frame: "map"
     law_step: 0.0             # s between the tracking law's gains; 0 = 0.5 s x sqrt(scale)
     trusted_keys: ""          # PEM file of the public keys whose signed plans are tracked
+    observer: true            # commands from the odometry filtered on the ship model
 
 mock_ship:
   ros__parameters:
