@@ -119,7 +119,6 @@ def test_a_node_destroyed_during_a_solve_ends_it_quietly(node):
     """Ctrl-C while a replan solves: the solve finishes into a node without publishers and
     returns a status saying so, instead of raising on a destroyed handle."""
     import threading
-    import time
 
     assert node.trigger_configure() == TransitionCallbackReturn.SUCCESS
     node.trigger_activate()
@@ -132,10 +131,23 @@ def test_a_node_destroyed_during_a_solve_ends_it_quietly(node):
         except Exception as exc:  # what used to happen: InvalidHandle on publishing
             out["error"] = exc
 
+    # the node is destroyed while its planner solves: the solve waits for it (a cold
+    # solve takes 0.3-1 s, too close to any fixed sleep)
+    solving, destroyed = threading.Event(), threading.Event()
+    planner = node.planner
+    plan = planner.plan
+
+    def plan_after_destroy(*args, **kwargs):
+        solving.set()
+        destroyed.wait(60.0)
+        return plan(*args, **kwargs)
+
+    planner.plan = plan_after_destroy
     worker = threading.Thread(target=solve)
     worker.start()
-    time.sleep(0.3)  # the cold solve takes about a second
+    assert solving.wait(60.0), "the replan did not reach its solve"
     node.destroy_node()
+    destroyed.set()
     worker.join(timeout=120)
     assert "error" not in out, out
     assert "not published: the node shut down" in out["status"].reason

@@ -37,8 +37,16 @@ def _call(client, request, timeout: float = 60.0):
     return fut.result()
 
 
-def _state(client) -> str:
-    return _call(client, GetState.Request()).current_state.label
+def _state(client, attempts: int = 3) -> str:
+    """The node's state label. get_state is asked again when it does not answer in 20 s
+    (it changes nothing): one suite run lost a first answer, the node's log empty."""
+    for _ in range(attempts):
+        assert client.wait_for_service(timeout_sec=30.0), f"{client.srv_name} never appeared"
+        fut = client.call_async(GetState.Request())
+        if wait_for(fut.done, 20.0):
+            return fut.result().current_state.label
+        client.remove_pending_request(fut)
+    raise AssertionError(f"{client.srv_name} did not answer {attempts} times")
 
 
 def _transition(client, label: str) -> bool:

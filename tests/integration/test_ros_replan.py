@@ -137,10 +137,11 @@ def test_replan_plans_while_odometry_flows(graph):
         time.sleep(0.5)
     assert resp.success and st.status in ("optimal", "feasible"), st
     assert st.tf is not None and st.tf > 0 and st.plan_id
-    # solves take well under a second: measure over replans until 3 s of solving
+    # solves take well under a second (warm ones 0.1-0.2 s): measure over up to 20
+    # replans until 2 s of solving
     received, solving = n1 - n0, duration
     for _ in range(20):
-        if solving >= 3.0:
+        if solving >= 2.0:
             break
         n0 = graph.odom_count()
         resp, duration = graph.replan(SOLVE_TIMEOUT)
@@ -148,7 +149,7 @@ def test_replan_plans_while_odometry_flows(graph):
         if _status(resp).status in ("optimal", "feasible"):
             st = _status(resp)  # the plan on 'plan' is the last successful one
     rate = received / solving
-    assert solving >= 3.0, f"only {solving:.1f} s of solving to measure over"
+    assert solving >= 2.0, f"only {solving:.1f} s of solving to measure over"
     assert rate >= 8.0, f"odometry at {rate:.1f} Hz during {solving:.1f} s of solves"
 
     assert wait_for(lambda: bool(graph.plans), 10.0), "no Plan arrived on 'plan'"

@@ -223,7 +223,8 @@ def _noisy_run(signed, filtered: bool) -> tuple[np.ndarray, dict]:
     """Commands (n, n_act) of a tracker node fed 10 s of odometry of a ship exactly on its
     plan plus the closed-loop study's noise (stated in the messages' covariance), with its
     observer on or off; and the node's refused counts after an odometry message whose
-    covariance is not a number (its refused counts and diagnostic texts)."""
+    covariance, then one whose position is not a number (its refused counts and
+    diagnostic texts)."""
     from berth_planner_ros.tracker_node import PlanTrackerNode
 
     flag = "true" if filtered else "false"
@@ -253,6 +254,9 @@ def _noisy_run(signed, filtered: bool) -> tuple[np.ndarray, dict]:
         bad = conv.state_to_odom(x, t + 0.1, "map", "b", noise)
         bad.pose.covariance[0] = float("nan")
         node._on_odom(bad)
+        nowhere = conv.state_to_odom(x, t + 0.2, "map", "b", noise)
+        nowhere.pose.pose.position.x = float("nan")
+        node._on_odom(nowhere)
         texts = [d.status[0].message for d in diags]
         return np.array([m.position for m in sent]), {"refused": dict(node.refused), "texts": texts}
     finally:
@@ -263,15 +267,16 @@ def _noisy_run(signed, filtered: bool) -> tuple[np.ndarray, dict]:
 def test_the_observer_keeps_odometry_noise_out_of_the_commands(signed):
     """The same noisy odometry of a ship on its plan: with the observer (default) the
     command changes from one message to the next are a fraction of those without; a
-    covariance that is not a number is refused, naming the field."""
+    covariance or a position that is not a number is refused, naming the field."""
     filtered, refused = _noisy_run(signed, True)
     raw, _ = _noisy_run(signed, False)
-    assert filtered.shape == (100, len(signed["names"]))  # the bad message got none
+    assert filtered.shape == (100, len(signed["names"]))  # the bad messages got none
     raw = raw[:100]  # without the observer the covariance is not read
     span = np.array([140.0, 140.0, 20.0, 54.0]) * np.array([np.pi / 180, np.pi / 180, 1, 1])
     chatter = {
         k: np.abs(np.diff(C[20:], axis=0) / span).mean() for k, C in (("f", filtered), ("r", raw))
     }
     assert chatter["f"] < 0.4 * chatter["r"], chatter
-    assert refused["refused"] == {"odom": 1}
-    assert "pose.covariance" in refused["texts"][-1]
+    assert refused["refused"] == {"odom": 2}
+    assert "pose.covariance" in refused["texts"][-2]
+    assert "not finite" in refused["texts"][-1]

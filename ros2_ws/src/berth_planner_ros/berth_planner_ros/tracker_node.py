@@ -188,6 +188,8 @@ class PlanTrackerNode(Node):
             return
         try:
             x = conv.odom_to_state(msg, self.map_frame)
+            if not all(math.isfinite(v) for v in x):
+                raise InputError("pose, twist", f"a state that is not finite: {x}")
             noise = conv.odom_noise(msg) if self.observer is not None else None
         except InputError as exc:
             self._refuse("odom", str(exc))
