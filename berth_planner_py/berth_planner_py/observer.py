@@ -33,6 +33,7 @@ import numpy as np
 from .compiled import compiled_functions
 from .frames import wrap_angle
 from .ships.model import IPSI, IR, IU, IV, N_ENVIRONMENT, ShipModel
+from .simulate import rk4_step
 
 #: Longest RK4 step [s, 3 m model scale] of the prediction (the odometry's 0.1 s period).
 MAX_STEP = 0.1
@@ -76,11 +77,7 @@ def _step(model: ShipModel) -> ca.Function:
             bias[i] = v[6 + k]
         return ca.vertcat(xdot + bias, ca.SX.zeros(N_BIAS))
 
-    k1 = sdot(s)
-    k2 = sdot(s + 0.5 * dt * k1)
-    k3 = sdot(s + 0.5 * dt * k2)
-    k4 = sdot(s + dt * k3)
-    sn = s + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+    sn = rk4_step(lambda v, _frac: sdot(v), s, dt)
     f = ca.Function("observer_step", [s, a, w, dt], [sn, ca.jacobian(sn, s)]).expand()
     compiled = compiled_functions([f], "observer")
     return compiled["observer_step"] if compiled else f

@@ -60,7 +60,7 @@ def step_functions(model: ShipModel) -> tuple[ca.Function, ca.Function]:
     def zdot(zz, _frac):
         return ca.vertcat(model.f_disturbed(zz[:6], zz[6:], d), lag_rate(zz[6:], c, rate, lag))
 
-    sim = ca.Function("sim_step", [z, c, d, dt], [_rk4(zdot, z, dt)]).expand()
+    sim = ca.Function("sim_step", [z, c, d, dt], [rk4_step(zdot, z, dt)]).expand()
     w = sym("w", N_ENVIRONMENT)
     x, a0, a1 = sym("x", 6), sym("a0", na), sym("a1", na)
     reset, xr = sym("reset"), sym("xr", 6)
@@ -71,12 +71,12 @@ def step_functions(model: ShipModel) -> tuple[ca.Function, ca.Function]:
         return model.f(xx, acts[frac], w)
 
     ramp = ca.Function(
-        "ramp_step", [x, a0, a1, w, dt, reset, xr], [_rk4(xdot, x + reset * (xr - x), dt)]
+        "ramp_step", [x, a0, a1, w, dt, reset, xr], [rk4_step(xdot, x + reset * (xr - x), dt)]
     ).expand()
     return sim, ramp
 
 
-def _rk4(deriv, x, dt):
+def rk4_step(deriv, x, dt):
     """One classical RK4 step of dx/dt = deriv(x, frac), frac the stage's fraction of the
     step (0, 0.5, 0.5, 1)."""
     k1 = deriv(x, 0.0)
