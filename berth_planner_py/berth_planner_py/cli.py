@@ -100,7 +100,7 @@ def _options(args):
         kw["hessian"] = args.hessian
     if getattr(args, "solver", None) is not None:
         kw["solver"] = args.solver
-    for name in ("halfplanes", "corridor_aspect", "horizon"):
+    for name in ("halfplanes", "sample_faces", "corridor_aspect", "horizon"):
         if getattr(args, name, None) is not None:
             kw[name] = getattr(args, name)
     return PlannerOptions(**kw).validated()
@@ -586,6 +586,11 @@ def _add_planner_options(p: argparse.ArgumentParser) -> None:
         "--horizon", type=float, help="longest plan [s] (default: 2.5 s x N x 4, stretched)"
     )
     p.add_argument("--halfplanes", type=int, help="faces per convex free region (6-32)")
+    p.add_argument(
+        "--sample-faces",
+        type=int,
+        help="collision rows per sample: the faces of its region nearest the guess (1-32)",
+    )
     p.add_argument(
         "--corridor-aspect",
         type=float,

@@ -8,6 +8,7 @@ the measurements. Pipeline:
   assign_regions(regions, points)             monotone region index per knot
   stacked_halfplanes(regions, idx, m)         padded (A, b) per knot, as NLP parameters
   plan_corridor / sample_halfplanes           the same for a planner's guess and samples
+  sample_domains                              the guess's ship domain at each sample
 
 In the NLP, the elliptical ship domain of every collision sample s (the start and each RK4
 sub-step end) must lie in its region: n_i . c + h(n_i) <= b_i for each row (unit normal
@@ -40,6 +41,7 @@ __all__ = [
     "plan_corridor",
     "region_polygon",
     "sample_assignment",
+    "sample_domains",
     "sample_halfplanes",
     "stacked_halfplanes",
 ]
@@ -462,14 +464,20 @@ def _samples(X: np.ndarray, tf: float, S: int) -> list[np.ndarray]:
     return [np.interp(ts, tk, X[i]) for i in range(6)]
 
 
+def sample_domains(X: np.ndarray, tf: float, S: int, dom) -> np.ndarray:
+    """The ship domain's vertices (S, k, 2) [m, earth frame] at the S collision samples of
+    a trajectory (knots X (6, N+1), tf [s]); ``dom``: DomainParams."""
+    x, u, y, v, psi, _ = _samples(X, tf, S)
+    return domain_vertices(dom, x, y, psi, u, v)
+
+
 def sample_assignment(
     regions: list[ConvexRegion], X: np.ndarray, tf: float, S: int, dom
 ) -> tuple[list[int], float]:
     """Region of each of the S collision samples of a trajectory (knots X (6, N+1), tf
     [s]), monotone along the corridor, and the worst excess [m] of a sample's ship domain
     (``dom``: DomainParams) over its region (the start excluded)."""
-    x, u, y, v, psi, _ = _samples(X, tf, S)
-    shapes = domain_vertices(dom, x, y, psi, u, v)
+    shapes = sample_domains(X, tf, S, dom)
     idx = assign_regions(regions, shapes, pin_ends=False)
     ia = np.asarray(idx)
     fit = max(
@@ -522,14 +530,28 @@ def plan_corridor(
 
 
 def sample_halfplanes(
-    regions: list[ConvexRegion] | None, idx: list[int] | None, S: int, m: int
+    regions: list[ConvexRegion] | None,
+    idx: list[int] | None,
+    S: int,
+    m: int,
+    shapes: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(normals (S, m, 2), offsets (S, m)): each sample's m half-planes, from its region
     ``idx[s]``; the start (data) and every sample without regions get ones that never
-    bind."""
+    bind. A region of more than m faces gives the m its sample's ``shapes[s]`` (the guess's
+    domain vertices there, (S, k, 2), ``sample_domains``) comes nearest to or crosses:
+    the others are left out of the NLP (the verification still checks the water)."""
     if regions is None:
         return np.tile(np.array([1.0, 0.0]), (S, m, 1)), np.full((S, m), UNBOUNDED)
-    normals, offsets = stacked_halfplanes(regions, idx, m)  # (S, m, 2), (S, m)
+    width = max(m, max(r.n_faces for r in regions))
+    normals, offsets = stacked_halfplanes(regions, idx, width)  # (S, width, 2), (S, width)
+    if width > m:
+        if shapes is None:
+            raise ValueError("sample_halfplanes: regions of more than m faces need the shapes")
+        reach = np.einsum("swd,skd->swk", normals, shapes).max(axis=2) - offsets
+        keep = np.argsort(-reach, axis=1, kind="stable")[:, :m]
+        normals = np.take_along_axis(normals, keep[:, :, None], axis=1)
+        offsets = np.take_along_axis(offsets, keep, axis=1)
     normals, offsets = normals.copy(), offsets.copy()
     normals[0] = [1.0, 0.0]  # the start is data: no constraint on it
     offsets[0] = UNBOUNDED

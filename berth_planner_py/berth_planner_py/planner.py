@@ -19,7 +19,7 @@ import numpy as np
 
 from .acceptance import at_berth, in_berth_zone
 from .actuators import ActuatorLimits
-from .corridor import plan_corridor, sample_assignment, sample_halfplanes
+from .corridor import plan_corridor, sample_assignment, sample_domains, sample_halfplanes
 from .domain import DomainParams
 from .errors import InputError
 from .following import on_plan
@@ -334,7 +334,10 @@ class Planner:
         for attempt in range(2):
             if regions is not None and assignment is None:
                 assignment = sample_assignment(regions, guess.X, guess.tf, tr.S, self.dom)[0]
-            normals, offsets = sample_halfplanes(regions, assignment, tr.S, tr.m)
+            shapes = None  # a sample keeps the tr.m faces of its region nearest its guess
+            if regions is not None and tr.m < max(r.n_faces for r in regions):
+                shapes = sample_domains(guess.X, guess.tf, tr.S, self.dom)
+            normals, offsets = sample_halfplanes(regions, assignment, tr.S, tr.m, shapes)
             psi_goal = _goal_branch(req.goal.psi, guess.X[IPSI, -1])
             goal = (req.goal.x, req.goal.y, psi_goal)
             P = tr.params.pack(goal, req.environment, normals, offsets)

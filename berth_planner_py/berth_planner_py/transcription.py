@@ -95,7 +95,7 @@ class Transcription:
         na = model.n_act
         self.N, self.M, self.na = N, M, na
         self.S = N * M + 1  # collision/band samples: start + every RK4 sub-step end
-        self.m = options.halfplanes
+        self.m = options.collision_faces
         a_scale = np.maximum(np.maximum(np.abs(limits.lo), np.abs(limits.hi)), 1e-3)
         self.variables = VariableLayout(N, na, a_scale)
         self.params = ParameterLayout(self.S, self.m)

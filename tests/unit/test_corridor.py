@@ -275,6 +275,31 @@ def test_corridor_around_island(island: pt.Port) -> None:
     assert all(regions[i].contains(p, tol=1e-7)[0] for i, p in zip(idx, route, strict=True))
 
 
+def test_a_sample_keeps_the_faces_of_its_region_its_domain_comes_nearest() -> None:
+    """An octagon of radius 5 m and a sample whose domain (a 1 m square) sits 0.5 m inside
+    its east face: with three rows per sample it keeps the east face and its two
+    neighbours, the nearest faces; the start never binds; with as many rows as faces
+    every face is kept, as without a selection; a 4-face region padded to three rows
+    cannot lose a face it crosses."""
+    ang = np.arange(8) * np.pi / 4
+    octagon = co.ConvexRegion(np.column_stack([np.cos(ang), np.sin(ang)]), np.full(8, 5.0))
+    square = np.array([[3.5, -0.5], [4.5, -0.5], [4.5, 0.5], [3.5, 0.5]])
+    shapes = np.stack([square, square])  # the start and one sample
+    A, b = co.sample_halfplanes([octagon], [0, 0], 2, 3, shapes)
+    assert A.shape == (2, 3, 2) and b.shape == (2, 3)
+    kept = {round(float(np.degrees(np.arctan2(n[1], n[0])))) % 360 for n in A[1]}
+    assert kept == {0, 45, 315}
+    assert np.all(b[0] == co.UNBOUNDED)
+    A8, b8 = co.sample_halfplanes([octagon], [0, 0], 2, 8)
+    assert np.allclose(A8[1], octagon.A) and np.allclose(b8[1], octagon.b)
+    with pytest.raises(ValueError, match="shapes"):
+        co.sample_halfplanes([octagon], [0, 0], 2, 3)
+    A4 = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+    strip = co.ConvexRegion(A4, np.array([4.0, 4.0, 0.3, 4.0]))  # the domain crosses y = 0.3
+    _, b3 = co.sample_halfplanes([strip], [0, 0], 2, 3, shapes)
+    assert 0.3 in b3[1].tolist() and 4.0 in b3[1].tolist()
+
+
 def test_assign_regions_monotone_and_least_violation() -> None:
     A = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
     left = co.ConvexRegion(A, np.array([6.0, 0.0, 2.0, 0.0]))  # x in [0, 6]

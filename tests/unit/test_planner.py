@@ -217,6 +217,7 @@ def test_bad_options_name_the_field():
         "threads": (0, 2.0, True),
         "warm_stop": ("first",),
         "drifts": ("sometimes",),
+        "sample_faces": (0, 33, 6.0),
     }
     for name, values in bad.items():
         for v in values:

@@ -201,7 +201,7 @@ def constraint_layout(
     if options.collision_avoidance and options.collision_formulation == "winding":
         lay.add("collision", n_vertices * N, -np.inf, 0.0)  # every vertex, knots 1..N
     elif options.collision_avoidance:
-        lay.add("collision", S * options.halfplanes, -np.inf, 0.0)  # sample-major
+        lay.add("collision", S * options.collision_faces, -np.inf, 0.0)  # sample-major
     lay.add("terminal_position", 1, -np.inf, 0.0)
     lay.add("terminal_heading", 1, -tol.heading, tol.heading)
     if terminal_hold:

@@ -97,6 +97,10 @@ class PlannerOptions:
     goal_tolerance: GoalTolerance = field(default_factory=GoalTolerance)
     terminal_hold: bool | None = None  # None: on for ships with a bow thruster
     halfplanes: int = 8  # faces per convex free region (decisions.md, "Collision avoidance")
+    #: Collision rows per sample: the faces of its region nearest the guess's ship domain
+    #: there (all of them when at least ``halfplanes``; docs/nlp.md, "Ship domain and
+    #: collision avoidance").
+    sample_faces: int = 6
     corridor_aspect: float = 1.0  # >1: regions grown along the route (corridor.free_region)
     collision_margin: float = 0.0
     saturation_profile: str | None = None
@@ -118,6 +122,11 @@ class PlannerOptions:
     #: Threads that evaluate the segments (and their Jacobian) in parallel; 1: serially.
     threads: int = 2
 
+    @property
+    def collision_faces(self) -> int:
+        """Collision rows per sample in the NLP: ``sample_faces``, at most ``halfplanes``."""
+        return min(self.sample_faces, self.halfplanes)
+
     def validated(self) -> PlannerOptions:
         def bad(name: str, why: str) -> InputError:
             return InputError(f"options.{name}", why)
@@ -132,6 +141,8 @@ class PlannerOptions:
                 "expected an integer in [6, 32] (a region around a "
                 "shoreline corner needs up to 6 faces)",
             )
+        if not isinstance(self.sample_faces, int) or not 1 <= self.sample_faces <= 32:
+            raise bad("sample_faces", "expected an integer in [1, 32]")
         a = self.corridor_aspect
         if not (_finite(a) and 1.0 <= a <= 10.0):
             raise bad(
@@ -194,8 +205,10 @@ class PlannerOptions:
 #: feasibility study compare: "default" is PlannerOptions' own; "baseline" the settings
 #: before the solver-speed work (docs/decisions.md, "Benchmark"): early stop on a
 #: settled objective only, verification at 0.1 s with the drifts for every plan,
-#: segments serially; "fast_replan" the defaults with warm solves stopped at their first
-#: verified iterate.
+#: segments serially, every face of a sample's region in the NLP; "fast_replan" the
+#: defaults with warm solves stopped at their first verified iterate; "all_faces" and
+#: "four_faces" the defaults with 8 (every face of a region) and 4 collision rows per
+#: sample instead of 6.
 SETTINGS = {
     "default": {},
     "baseline": {
@@ -203,8 +216,11 @@ SETTINGS = {
         "verify_step": 0.1,
         "drifts": "always",
         "threads": 1,
+        "sample_faces": 8,
     },
     "fast_replan": {"warm_stop": "verified"},
+    "all_faces": {"sample_faces": 8},
+    "four_faces": {"sample_faces": 4},
 }
 
 
