@@ -27,14 +27,9 @@ from pathlib import Path
 
 import casadi as ca
 
-#: Optimisation flags of every library but an exact-Hessian NLP's: the default NLP's
-#: constraint Jacobian (4.7 MB of C without the Hessian) takes 2.1 ms per evaluation at
-#: -O3 against 2.7 ms at -O1 and compiles in 17 s against 9 s (docs/decisions.md,
-#: "Compiled oracles").
-CFLAGS = ("-O3", "-fPIC", "-shared")
-#: An NLP with the exact Hessian (~12 MB of C): -O1 compiles it in about 55 s, -O2 needed
-#: 141 s.
-HESSIAN_CFLAGS = ("-O1", "-fPIC", "-shared")
+#: Optimisation flags: -O1 compiles the ~12 MB of a default NLP in about 55 s on this
+#: machine; -O2 needed 141 s (its run time was not measured).
+CFLAGS = ("-O1", "-fPIC", "-shared")
 LOG = logging.getLogger(__name__)
 #: The oracle functions IPOPT's CasADi interface loads from a library (the Hessian of the
 #: Lagrangian, most of the code, only for the exact Hessian).
@@ -80,13 +75,11 @@ def generate_source(solver: ca.Function, hessian: bool = True) -> str:
     return _source_of([solver.oracle()] + [solver.get_function(n) for n in names], "oracles.c")
 
 
-def compiled_library(
-    source: str, compiler: str, prefix: str = "nlp", flags: tuple[str, ...] = CFLAGS
-) -> Path:
-    """Shared library built from ``source`` with the compiler ``flags``, from the cache
-    when present. Concurrent processes building the same library wait for each other
-    (file lock) instead of compiling twice."""
-    key = hashlib.sha256("\n".join([source, compiler, *flags, ca.__version__]).encode())
+def compiled_library(source: str, compiler: str, prefix: str = "nlp") -> Path:
+    """Shared library built from ``source``, from the cache when present. Concurrent
+    processes building the same library wait for each other (file lock) instead of
+    compiling twice."""
+    key = hashlib.sha256("\n".join([source, compiler, *CFLAGS, ca.__version__]).encode())
     digest = key.hexdigest()[:20]
     root = cache_dir()
     root.mkdir(parents=True, exist_ok=True)
@@ -102,7 +95,7 @@ def compiled_library(
             src.write_text(source)
             out = Path(tmp, lib.name)
             proc = subprocess.run(
-                [compiler, *flags, str(src), "-o", str(out), "-lm"],
+                [compiler, *CFLAGS, str(src), "-o", str(out), "-lm"],
                 capture_output=True,
                 text=True,
                 check=False,
@@ -124,9 +117,7 @@ def oracle_library(nlp: dict, plugin: str = "ipopt", hessian: bool = True) -> st
         return None
     reference = ca.nlpsol("reference", plugin, nlp, {"print_time": False})
     try:
-        flags = HESSIAN_CFLAGS if hessian else CFLAGS
-        source = generate_source(reference, hessian)
-        return str(compiled_library(source, compiler, flags=flags))
+        return str(compiled_library(generate_source(reference, hessian), compiler))
     except (OSError, CompileError) as exc:
         LOG.warning("compiled NLP oracles unavailable, using CasADi's VM: %s", exc)
         return None
