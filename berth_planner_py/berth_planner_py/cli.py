@@ -685,6 +685,7 @@ def cmd_closed_loop_study(args) -> int:
         latency=args.latency,
         fault=args.fault,
         n_segments=args.n_segments,
+        sample_faces=args.sample_faces,
         plan_current=not args.no_current_estimate,
         observer=not args.no_observer,
         replan_iterations=args.replan_iterations,
@@ -998,6 +999,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--scheduler", help="Dask scheduler address (tcp://HOST:PORT)")
     p.add_argument("--n-segments", type=int, default=30, help="the planner's N (ship B: 40)")
+    p.add_argument(
+        "--sample-faces",
+        type=int,
+        default=8,
+        help="the planner's collision rows per sample (PlannerOptions.sample_faces)",
+    )
     p.add_argument(
         "--recomputations",
         default=",".join(APPROACH_RECOMPUTATIONS),

@@ -11,6 +11,7 @@ from berth_planner_py.cli import main
 @pytest.mark.parametrize(("args", "field"), [
     (["plan", "--case", "1", "--halfplanes", "5"], "options.halfplanes"),
     (["plan", "--case", "1", "--sample-faces", "0"], "options.sample_faces"),
+    (["closed-loop-study", "--n", "1", "--sample-faces", "0"], "options.sample_faces"),
     (["plan", "--case", "1", "--corridor-aspect", "0.5"], "options.corridor_aspect"),
     (["cases", "--corridor-aspect", "nan"], "options.corridor_aspect"),
     (["validate", "--wind-speed", "-1"], "wind_speed"),

@@ -98,9 +98,9 @@ class PlannerOptions:
     terminal_hold: bool | None = None  # None: on for ships with a bow thruster
     halfplanes: int = 8  # faces per convex free region (decisions.md, "Collision avoidance")
     #: Collision rows per sample: the faces of its region nearest the guess's ship domain
-    #: there (all of them when at least ``halfplanes``; docs/nlp.md, "Ship domain and
-    #: collision avoidance").
-    sample_faces: int = 6
+    #: there (all of them when at least ``halfplanes``, the default; fewer is faster but
+    #: lost plans in a narrow slip, docs/decisions.md "Collision avoidance").
+    sample_faces: int = 8
     corridor_aspect: float = 1.0  # >1: regions grown along the route (corridor.free_region)
     collision_margin: float = 0.0
     saturation_profile: str | None = None
@@ -205,10 +205,9 @@ class PlannerOptions:
 #: feasibility study compare: "default" is PlannerOptions' own; "baseline" the settings
 #: before the solver-speed work (docs/decisions.md, "Benchmark"): early stop on a
 #: settled objective only, verification at 0.1 s with the drifts for every plan,
-#: segments serially, every face of a sample's region in the NLP; "fast_replan" the
-#: defaults with warm solves stopped at their first verified iterate; "all_faces" and
-#: "four_faces" the defaults with 8 (every face of a region) and 4 collision rows per
-#: sample instead of 6.
+#: segments serially; "fast_replan" the defaults with warm solves stopped at their first
+#: verified iterate; "six_faces" and "four_faces" the defaults with 6 and 4 collision rows
+#: per sample (the faces of its region nearest its guess) instead of every face.
 SETTINGS = {
     "default": {},
     "baseline": {
@@ -216,10 +215,9 @@ SETTINGS = {
         "verify_step": 0.1,
         "drifts": "always",
         "threads": 1,
-        "sample_faces": 8,
     },
     "fast_replan": {"warm_stop": "verified"},
-    "all_faces": {"sample_faces": 8},
+    "six_faces": {"sample_faces": 6},
     "four_faces": {"sample_faces": 4},
 }
 

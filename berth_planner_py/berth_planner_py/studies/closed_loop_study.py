@@ -84,6 +84,7 @@ class ClosedLoopConfig:
     #: machine and load (warm replans converge in 5-60 iterations; docs/studies.md)
     replan_iterations: int = REPLAN_ITERATIONS
     n_segments: int = 30  # the planner's N (ship B needs 40: docs/decisions.md)
+    sample_faces: int = 8  # the planner's collision rows per sample (PlannerOptions)
     #: tried in order while a case's first plan fails (``recovery``), as in the
     #: feasibility study
     recomputations: tuple[str, ...] = APPROACH_RECOMPUTATIONS
@@ -94,6 +95,7 @@ class ClosedLoopConfig:
             raise InputError("feedback", f"{self.feedback!r}: expected one of {list(FEEDBACK)}")
         if self.fault is not None and self.fault not in ACTUATOR_FAULTS:
             raise InputError("fault", f"{self.fault!r}: expected one of {ACTUATOR_FAULTS}")
+        PlannerOptions(n_segments=self.n_segments, sample_faces=self.sample_faces).validated()
         for f in fields(self):
             v = getattr(self, f.name)
             if isinstance(v, float) and not (math.isfinite(v) and v >= 0.0):
@@ -182,10 +184,12 @@ _PLANNERS: dict[tuple, Planner] = {}
 def _planner(cfg: ClosedLoopConfig) -> Planner:
     """The study's planner in the pond, built once per worker for all its cases (a build
     takes 0.7-0.9 s; a median case 9 s)."""
-    key = (cfg.ship, cfg.n_segments, cfg.first_plan_solve_time)
+    key = (cfg.ship, cfg.n_segments, cfg.sample_faces, cfg.first_plan_solve_time)
     if key not in _PLANNERS:
         bound = cfg.first_plan_solve_time
-        options = PlannerOptions(n_segments=cfg.n_segments, max_solve_time=bound)
+        options = PlannerOptions(
+            n_segments=cfg.n_segments, sample_faces=cfg.sample_faces, max_solve_time=bound
+        ).validated()
         _PLANNERS[key] = Planner(cfg.ship, port=default_port(), options=options)
     return _PLANNERS[key]
 
