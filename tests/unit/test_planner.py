@@ -203,6 +203,19 @@ def test_a_plan_without_a_lost_actuator_never_uses_it(planner):
     assert bad.status == "rejected" and bad.reason.startswith("lost_actuators")
 
 
+def test_fewer_collision_rows_per_sample_plan_the_same_start(solved):
+    """With 6 of a region's 8 faces per sample (``sample_faces``) the NLP has 6 collision
+    rows per sample and the start is planned and verified like with every face."""
+    req, every = solved
+    six = Planner("A", options=PlannerOptions(n_segments=20, max_solve_time=120, sample_faces=6))
+    tr = six.transcription
+    rows = tr.constraints["collision"].rows
+    assert rows.stop - rows.start == tr.S * 6
+    res = six.plan(req)
+    assert res.ok and res.checks.passed, res.reason
+    assert every.ok and res.tf == pytest.approx(every.tf, rel=0.05)
+
+
 def test_bad_options_name_the_field():
     with pytest.raises(InputError, match=r"options\.n_segments"):
         PlannerOptions(n_segments=1).validated()
