@@ -415,17 +415,13 @@ def assign_regions(
     cost[0] = C[0]
     if pin_ends:
         cost[0, 1:] = np.inf
+    columns = np.arange(R)
     for j in range(1, n):
         prev = cost[j - 1]
-        # running argmin over i' <= i
-        arg = np.zeros(R, dtype=int)
-        best = prev[0]
-        for i in range(1, R):
-            if prev[i] < best:
-                best = prev[i]
-                arg[i] = i
-            else:
-                arg[i] = arg[i - 1]
+        # running argmin over i' <= i (the first of equal minima): the last index up to i
+        # where prev fell below every earlier value
+        lower = np.concatenate([[True], prev[1:] < np.minimum.accumulate(prev)[:-1]])
+        arg = np.maximum.accumulate(np.where(lower, columns, 0))
         back[j] = arg
         cost[j] = C[j] + prev[arg]
     last = R - 1 if pin_ends else int(np.argmin(cost[-1]))
@@ -440,10 +436,14 @@ def stacked_halfplanes(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Per-point padded half-planes: A (n, m, 2), b (n, m), m = max faces if not given."""
     m = max(r.n_faces for r in regions) if m is None else m
-    padded = [regions[i].padded(m) for i in assignment]
-    A = np.stack([r.A for r in padded]) if padded else np.zeros((0, m, 2))
-    b = np.stack([r.b for r in padded]) if padded else np.zeros((0, m))
-    return A, b
+    if len(assignment) == 0:
+        return np.zeros((0, m, 2)), np.zeros((0, m))
+    used = np.unique(assignment)  # each region padded once, then indexed per point
+    padded = {int(i): regions[i].padded(m) for i in used}
+    A = np.stack([padded[int(i)].A for i in used])
+    b = np.stack([padded[int(i)].b for i in used])
+    at = np.searchsorted(used, assignment)
+    return A[at], b[at]
 
 
 # --- the planner's corridor ----------------------------------------------------------------

@@ -581,7 +581,8 @@ class Planner:
         tf0 = float(np.clip(guess.tf, *tf_bounds))
         x0 = np.clip(tr.variables.pack(guess.X, guess.A, tf0), lbx, ubx)
         lbg, ubg = self._constraint_bounds(req, tf0, guess.X, excess, stage)
-        instance = NlpInstance(x0, P, lbx, ubx, lbg, ubg, guess.warm, stage.max_iter)
+        replan = guess.warm and guess.init == "previous"  # the planner's own plan, shifted
+        instance = NlpInstance(x0, P, lbx, ubx, lbg, ubg, guess.warm, stage.max_iter, replan)
 
         def accept(x: np.ndarray) -> Checks:
             X, A, tf = tr.variables.unpack(x)

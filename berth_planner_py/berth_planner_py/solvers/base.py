@@ -32,8 +32,9 @@ class SolveKind(enum.Enum):
 class NlpInstance:
     """One request's numbers for the NLP: start point ``x0``, parameters ``p``, bounds of
     the variables and constraints (all in the NLP's scaled units), ``warm``: ``x0`` is
-    close to a solution (e.g. the previous plan shifted in time), and ``max_iter``: an
-    iteration limit of this solve below the backend's own (None: none)."""
+    close to a solution (e.g. a failed solve's iterate), ``replan``: ``x0`` is the
+    planner's own previous plan shifted in time (warm, and a short solve expected), and
+    ``max_iter``: an iteration limit of this solve below the backend's own (None: none)."""
 
     x0: np.ndarray
     p: np.ndarray
@@ -43,6 +44,7 @@ class NlpInstance:
     ubg: np.ndarray
     warm: bool = False
     max_iter: int | None = None
+    replan: bool = False
 
 
 @dataclass(frozen=True, eq=False)

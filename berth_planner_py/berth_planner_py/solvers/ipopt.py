@@ -94,8 +94,22 @@ WARM_BOUND_PUSH = 1e-2
 WARM_SLACK_PUSH = 3e-3
 
 
-def ipopt_options(options: PlannerOptions, warm: bool) -> dict:
-    """IPOPT options of a cold (linear guess) or warm (a guess close to a solution) solve."""
+#: Two settings of a replan (a warm solve from the planner's own plan) that change its
+#: cost, not its iterates (docs/decisions.md, "Warm start"): the NLP as transcribed
+#: (IPOPT's gradient-based scaling of rows whose gradient exceeds 100 at the start changed
+#: no replan of the bench and cost a Jacobian evaluation of its own), and the L-BFGS update
+#: applied by Sherman-Morrison back-solves (cheaper than the extended KKT system while the
+#: memory is short: replans of the bench 6 % faster; the cold solves' 30-50 iterations 17 %
+#: slower per iteration). Other warm solves (a failed solve's retry) keep the cold ones'.
+REPLAN_LINEAR_ALGEBRA = {
+    "ipopt.nlp_scaling_method": "none",
+    "ipopt.limited_memory_aug_solver": "sherman-morrison",
+}
+
+
+def ipopt_options(options: PlannerOptions, warm: bool, replan: bool = False) -> dict:
+    """IPOPT options of a cold (linear guess) or warm (a guess close to a solution) solve;
+    ``replan``: a warm solve from the planner's own plan (``NlpInstance.replan``)."""
     opts = {
         "ipopt.print_level": 0,
         "ipopt.sb": "yes",
@@ -111,7 +125,8 @@ def ipopt_options(options: PlannerOptions, warm: bool) -> dict:
         "ipopt.bound_relax_factor": 0.0,
         "ipopt.hessian_approximation": options.hessian,
         # L-BFGS: one factorisation of the KKT system extended by the low-rank update
-        # instead of Sherman-Morrison back-solves (~15 % less per iteration)
+        # instead of Sherman-Morrison back-solves (cold solves ~15 % less per iteration;
+        # replans take the back-solves, REPLAN_LINEAR_ALGEBRA)
         "ipopt.limited_memory_aug_solver": "extended",
     }
     if warm:
@@ -120,6 +135,8 @@ def ipopt_options(options: PlannerOptions, warm: bool) -> dict:
         # the guess pushed off its active bounds by WARM_BOUND_PUSH, or kept close to them
         # when the solve runs until the objective settled
         warm = {"ipopt.mu_strategy": "monotone", "ipopt.mu_init": 1e-4}
+        if replan:
+            warm |= REPLAN_LINEAR_ALGEBRA
         if options.warm_stop == "settled":
             return (
                 opts
@@ -150,6 +167,11 @@ def ipopt_options(options: PlannerOptions, warm: bool) -> dict:
     return opts
 
 
+#: The IPOPT instances of a backend: from a linear guess, warm (a guess close to a
+#: solution), and a replan from the planner's own plan (warm, ``REPLAN_LINEAR_ALGEBRA``).
+SOLVER_KINDS = ("cold", "warm", "replan")
+
+
 class IpoptBackend:
     """IPOPT on one transcription's NLP, the oracles compiled to C when possible."""
 
@@ -158,39 +180,42 @@ class IpoptBackend:
     def __init__(self, tr: Transcription) -> None:
         self.tr = tr
         self.options = tr.options
-        self._solvers: dict[bool, ca.Function] = {}
+        self._solvers: dict[str, ca.Function] = {}  # by KINDS
         self._library: str | None = None  # compiled oracles ("" once compiling failed)
         self._callback = _Callback(tr.variables.nv, tr.constraints.size, tr.params.size)
 
     def prepare(self, warm: bool) -> None:
-        self._solver(warm)
+        for kind in ("warm", "replan") if warm else ("cold",):
+            self._solver(kind)
 
-    def _solver(self, warm: bool) -> ca.Function:
-        if warm not in self._solvers:
+    def _solver(self, kind: str) -> ca.Function:
+        """The IPOPT instance of a kind of solve (SOLVER_KINDS), built on first use."""
+        if kind not in self._solvers:
+            warm, replan = kind != "cold", kind == "replan"
             opts = {
                 "print_time": False,
                 "error_on_fail": False,
                 "iteration_callback": self._callback,
-                **ipopt_options(self.options, warm),
+                **ipopt_options(self.options, warm, replan),
             }
             if self.tr.compiled and self._library is None:
                 exact = self.options.hessian == "exact"
                 self._library = oracle_library(self.tr.nlp, hessian=exact) or ""
-            key = "warm" if warm else "cold"
             nlp = self._library or self.tr.nlp
-            self._solvers[warm] = ca.nlpsol(f"berth_{key}", "ipopt", nlp, opts)
-        return self._solvers[warm]
+            self._solvers[kind] = ca.nlpsol(f"berth_{kind}", "ipopt", nlp, opts)
+        return self._solvers[kind]
 
     def constraint_values(self, x: np.ndarray, p: np.ndarray) -> np.ndarray:
         """g(x, p) by the solver's own oracle (compiled when the NLP is; the transcription's
         ``g_fn`` runs on CasADi's virtual machine, ~5 ms at N = 30)."""
-        g = self._solver(False).get_function("nlp_g")
+        g = self._solver("cold").get_function("nlp_g")
         return np.asarray(g(x, p)).ravel()
 
     def solve(
         self, instance: NlpInstance, deadline: float = math.inf, early_stop: EarlyStop | None = None
     ) -> SolveOutcome:
-        solver = self._solver(instance.warm)
+        kind = "replan" if instance.replan else "warm" if instance.warm else "cold"
+        solver = self._solver(kind)
         monitor = StopMonitor(deadline, early_stop, instance.lbg, instance.ubg, instance.max_iter)
         self._callback.monitor = monitor
         lagrangian = solver.get_function("nlp_grad")  # (x, p, lam_f, lam_g) -> grad_x at 2
