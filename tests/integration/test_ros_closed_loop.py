@@ -53,6 +53,8 @@ def test_closed_loop_berths_over_ros(case, mismatch, time_scale, tmp_path, ros_e
     assert e["position"] <= tol["position"] and e["speed"] <= tol["speed"]
     topics = {m.channel.topic for m in read_ros2_messages(str(tmp_path / s["bag"]))}
     assert topics == set(TOPICS)
+    for log in (tmp_path / "logs").glob("*.log"):  # every node ended cleanly on Ctrl-C
+        assert "Traceback" not in log.read_text(), f"{log.name}:\n{log.read_text()[-2000:]}"
 
 
 def test_closed_loop_berths_in_a_builtin_harbour(tmp_path, ros_env):

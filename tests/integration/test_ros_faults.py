@@ -27,12 +27,16 @@ def _why(s: dict, out) -> str:
 
 def _case6_x5(tmp_path, **fault) -> dict:
     """Paper case 6 over DDS, mock ship at time scale 5, with ``fault`` (run_demo's fault
-    arguments); no RTPS datagram may leave loopback meanwhile."""
-    return on_loopback_only(
+    arguments); no RTPS datagram may leave loopback meanwhile, and no node may end with a
+    traceback (a fault is survived; the demo's Ctrl-C at the end is a clean stop)."""
+    s = on_loopback_only(
         lambda: run_demo(
             tmp_path, case=6, time_scale=5.0, max_time=400.0, log=lambda *_: None, **fault
         )
     )
+    for log in (tmp_path / "logs").glob("*.log"):
+        assert "Traceback" not in log.read_text(), f"{log.name}:\n{log.read_text()[-2000:]}"
+    return s
 
 
 def test_a_planner_killed_mid_approach_is_restarted_and_the_ship_berths(tmp_path, ros_env):

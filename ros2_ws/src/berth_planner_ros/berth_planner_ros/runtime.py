@@ -15,8 +15,11 @@ def default_to_localhost() -> None:
 
 def run_node(make_node, threads: int = 1, args=None) -> int:
     """Initialise rclpy (loopback default), spin the node made by ``make_node`` until
-    Ctrl-C or shutdown (a MultiThreadedExecutor when ``threads`` > 1), clean up."""
+    Ctrl-C or shutdown (a MultiThreadedExecutor when ``threads`` > 1), clean up. Exit code
+    0 after Ctrl-C, also when it interrupted a callback; 2 for a bad parameter."""
+    import signal
     import sys
+    import threading
 
     import rclpy
     from rclpy.exceptions import ParameterException
@@ -27,6 +30,13 @@ def run_node(make_node, threads: int = 1, args=None) -> int:
     )
 
     default_to_localhost()
+    interrupted = threading.Event()
+
+    def on_sigint(signum, frame):  # Python's own handling, remembered; rclpy chains to it
+        interrupted.set()
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGINT, on_sigint)
     rclpy.init(args=args if args is not None else sys.argv)
     node = None
     try:
@@ -42,6 +52,12 @@ def run_node(make_node, threads: int = 1, args=None) -> int:
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        if rclpy.ok() and not interrupted.is_set():
+            raise
+        # Ctrl-C (SIGINT) came while a callback ran, and what it interrupted raised (a
+        # publish on the shut-down context, rcl's wait set, a CasADi call whose argument
+        # conversion met the KeyboardInterrupt): the end asked for, not a failure
     finally:
         if node is not None:
             node.destroy_node()
