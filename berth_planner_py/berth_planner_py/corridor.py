@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -487,19 +487,19 @@ def sample_assignment(
     return idx, fit
 
 
-def _knot_path(port: Port, X: np.ndarray, route: np.ndarray) -> np.ndarray:
-    """The knot positions of X as a polyline, or ``route`` where it leaves the water."""
+def _knot_path(port: Port, X: np.ndarray, route: Callable[[], np.ndarray]) -> np.ndarray:
+    """The knot positions of X as a polyline, or ``route()`` where it leaves the water."""
     path = np.column_stack([X[0], X[2]])
     keep = np.concatenate([[True], np.hypot(*np.diff(path, axis=0).T) > 0.05])
     path = path[keep]
     if len(path) < 2 or not port.water.contains(LineString(path)):
-        return route
+        return route()
     return path
 
 
 def plan_corridor(
     port: Port,
-    route: np.ndarray,
+    route: Callable[[], np.ndarray],
     X: np.ndarray,
     tf: float,
     S: int,
@@ -512,13 +512,14 @@ def plan_corridor(
     samples' region assignment (None: assign later). A ``shifted`` guess (a previous
     plan) keeps the ``previous`` corridor while it still fits it (every sample's domain
     within CORRIDOR_REUSE_TOL of its region: growing a corridor costs ~60 ms), else gets
-    one grown along its own path; a linear guess one along the ``route``. ``options``:
-    the PlannerOptions (halfplanes, corridor_aspect)."""
+    one grown along its own path; a linear guess one along the route (``route()``, (k, 2)
+    [m]: called only when needed). ``options``: the PlannerOptions (halfplanes,
+    corridor_aspect)."""
     if shifted and previous is not None:
         idx, fit = sample_assignment(previous, X, tf, S, dom)
         if fit <= CORRIDOR_REUSE_TOL:
             return previous, idx
-    path = _knot_path(port, X, route) if shifted else route
+    path = _knot_path(port, X, route) if shifted else route()
     regions = corridor(
         port,
         path,

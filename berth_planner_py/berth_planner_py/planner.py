@@ -245,11 +245,15 @@ class Planner:
             return sim.result(res, self.model.name, req.stamp)
         if cold_guess not in COLD_GUESSES:
             return PlanResult("rejected", f"cold_guess: expected one of {', '.join(COLD_GUESSES)}")
+        if warm_start is not None and warm_start.X.shape[1] != self.options.n_segments + 1:
+            warm_start = None  # another N: of no use as a start
         try:
             check_request(req, self.model.n_act)
             check_lost_actuators(req, self.limits)
             check_in_port(req, self.port, self.dom, self.L, self.B)
-            route = guide_route(self.port, req.start, (req.goal.x, req.goal.y), self.B)
+            route = GuideRoute(self.port, req.start, (req.goal.x, req.goal.y), self.B)
+            if warm_start is None or in_berth_zone(req.start, req.goal, self.L):
+                route()  # a replan's corridor follows its own plan: its route when needed
         except InputError as exc:
             return PlanResult("rejected", str(exc))
         except ValueError as exc:  # no water route from the start to the goal
@@ -257,8 +261,6 @@ class Planner:
         tr, o = self.transcription, self.options  # built once, not part of the time bound
         t_start = time.perf_counter()
         a0 = self.start_actuators(req)
-        if warm_start is not None and warm_start.X.shape[1] != o.n_segments + 1:
-            warm_start = None  # another N: of no use as a start
         hold = in_berth_zone(req.start, req.goal, self.L)
         # a tracked ship at rest at its berth keeps the plan it is on while that runs, and
         # is then held at the equilibrium; one still under way in its berth zone gets a
@@ -281,9 +283,12 @@ class Planner:
             # a previous plan and an astern-first guess leave the route: a corridor along them
             own_path = guess.init in ("previous", "astern")
             previous = warm_start.regions if warm_start is not None else None
-            regions, assignment = plan_corridor(
-                self.port, route, guess.X, guess.tf, tr.S, self.dom, o, own_path, previous
-            )
+            try:
+                regions, assignment = plan_corridor(
+                    self.port, route, guess.X, guess.tf, tr.S, self.dom, o, own_path, previous
+                )
+            except NoWaterRouteError as exc:  # a replan's plan left the water, no route leads on
+                return PlanResult("rejected", f"goal: {exc}")
         # one bound for the whole call, the corridor re-assignment included
         budget = o.max_solve_time
         if time_budget is not None:
@@ -319,7 +324,11 @@ class Planner:
         if staged and not result.ok and time.perf_counter() < deadline:
             result = self._through_band_free(req, result, guess, regions, a0, tf_bounds, span)
         if result.ok and result.checks.quality.get("loop"):
-            cold = self._guess(req, route, a0, tf_bounds, None)
+            try:
+                cold = self._guess(req, route, a0, tf_bounds, None)
+            except NoWaterRouteError as exc:  # a replan's start with no water route to the goal
+                result.reason += f"; the plan loops (no route for a loop-free one: {exc})"
+                return result
             result = self._without_loop(req, result, cold, regions, a0, tf_bounds, span)
         return result
 
@@ -510,7 +519,13 @@ class Planner:
         return o.tf_min, min(o.tf_max, hi)
 
     def _guess(
-        self, req, route, a0, tf_bounds, warm_start: WarmStart | None, cold: str = "route"
+        self,
+        req,
+        route: GuideRoute,
+        a0,
+        tf_bounds,
+        warm_start: WarmStart | None,
+        cold: str = "route",
     ) -> Guess:
         o = self.options
         if warm_start is not None:
@@ -531,7 +546,7 @@ class Planner:
             )
             guess = astern_guess(req, self.port.water, water_route, *args, route_from)
         else:
-            guess = linear_guess(req, route, *args)
+            guess = linear_guess(req, route(), *args)
         env = req.environment
         guess.A = surge_balanced_actuators(self.model, self.limits, guess.X, guess.tf, env)
         guess.A[:, 0] = a0
@@ -668,6 +683,29 @@ class Planner:
         if res.ok:
             res.warm_start = WarmStart(t, X, A, req.stamp, regions)
         return res
+
+
+class NoWaterRouteError(ValueError):
+    """No water route leads from a request's start to its goal (``route.shortest_route``)."""
+
+
+class GuideRoute:
+    """The guide route of a request (``route.guide_route``, (k, 2) [m]), computed at the
+    first call and kept: a replan's corridor follows its own plan and needs the route only
+    where that plan leaves the water, or when the plan loops. A call raises NoWaterRouteError
+    when no water route leads from the start to the goal."""
+
+    def __init__(self, port: Port, start, goal_xy, beam: float) -> None:
+        self._args = (port, start, goal_xy, beam)
+        self._route: np.ndarray | None = None
+
+    def __call__(self) -> np.ndarray:
+        if self._route is None:
+            try:
+                self._route = guide_route(*self._args)
+            except ValueError as exc:
+                raise NoWaterRouteError(str(exc)) from exc
+        return self._route
 
 
 @dataclass(frozen=True)
