@@ -100,7 +100,7 @@ WARM_SLACK_PUSH = 3e-3
 #: no replan of the bench and cost a Jacobian evaluation of its own), and the L-BFGS update
 #: applied by Sherman-Morrison back-solves (cheaper than the extended KKT system while the
 #: memory is short: replans of the bench 6 % faster; the cold solves' 30-50 iterations 17 %
-#: slower per iteration). Other warm solves (a failed solve's retry) keep the cold ones'.
+#: slower per iteration). Other warm solves (a failed solve's retry) keep both as cold ones do.
 REPLAN_LINEAR_ALGEBRA = {
     "ipopt.nlp_scaling_method": "none",
     "ipopt.limited_memory_aug_solver": "sherman-morrison",
@@ -180,7 +180,7 @@ class IpoptBackend:
     def __init__(self, tr: Transcription) -> None:
         self.tr = tr
         self.options = tr.options
-        self._solvers: dict[str, ca.Function] = {}  # by KINDS
+        self._solvers: dict[str, ca.Function] = {}  # by SOLVER_KINDS
         self._library: str | None = None  # compiled oracles ("" once compiling failed)
         self._callback = _Callback(tr.variables.nv, tr.constraints.size, tr.params.size)
 
