@@ -94,13 +94,14 @@ WARM_BOUND_PUSH = 1e-2
 WARM_SLACK_PUSH = 3e-3
 
 
-#: Two settings of a replan (a warm solve from the planner's own plan) that change its
-#: cost, not its iterates (docs/decisions.md, "Warm start"): the NLP as transcribed
-#: (IPOPT's gradient-based scaling of rows whose gradient exceeds 100 at the start changed
-#: no replan of the bench and cost a Jacobian evaluation of its own), and the L-BFGS update
-#: applied by Sherman-Morrison back-solves (cheaper than the extended KKT system while the
-#: memory is short: replans of the bench 6 % faster; the cold solves' 30-50 iterations 17 %
-#: slower per iteration). Other warm solves (a failed solve's retry) keep both as cold ones do.
+#: Two settings of a replan (a warm solve from the planner's own plan) that cut its cost
+#: and change its iterates only by rounding (docs/decisions.md, "Warm start"): the NLP as
+#: transcribed (IPOPT's gradient-based scaling of rows whose gradient exceeds 100 at the
+#: start changed no replan of the bench and cost a Jacobian evaluation of its own), and
+#: the L-BFGS update applied by Sherman-Morrison back-solves (cheaper than the extended KKT
+#: system while the memory is short: replans of the bench 6 % faster; the cold solves'
+#: 30-50 iterations 17 % slower per iteration). Other warm solves (a failed solve's retry)
+#: keep both as cold ones do.
 REPLAN_LINEAR_ALGEBRA = {
     "ipopt.nlp_scaling_method": "none",
     "ipopt.limited_memory_aug_solver": "sherman-morrison",
