@@ -768,6 +768,7 @@ def cmd_fidelity(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from .problem import PlannerOptions
     from .recovery import APPROACH_RECOMPUTATIONS, HARD_RECOMPUTATIONS, RECOMPUTATIONS
 
     ap = argparse.ArgumentParser(prog="berth-planner", description=__doc__.splitlines()[0])
@@ -1002,7 +1003,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--sample-faces",
         type=int,
-        default=8,
+        default=PlannerOptions.sample_faces,
         help="the planner's collision rows per sample (PlannerOptions.sample_faces)",
     )
     p.add_argument(

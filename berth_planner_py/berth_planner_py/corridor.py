@@ -535,13 +535,14 @@ def sample_halfplanes(
     idx: list[int] | None,
     S: int,
     m: int,
-    shapes: np.ndarray | None = None,
+    shapes: Callable[[], np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(normals (S, m, 2), offsets (S, m)): each sample's m half-planes, from its region
     ``idx[s]``; the start (data) and every sample without regions get ones that never
-    bind. A region of more than m faces gives the m its sample's ``shapes[s]`` (the guess's
-    domain vertices there, (S, k, 2), ``sample_domains``) comes nearest to or crosses:
-    the others are left out of the NLP (the verification still checks the water)."""
+    bind. A region of more than m faces gives the m its sample's shape comes nearest to
+    or crosses (``shapes()``: the guess's domain vertices at the samples, (S, k, 2),
+    ``sample_domains``; called only then): the others are left out of the NLP (the
+    verification still checks the water)."""
     if regions is None:
         return np.tile(np.array([1.0, 0.0]), (S, m, 1)), np.full((S, m), UNBOUNDED)
     width = max(m, max(r.n_faces for r in regions))
@@ -549,7 +550,7 @@ def sample_halfplanes(
     if width > m:
         if shapes is None:
             raise ValueError("sample_halfplanes: regions of more than m faces need the shapes")
-        reach = np.einsum("swd,skd->swk", normals, shapes).max(axis=2) - offsets
+        reach = np.einsum("swd,skd->swk", normals, shapes()).max(axis=2) - offsets
         keep = np.argsort(-reach, axis=1, kind="stable")[:, :m]
         normals = np.take_along_axis(normals, keep[:, :, None], axis=1)
         offsets = np.take_along_axis(offsets, keep, axis=1)

@@ -14,6 +14,7 @@ import time
 import uuid
 from collections import deque
 from dataclasses import dataclass, replace
+from functools import partial
 
 import numpy as np
 
@@ -343,9 +344,8 @@ class Planner:
         for attempt in range(2):
             if regions is not None and assignment is None:
                 assignment = sample_assignment(regions, guess.X, guess.tf, tr.S, self.dom)[0]
-            shapes = None  # a sample keeps the tr.m faces of its region nearest its guess
-            if regions is not None and tr.m < max(r.n_faces for r in regions):
-                shapes = sample_domains(guess.X, guess.tf, tr.S, self.dom)
+            # a sample keeps the tr.m faces of its region nearest its guess's domain
+            shapes = partial(sample_domains, guess.X, guess.tf, tr.S, self.dom)
             normals, offsets = sample_halfplanes(regions, assignment, tr.S, tr.m, shapes)
             psi_goal = _goal_branch(req.goal.psi, guess.X[IPSI, -1])
             goal = (req.goal.x, req.goal.y, psi_goal)

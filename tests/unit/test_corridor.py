@@ -285,7 +285,7 @@ def test_a_sample_keeps_the_faces_of_its_region_its_domain_comes_nearest() -> No
     octagon = co.ConvexRegion(np.column_stack([np.cos(ang), np.sin(ang)]), np.full(8, 5.0))
     square = np.array([[3.5, -0.5], [4.5, -0.5], [4.5, 0.5], [3.5, 0.5]])
     shapes = np.stack([square, square])  # the start and one sample
-    A, b = co.sample_halfplanes([octagon], [0, 0], 2, 3, shapes)
+    A, b = co.sample_halfplanes([octagon], [0, 0], 2, 3, lambda: shapes)
     assert A.shape == (2, 3, 2) and b.shape == (2, 3)
     kept = {round(float(np.degrees(np.arctan2(n[1], n[0])))) % 360 for n in A[1]}
     assert kept == {0, 45, 315}
@@ -296,7 +296,7 @@ def test_a_sample_keeps_the_faces_of_its_region_its_domain_comes_nearest() -> No
         co.sample_halfplanes([octagon], [0, 0], 2, 3)
     A4 = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
     strip = co.ConvexRegion(A4, np.array([4.0, 4.0, 0.3, 4.0]))  # the domain crosses y = 0.3
-    _, b3 = co.sample_halfplanes([strip], [0, 0], 2, 3, shapes)
+    _, b3 = co.sample_halfplanes([strip], [0, 0], 2, 3, lambda: shapes)
     assert 0.3 in b3[1].tolist() and 4.0 in b3[1].tolist()
 
 

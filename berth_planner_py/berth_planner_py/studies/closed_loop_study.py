@@ -84,7 +84,7 @@ class ClosedLoopConfig:
     #: machine and load (warm replans converge in 5-60 iterations; docs/studies.md)
     replan_iterations: int = REPLAN_ITERATIONS
     n_segments: int = 30  # the planner's N (ship B needs 40: docs/decisions.md)
-    sample_faces: int = 8  # the planner's collision rows per sample (PlannerOptions)
+    sample_faces: int = PlannerOptions.sample_faces  # the planner's collision rows per sample
     #: tried in order while a case's first plan fails (``recovery``), as in the
     #: feasibility study
     recomputations: tuple[str, ...] = APPROACH_RECOMPUTATIONS
@@ -189,7 +189,7 @@ def _planner(cfg: ClosedLoopConfig) -> Planner:
         bound = cfg.first_plan_solve_time
         options = PlannerOptions(
             n_segments=cfg.n_segments, sample_faces=cfg.sample_faces, max_solve_time=bound
-        ).validated()
+        )
         _PLANNERS[key] = Planner(cfg.ship, port=default_port(), options=options)
     return _PLANNERS[key]
 
