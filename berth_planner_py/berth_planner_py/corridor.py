@@ -405,30 +405,31 @@ def assign_regions(
         raise ValueError("assign_regions: no regions")
     if len(P) == 0:
         return []
-    D = np.column_stack(
-        [r.signed_distance(P).reshape(-1, k).max(axis=1) for r in regions]
-    )  # (n, R)
+    D = region_distances(regions, P).reshape(-1, k, R).max(axis=1)  # (n, R)
     C = 1e6 * np.maximum(D, 0.0) + D
     n = D.shape[0]
+    # cost[j, i]: the least cost of points 0..j with point j in region i; its predecessor
+    # is the first region i' <= i where cost[j - 1] reaches its running minimum
     cost = np.empty((n, R))
-    back = np.zeros((n, R), dtype=int)
     cost[0] = C[0]
     if pin_ends:
         cost[0, 1:] = np.inf
-    columns = np.arange(R)
     for j in range(1, n):
-        prev = cost[j - 1]
-        # running argmin over i' <= i (the first of equal minima): the last index up to i
-        # where prev fell below every earlier value
-        lower = np.concatenate([[True], prev[1:] < np.minimum.accumulate(prev)[:-1]])
-        arg = np.maximum.accumulate(np.where(lower, columns, 0))
-        back[j] = arg
-        cost[j] = C[j] + prev[arg]
+        cost[j] = C[j] + np.minimum.accumulate(cost[j - 1])
     last = R - 1 if pin_ends else int(np.argmin(cost[-1]))
     idx = [last]
     for j in range(n - 1, 0, -1):
-        idx.append(int(back[j, idx[-1]]))
+        idx.append(int(np.argmin(cost[j - 1, : idx[-1] + 1])))  # first of equal minima
     return idx[::-1]
+
+
+def region_distances(regions: Sequence[ConvexRegion], points: np.ndarray) -> np.ndarray:
+    """``ConvexRegion.signed_distance`` of each of ``points`` (n, 2) [m] to each region,
+    (n, R), computed for all regions at once."""
+    A = np.vstack([r.A for r in regions])
+    b = np.concatenate([r.b for r in regions])
+    first = np.cumsum([0] + [r.n_faces for r in regions[:-1]])  # each region's first row
+    return np.maximum.reduceat(np.asarray(points, float) @ A.T - b, first, axis=1)
 
 
 def stacked_halfplanes(

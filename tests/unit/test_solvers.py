@@ -221,3 +221,18 @@ def test_plan_status_table(kind, passed, status):
     assert got == status
     if not passed and kind is not SolveKind.INFEASIBLE:
         assert "hull leaves the water" in reason and "dynamics (0.1)" in reason
+
+
+def test_the_stationarity_gradient_is_that_of_the_lagrangian():
+    # the early stop's dual infeasibility uses grad_x (f + lam_g' g) from a function of its
+    # own; IPOPT's nlp_grad oracle (x, p, lam_f, lam_g) computes the same in output 2
+    pl = Planner("A", options=PlannerOptions(n_segments=8, codegen="off"))
+    pl.plan(pl.request(NEAR_START))
+    backend, tr = pl._backend, pl.transcription
+    rng = np.random.default_rng(0)
+    x = rng.uniform(-1.0, 1.0, tr.variables.nv)
+    p = rng.uniform(-1.0, 1.0, tr.params.size)
+    lam = rng.normal(size=tr.constraints.size)
+    ours = np.asarray(backend._lagrangian_gradient()(x, p, lam)).ravel()
+    ipopt = backend._solver("cold").get_function("nlp_grad")(x, p, 1.0, lam)[2]
+    np.testing.assert_allclose(ours, np.asarray(ipopt).ravel(), rtol=1e-12, atol=1e-12)

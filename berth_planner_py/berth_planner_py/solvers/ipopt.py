@@ -10,7 +10,7 @@ from collections.abc import Callable
 import casadi as ca
 import numpy as np
 
-from ..compiled import oracle_library
+from ..compiled import compiled_functions, oracle_library
 from ..problem import PlannerOptions
 from ..transcription import Transcription
 from .base import NlpInstance, SolveKind, SolveOutcome
@@ -184,10 +184,12 @@ class IpoptBackend:
         self._solvers: dict[str, ca.Function] = {}  # by SOLVER_KINDS
         self._library: str | None = None  # compiled oracles ("" once compiling failed)
         self._callback = _Callback(tr.variables.nv, tr.constraints.size, tr.params.size)
+        self._gradient: ca.Function | None = None  # _lagrangian_gradient, built on first use
 
     def prepare(self, warm: bool) -> None:
         for kind in ("warm", "replan") if warm else ("cold",):
             self._solver(kind)
+        self._lagrangian_gradient()
 
     def _solver(self, kind: str) -> ca.Function:
         """The IPOPT instance of a kind of solve (SOLVER_KINDS), built on first use."""
@@ -206,6 +208,23 @@ class IpoptBackend:
             self._solvers[kind] = ca.nlpsol(f"berth_{kind}", "ipopt", nlp, opts)
         return self._solvers[kind]
 
+    def _lagrangian_gradient(self) -> ca.Function:
+        """(x, p, lam_g) -> grad_x (f + lam_g' g): the stationarity test's gradient, compiled
+        when the oracles are (a small library, built in about a second). IPOPT's own
+        ``nlp_grad`` also returns the gradient in p: 2.25 against 1.41 ms per call here."""
+        if self._gradient is None:
+            nlp = self.tr.nlp
+            lam_g = ca.MX.sym("lam_g", self.tr.constraints.size)
+            lagrangian = nlp["f"] + ca.dot(lam_g, nlp["g"])
+            grad = ca.Function(
+                "lagrangian_gradient",
+                [nlp["x"], nlp["p"], lam_g],
+                [ca.gradient(lagrangian, nlp["x"])],
+            )
+            compiled = compiled_functions([grad], "lagrangian") if self.tr.compiled else None
+            self._gradient = compiled["lagrangian_gradient"] if compiled else grad
+        return self._gradient
+
     def constraint_values(self, x: np.ndarray, p: np.ndarray) -> np.ndarray:
         """g(x, p) by the solver's own oracle (compiled when the NLP is; the transcription's
         ``g_fn`` runs on CasADi's virtual machine, ~5 ms at N = 30)."""
@@ -219,11 +238,11 @@ class IpoptBackend:
         solver = self._solver(kind)
         monitor = StopMonitor(deadline, early_stop, instance.lbg, instance.ubg, instance.max_iter)
         self._callback.monitor = monitor
-        lagrangian = solver.get_function("nlp_grad")  # (x, p, lam_f, lam_g) -> grad_x at 2
+        lagrangian_gradient = self._lagrangian_gradient()
         p = instance.p
 
         def gradient(x: np.ndarray, lam_g: np.ndarray) -> np.ndarray:
-            return np.asarray(lagrangian(x, p, 1.0, lam_g)[2]).ravel()
+            return np.asarray(lagrangian_gradient(x, p, lam_g)).ravel()
 
         self._callback.gradient = gradient
         t0 = time.perf_counter()
