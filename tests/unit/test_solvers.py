@@ -236,3 +236,21 @@ def test_the_stationarity_gradient_is_that_of_the_lagrangian():
     ours = np.asarray(backend._lagrangian_gradient()(x, p, lam)).ravel()
     ipopt = backend._solver("cold").get_function("nlp_grad")(x, p, 1.0, lam)[2]
     np.testing.assert_allclose(ours, np.asarray(ipopt).ravel(), rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("first_verified, tried_g", [(True, [5e-3]), (False, [])])
+def test_a_replan_in_verified_mode_tries_iterates_a_settled_one_would_not(first_verified, tried_g):
+    """A warm solve stopping at its first verified iterate hands iterates violating the
+    constraints by up to 1e-2 (NLP units) to the verification, which decides; the settled
+    mode waits for 1e-3 (and for a settled or stationary iterate)."""
+    tried = []
+
+    def accept(x):
+        tried.append(float(x[0]))
+        return SimpleNamespace(passed=False)
+
+    rule = early_stop_rule(accept, lambda v: 50.0, True, 300, 90.0, first_verified=first_verified)
+    m = StopMonitor(math.inf, rule, np.zeros(1), np.zeros(1))
+    for g in (2e-2, 5e-3):  # the iterate's x[0] is its violation here
+        m.step(1.0, lambda g=g: np.array([g]), lambda g=g: np.array([g]), lambda: 1.0)
+    assert tried == tried_g

@@ -25,9 +25,10 @@ COLLISION_FORMULATIONS = ("support", "winding")
 HESSIANS = ("limited-memory", "exact")
 #: When a warm solve (a replan from the planner's own plan) stops early (docs/nlp.md,
 #: "Warm start"): "verified", at its first iterate, from the shifted plan on, that passes
-#: verification within the early stop's tf caps, settled or not; or "settled", once the
-#: objective settled or the iterate is nearly stationary (the cold solves' tests, with a
-#: shorter window).
+#: verification within the early stop's tf caps, settled or not (tried at every iterate
+#: whose violation is below ``solvers.monitor.EARLY_STOP_VIOLATION_WARM``); or "settled",
+#: once the objective settled or the iterate is nearly stationary (the cold solves'
+#: tests, with a shorter window).
 WARM_STOPS = ("verified", "settled")
 #: Which plans report the open-loop drifts (``verify.open_loop_drifts``: reported, never
 #: judged; ~35 ms a plan): "cold" plans only (a replan from the planner's own plan reports

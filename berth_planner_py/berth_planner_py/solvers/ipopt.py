@@ -80,17 +80,12 @@ class _Callback(ca.Callback):
         return [1 if stop else 0]
 
 
-#: Bound push and fraction of a warm solve that stops at its first verified iterate
-#: (``PlannerOptions.warm_stop``): with 1e-5 the first 3-5 steps were cut to 0.4-5 % by the
-#: fraction-to-the-boundary rule; with 1e-2 the start is feasible after 3 (docs/decisions.md,
-#: "Warm start").
-WARM_BOUND_PUSH = 1e-2
-#: Slack push and fraction of a warm solve that runs until its objective settled: its
-#: variables start within 1e-5 of their bounds (actuators at their limits stay there),
-#: the slacks of its inequality rows this far inside theirs. Left to IPOPT, the slacks
-#: take the variables' 1e-5 and the first steps were cut to 2-20 % by the
-#: fraction-to-the-boundary rule: on 18 warm replans of the six paper cases 88 iterations
-#: against 167, tf 0.1-0.3 % longer (docs/decisions.md, "Warm start").
+#: Slack push and fraction of a warm solve: its variables start within 1e-5 of their
+#: bounds (actuators at their limits stay there), the slacks of its inequality rows this
+#: far inside theirs. Left to IPOPT, the slacks take the variables' 1e-5 and the first
+#: steps were cut to 2-20 % by the fraction-to-the-boundary rule: on 18 warm replans of
+#: the six paper cases 88 iterations against 167, tf 0.1-0.3 % longer
+#: (docs/decisions.md, "Warm start").
 WARM_SLACK_PUSH = 3e-3
 
 
@@ -133,31 +128,18 @@ def ipopt_options(options: PlannerOptions, warm: bool, replan: bool = False) -> 
     if warm:
         # primal warm start: a small fixed barrier, no multipliers (measured: 3x fewer
         # iterations than IPOPT's primal-dual warm start, docs/decisions.md "Warm start");
-        # the guess pushed off its active bounds by WARM_BOUND_PUSH, or kept close to them
-        # when the solve runs until the objective settled
+        # the guess kept close to its bounds, the slacks of its rows pushed apart
         warm = {"ipopt.mu_strategy": "monotone", "ipopt.mu_init": 1e-4}
         if replan:
             warm |= REPLAN_LINEAR_ALGEBRA
-        if options.warm_stop == "settled":
-            return (
-                opts
-                | warm
-                | {
-                    "ipopt.bound_push": 1e-5,
-                    "ipopt.bound_frac": 1e-5,
-                    "ipopt.slack_bound_push": WARM_SLACK_PUSH,
-                    "ipopt.slack_bound_frac": WARM_SLACK_PUSH,
-                }
-            )
-        # no least-squares estimate of the constraint multipliers at the start (a KKT
-        # solve of its own, ~14 ms of a ~90 ms replan; docs/decisions.md "Warm start")
         return (
             opts
             | warm
             | {
-                "ipopt.bound_push": WARM_BOUND_PUSH,
-                "ipopt.bound_frac": WARM_BOUND_PUSH,
-                "ipopt.constr_mult_init_max": 0.0,
+                "ipopt.bound_push": 1e-5,
+                "ipopt.bound_frac": 1e-5,
+                "ipopt.slack_bound_push": WARM_SLACK_PUSH,
+                "ipopt.slack_bound_frac": WARM_SLACK_PUSH,
             }
         )
     opts["ipopt.mu_init"] = 1e-2

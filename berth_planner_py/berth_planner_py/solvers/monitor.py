@@ -22,8 +22,12 @@ import numpy as np
 #: iterations) for cold and warm solves.
 EARLY_STOP_COLD = (30, 5e-4, 40)
 EARLY_STOP_WARM = (5, 1e-3, 3)
-#: Largest constraint violation [NLP units] of an iterate worth verifying.
+#: Largest constraint violation [NLP units] of an iterate worth verifying; a warm solve
+#: that stops at its first verified iterate tries it from EARLY_STOP_VIOLATION_WARM on
+#: (on the bench's replans most pass at iteration 3, at 6e-4-8e-3: docs/decisions.md,
+#: "Warm start").
 EARLY_STOP_VIOLATION = 1e-3
+EARLY_STOP_VIOLATION_WARM = 1e-2
 #: Iterations between two verifications.
 EARLY_STOP_SPACING = 5
 #: Scaled dual infeasibility (:func:`dual_infeasibility`) below which an iterate counts as
@@ -75,13 +79,16 @@ def early_stop_rule(
     ``tf_max`` [s] and, for a warm start, 5 % above ``tf_ref`` (the previous plan's
     remaining time; ``math.inf`` otherwise). ``first_verified`` (warm only): also stop at
     the first iterate within those caps that passes, tried at every iteration from the
-    shifted plan on: a real-time iteration that the verification guards (docs/nlp.md,
-    "Warm start"). ``dual_tol``: the stationarity test's threshold (0: none)."""
+    shifted plan on, once its violation is below EARLY_STOP_VIOLATION_WARM: a real-time
+    iteration that the verification guards (docs/nlp.md, "Warm start"). ``dual_tol``: the
+    stationarity test's threshold (0: none)."""
     window, tol, min_iter = EARLY_STOP_WARM if warm else EARLY_STOP_COLD
     cap = min(0.98 * tf_max, 1.05 * tf_ref)
+    first = warm and first_verified
+    viol = EARLY_STOP_VIOLATION_WARM if first else EARLY_STOP_VIOLATION
     return EarlyStop(
-        accept, tf_of, window, tol, min_iter, cap,
-        first_verified=warm and first_verified, dual_tol=dual_tol, rise_settles=warm,
+        accept, tf_of, window, tol, min_iter, cap, viol,
+        first_verified=first, dual_tol=dual_tol, rise_settles=warm,
     )  # fmt: skip
 
 
