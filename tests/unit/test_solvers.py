@@ -242,7 +242,7 @@ def test_the_stationarity_gradient_is_that_of_the_lagrangian():
 def test_a_replan_in_verified_mode_tries_iterates_a_settled_one_would_not(first_verified, tried_g):
     """A warm solve stopping at its first verified iterate hands iterates violating the
     constraints by up to 1e-2 (NLP units) to the verification, which decides; the settled
-    mode waits for 1e-3 (and for a settled or stationary iterate)."""
+    mode waits for 1e-3, even for a stationary iterate (scaled dual infeasibility 0 here)."""
     tried = []
 
     def accept(x):
@@ -252,5 +252,5 @@ def test_a_replan_in_verified_mode_tries_iterates_a_settled_one_would_not(first_
     rule = early_stop_rule(accept, lambda v: 50.0, True, 300, 90.0, first_verified=first_verified)
     m = StopMonitor(math.inf, rule, np.zeros(1), np.zeros(1))
     for g in (2e-2, 5e-3):  # the iterate's x[0] is its violation here
-        m.step(1.0, lambda g=g: np.array([g]), lambda g=g: np.array([g]), lambda: 1.0)
+        m.step(1.0, lambda g=g: np.array([g]), lambda g=g: np.array([g]), lambda: 0.0)
     assert tried == tried_g
